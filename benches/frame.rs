@@ -1,0 +1,72 @@
+//! Render + encode of one frame, as the one-frame path does it, with buffers reused
+//! across iterations (as the viewer reuses them across frames).
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use tty3d::{Camera, Framebuffer, Mesh, RenderOptions, Renderer};
+
+fn fitted(mut mesh: Mesh) -> Mesh {
+    mesh.fit_to_unit_sphere();
+    mesh
+}
+
+fn bench_model(c: &mut Criterion, name: &str, mesh: &Mesh, sizes: &[(u32, u32)]) {
+    let mut group = c.benchmark_group(format!("render+encode/{name}"));
+    for &(cols, rows) in sizes {
+        let camera = Camera {
+            distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, cols, 2 * rows),
+            ..Camera::default()
+        };
+        let mut renderer = Renderer::new();
+        let mut fb = Framebuffer::new(cols, 2 * rows);
+        let mut out = Vec::new();
+        group.bench_function(BenchmarkId::from_parameter(format!("{cols}x{rows}")), |b| {
+            b.iter(|| {
+                renderer.render(mesh, &camera, &RenderOptions::default(), &mut fb);
+                out.clear();
+                tty3d::write_ansi(&fb, &mut out);
+                black_box(out.len())
+            })
+        });
+    }
+    group.finish();
+}
+
+fn frames(c: &mut Criterion) {
+    let sizes = [(80, 24), (200, 60), (400, 120)];
+    bench_model(c, "cube", &fitted(tty3d::cube()), &sizes);
+    // 2 · 250 · 200 = 100,000 triangles.
+    let sphere = tty3d::uv_sphere(250, 201);
+    assert!(sphere.triangle_count() >= 100_000);
+    bench_model(c, "sphere-100k", &sphere, &sizes);
+    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/teapot.obj");
+    match tty3d::load(&teapot) {
+        Ok(loaded) => bench_model(c, "teapot", &fitted(loaded.mesh), &[(160, 48)]),
+        Err(e) => eprintln!("skipped the teapot: {e}"),
+    }
+}
+
+/// The whole binary, process start to exit, printing one cube frame at 160x48 to a pipe.
+fn one_frame_process(c: &mut Criterion) {
+    let exe = env!("CARGO_BIN_EXE_tty3d");
+    c.bench_function("process/cube-160x48", |b| {
+        b.iter(|| {
+            let out = std::process::Command::new(exe)
+                .args(["cube", "--frame", "--size", "160x48"])
+                .output()
+                .expect("run tty3d");
+            assert!(out.status.success());
+            black_box(out.stdout.len())
+        })
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    targets = frames, one_frame_process
+}
+criterion_main!(benches);

@@ -1,0 +1,258 @@
+//! The orbit camera and the perspective projection: the contract every frame follows.
+//!
+//! World space is right-handed with +Y up. The camera orbits a target T at distance d
+//! with yaw ψ and pitch θ (degrees):
+//!
+//! ```text
+//! eye = T + d·(cos θ·sin ψ, sin θ, cos θ·cos ψ)        looking at T, up +Y
+//! ```
+//!
+//! Camera space has the eye at the origin, +X to the right of the screen, +Y up and the
+//! view along −Z. For an image of W × H pixels and a vertical field of view `fov`,
+//!
+//! ```text
+//! f  = (H/2) / tan(fov/2)
+//! px = W/2 + f·x/(−z)       py = H/2 − f·y/(−z)        (z < 0 is in front)
+//! ```
+
+use glam::{DVec3, Vec2, Vec3};
+
+/// The pitch is kept within ±`PITCH_LIMIT` degrees, just under straight up or down.
+pub const PITCH_LIMIT: f32 = 89.9;
+
+/// An orbit camera: where it looks, from how far, from which direction, how wide.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// The point looked at (T).
+    pub target: Vec3,
+    /// Distance from the target to the eye (d > 0).
+    pub distance: f32,
+    /// Yaw ψ in degrees, about +Y; 0 puts the eye on +Z of the target.
+    pub yaw: f32,
+    /// Pitch θ in degrees, clamped to ±[`PITCH_LIMIT`]; positive looks down from above.
+    pub pitch: f32,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov: f32,
+}
+
+impl Default for Camera {
+    /// Looking at the origin from the default three-quarter view, framing the unit sphere.
+    fn default() -> Self {
+        Camera {
+            target: Vec3::ZERO,
+            distance: 3.0,
+            yaw: Camera::DEFAULT_YAW,
+            pitch: Camera::DEFAULT_PITCH,
+            fov: Camera::DEFAULT_FOV,
+        }
+    }
+}
+
+impl Camera {
+    /// The default yaw: a three-quarter view, so a cube shows three faces.
+    pub const DEFAULT_YAW: f32 = 35.0;
+    /// The default pitch: looking slightly down.
+    pub const DEFAULT_PITCH: f32 = 25.0;
+    /// The default vertical field of view.
+    pub const DEFAULT_FOV: f32 = 50.0;
+
+    /// The distance at which a sphere of `radius` about the target just fits a
+    /// `width × height` image at vertical field of view `fov`, with a 5% margin:
+    /// d = 1.05·r / sin(α), α the smaller of the vertical and horizontal half-angles.
+    pub fn framing_distance(radius: f32, fov: f32, width: u32, height: u32) -> f32 {
+        let half_v = (fov as f64).to_radians() / 2.0;
+        let f = (height.max(1) as f64 / 2.0) / half_v.tan();
+        let half_h = (width.max(1) as f64 / 2.0 / f).atan();
+        let alpha = half_v.min(half_h);
+        let r = if radius > 0.0 { radius as f64 } else { 1.0 };
+        (1.05 * r / alpha.sin()) as f32
+    }
+
+    /// The camera's basis and position, fixed for one frame.
+    pub fn view(&self) -> View {
+        // Trigonometry in f64: the frame must not move when only the last bit of a sine would.
+        let yaw = (self.yaw as f64).to_radians();
+        let pitch = (self.pitch.clamp(-PITCH_LIMIT, PITCH_LIMIT) as f64).to_radians();
+        let dir = DVec3::new(
+            pitch.cos() * yaw.sin(),
+            pitch.sin(),
+            pitch.cos() * yaw.cos(),
+        );
+        let target = self.target.as_dvec3();
+        let eye = target + dir * self.distance as f64;
+        // back = −forward = dir; right = forward × up; up' = right × forward (= back × right).
+        let back = dir;
+        let right = DVec3::Y.cross(back).normalize();
+        let up = back.cross(right);
+        View {
+            eye,
+            right: right.as_vec3(),
+            up: up.as_vec3(),
+            back: back.as_vec3(),
+            near: self.near(),
+        }
+    }
+
+    /// The near-plane distance: one thousandth of the orbit distance.
+    ///
+    /// Geometry nearer than this is clipped away, so nothing is ever divided by a z near zero.
+    pub fn near(&self) -> f32 {
+        (self.distance * 1e-3).max(1e-6)
+    }
+
+    /// The focal length in pixels for an image `height` pixels tall: f = (H/2)/tan(fov/2).
+    pub fn focal_length(&self, height: u32) -> f32 {
+        ((height as f64 / 2.0) / ((self.fov as f64).to_radians() / 2.0).tan()) as f32
+    }
+}
+
+/// The world-to-camera transform of one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    eye: DVec3,
+    right: Vec3,
+    up: Vec3,
+    back: Vec3,
+    near: f32,
+}
+
+impl View {
+    /// World → camera space: (x, y, z) = ((p − eye)·right, (p − eye)·up, (p − eye)·back).
+    #[inline]
+    pub fn to_camera(&self, p: Vec3) -> Vec3 {
+        // Subtract in f64 so that a model far from the origin (--no-fit) keeps its precision.
+        let d = (p.as_dvec3() - self.eye).as_vec3();
+        Vec3::new(d.dot(self.right), d.dot(self.up), d.dot(self.back))
+    }
+
+    /// The eye position in world space.
+    pub fn eye(&self) -> Vec3 {
+        self.eye.as_vec3()
+    }
+
+    /// A world-space direction in camera space (rotation only).
+    pub fn direction_to_camera(&self, v: Vec3) -> Vec3 {
+        Vec3::new(v.dot(self.right), v.dot(self.up), v.dot(self.back))
+    }
+
+    /// The near-plane distance: points with z > −near are clipped.
+    pub fn near(&self) -> f32 {
+        self.near
+    }
+}
+
+/// The perspective projection of camera space onto a `width × height` pixel image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Projection {
+    /// Image width W in pixels.
+    pub width: u32,
+    /// Image height H in pixels.
+    pub height: u32,
+    /// Focal length f in pixels.
+    pub focal: f32,
+}
+
+impl Projection {
+    /// The projection of `camera` onto a `width × height` image.
+    pub fn new(camera: &Camera, width: u32, height: u32) -> Self {
+        Projection {
+            width,
+            height,
+            focal: camera.focal_length(height),
+        }
+    }
+
+    /// Pixel coordinates of a camera-space point in front of the camera (z < 0):
+    /// px = W/2 + f·x/(−z), py = H/2 − f·y/(−z).
+    #[inline]
+    pub fn project(&self, p: Vec3) -> Vec2 {
+        let k = self.focal / -p.z;
+        Vec2::new(
+            self.width as f32 * 0.5 + p.x * k,
+            self.height as f32 * 0.5 - p.y * k,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: Vec3, b: Vec3) -> bool {
+        (a - b).length() < 1e-5
+    }
+
+    #[test]
+    fn at_zero_yaw_and_pitch_the_eye_is_on_plus_z_with_x_to_the_right() {
+        let cam = Camera {
+            target: Vec3::ZERO,
+            distance: 4.0,
+            yaw: 0.0,
+            pitch: 0.0,
+            fov: 90.0,
+        };
+        let v = cam.view();
+        assert!(close(v.eye(), Vec3::new(0.0, 0.0, 4.0)));
+        assert!(close(v.to_camera(Vec3::ZERO), Vec3::new(0.0, 0.0, -4.0)));
+        assert!(close(v.to_camera(Vec3::X), Vec3::new(1.0, 0.0, -4.0)));
+        assert!(close(v.to_camera(Vec3::Y), Vec3::new(0.0, 1.0, -4.0)));
+    }
+
+    #[test]
+    fn yaw_90_puts_the_eye_on_plus_x_and_pitch_looks_down() {
+        let cam = Camera {
+            yaw: 90.0,
+            pitch: 0.0,
+            distance: 2.0,
+            ..Camera::default()
+        };
+        assert!(close(cam.view().eye(), Vec3::new(2.0, 0.0, 0.0)));
+        let cam = Camera {
+            yaw: 0.0,
+            pitch: 30.0,
+            distance: 2.0,
+            ..Camera::default()
+        };
+        assert!(close(cam.view().eye(), Vec3::new(0.0, 1.0, 3f32.sqrt())));
+        // the target is still straight ahead
+        assert!(close(
+            cam.view().to_camera(Vec3::ZERO),
+            Vec3::new(0.0, 0.0, -2.0)
+        ));
+    }
+
+    #[test]
+    fn pitch_is_clamped_just_under_straight_up() {
+        let cam = Camera {
+            pitch: 120.0,
+            ..Camera::default()
+        };
+        let v = cam.view();
+        assert!(v.eye().is_finite());
+        assert!(v.eye().y < cam.distance);
+        assert!(v.eye().y > cam.distance * 0.9999);
+    }
+
+    #[test]
+    fn projection_follows_the_contract() {
+        let cam = Camera {
+            fov: 90.0,
+            ..Camera::default()
+        };
+        // H = 48 → f = 24 / tan(45°) = 24.
+        let p = Projection::new(&cam, 80, 48);
+        assert!((p.focal - 24.0).abs() < 1e-5);
+        assert_eq!(p.project(Vec3::new(0.0, 0.0, -5.0)), Vec2::new(40.0, 24.0));
+        // x' = x·f/(−z): 1·24/2 = 12 right of centre; y up is screen up.
+        assert_eq!(p.project(Vec3::new(1.0, 1.0, -2.0)), Vec2::new(52.0, 12.0));
+    }
+
+    #[test]
+    fn framing_distance_fits_the_sphere_in_the_narrower_direction() {
+        // A wide image: the vertical half-angle of 30° limits, d = 1.05 / sin 30° = 2.1.
+        let d = Camera::framing_distance(1.0, 60.0, 200, 48);
+        assert!((d - 2.1).abs() < 1e-5);
+        // A tall, narrow image: the horizontal half-angle is smaller, so the camera backs off.
+        assert!(Camera::framing_distance(1.0, 60.0, 10, 48) > 2.1 * 2.0);
+    }
+}

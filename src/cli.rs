@@ -1,0 +1,240 @@
+//! The command line: arguments, their validation, and the scene they describe.
+
+use std::fmt;
+use std::str::FromStr;
+
+use clap::{Parser, ValueEnum};
+use tty3d::{Camera, Mesh, Mode};
+
+/// Largest accepted columns or rows: beyond this a frame is no longer a terminal picture.
+const MAX_CELLS: u32 = 4096;
+
+/// Render a 3D model in the terminal as half-block characters with truecolor escapes.
+#[derive(Debug, Parser)]
+#[command(name = "tty3d", version, allow_negative_numbers = true)]
+pub struct Args {
+    /// A model file (.obj), or a built-in: cube, tetrahedron, sphere, torus.
+    #[arg(default_value = "cube")]
+    pub model: String,
+
+    /// Print one frame to stdout and exit (always so when stdout is not a terminal).
+    #[arg(long)]
+    pub frame: bool,
+
+    /// Frame size in character cells, COLSxROWS [default: the terminal's, else
+    /// $COLUMNS/$LINES, else 80x24].
+    #[arg(long, value_name = "COLSxROWS")]
+    pub size: Option<Size>,
+
+    /// Camera yaw in degrees, about +Y (0 looks from +Z).
+    #[arg(long, default_value_t = Camera::DEFAULT_YAW, value_parser = finite, value_name = "DEG")]
+    pub yaw: f32,
+
+    /// Camera pitch in degrees, positive from above; kept just under ±90.
+    #[arg(long, default_value_t = Camera::DEFAULT_PITCH, value_parser = finite, value_name = "DEG")]
+    pub pitch: f32,
+
+    /// Distance from the camera to the model's centre [default: frames the whole model].
+    #[arg(long, value_parser = positive, value_name = "D")]
+    pub distance: Option<f32>,
+
+    /// Vertical field of view in degrees, between 0 and 180.
+    #[arg(long, default_value_t = Camera::DEFAULT_FOV, value_parser = field_of_view, value_name = "DEG")]
+    pub fov: f32,
+
+    /// Use the model's coordinates as they are and look at the origin, instead of
+    /// centring the model and scaling it to the unit sphere.
+    #[arg(long)]
+    pub no_fit: bool,
+
+    /// How faces are drawn.
+    #[arg(long, value_enum, default_value_t = ModeArg::Solid)]
+    pub mode: ModeArg,
+}
+
+/// `--mode` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    /// Filled, flat-shaded faces.
+    Solid,
+    /// Edges only.
+    Wireframe,
+}
+
+impl From<ModeArg> for Mode {
+    fn from(m: ModeArg) -> Mode {
+        match m {
+            ModeArg::Solid => Mode::Solid,
+            ModeArg::Wireframe => Mode::Wireframe,
+        }
+    }
+}
+
+/// A frame size in character cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Size {
+    /// Columns: the image is this many pixels wide.
+    pub cols: u32,
+    /// Rows: the image is twice this many pixels tall.
+    pub rows: u32,
+}
+
+impl Size {
+    /// 80 × 24, when nothing else says.
+    pub const DEFAULT: Size = Size { cols: 80, rows: 24 };
+}
+
+impl fmt::Display for Size {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}x{}", self.cols, self.rows)
+    }
+}
+
+impl FromStr for Size {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Size, String> {
+        let bad =
+            || format!("expected COLSxROWS such as 80x24, each from 1 to {MAX_CELLS}; found `{s}`");
+        let (c, r) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+        let (cols, rows) = (
+            c.parse::<u32>().map_err(|_| bad())?,
+            r.parse::<u32>().map_err(|_| bad())?,
+        );
+        if !(1..=MAX_CELLS).contains(&cols) || !(1..=MAX_CELLS).contains(&rows) {
+            return Err(bad());
+        }
+        Ok(Size { cols, rows })
+    }
+}
+
+fn number(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| format!("expected a finite number, found `{s}`"))
+}
+
+fn finite(s: &str) -> Result<f32, String> {
+    number(s)
+}
+
+fn positive(s: &str) -> Result<f32, String> {
+    let v = number(s)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("expected a distance greater than 0, found `{s}`"))
+    }
+}
+
+fn field_of_view(s: &str) -> Result<f32, String> {
+    let v = number(s)?;
+    if v > 0.0 && v < 180.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "expected degrees strictly between 0 and 180, found `{s}`"
+        ))
+    }
+}
+
+/// The frame size: `--size`, else the terminal's when stdout is one, else `$COLUMNS` and
+/// `$LINES` (each where set and valid), else 80x24.
+pub fn resolve_size(
+    given: Option<Size>,
+    terminal: Option<(u16, u16)>,
+    env: impl Fn(&str) -> Option<String>,
+) -> Size {
+    if let Some(s) = given {
+        return s;
+    }
+    if let Some((c, r)) = terminal.filter(|&(c, r)| c > 0 && r > 0) {
+        return Size {
+            cols: (c as u32).min(MAX_CELLS),
+            rows: (r as u32).min(MAX_CELLS),
+        };
+    }
+    let var = |name: &str, default: u32| {
+        env(name)
+            .and_then(|v| v.trim().parse::<u32>().ok())
+            .filter(|v| (1..=MAX_CELLS).contains(v))
+            .unwrap_or(default)
+    };
+    Size {
+        cols: var("COLUMNS", Size::DEFAULT.cols),
+        rows: var("LINES", Size::DEFAULT.rows),
+    }
+}
+
+/// The camera the arguments describe for `mesh` (already fitted unless `--no-fit`) at `size`.
+pub fn camera_for(args: &Args, mesh: &Mesh, size: Size) -> Camera {
+    let (target, radius) = if args.no_fit {
+        (glam::Vec3::ZERO, mesh.radius_about(glam::Vec3::ZERO))
+    } else {
+        (glam::Vec3::ZERO, 1.0)
+    };
+    let distance = args
+        .distance
+        .unwrap_or_else(|| Camera::framing_distance(radius, args.fov, size.cols, 2 * size.rows));
+    Camera {
+        target,
+        distance,
+        yaw: args.yaw,
+        pitch: args.pitch,
+        fov: args.fov,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_and_bad_ones_say_what_is_expected() {
+        assert_eq!("80x24".parse::<Size>(), Ok(Size { cols: 80, rows: 24 }));
+        assert_eq!("7X3".parse::<Size>(), Ok(Size { cols: 7, rows: 3 }));
+        for bad in ["0x24", "80x0", "80", "x", "80x24x1", "-1x5", "9999x10", ""] {
+            let e = bad.parse::<Size>().unwrap_err();
+            assert!(e.starts_with("expected COLSxROWS"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn numbers_are_validated() {
+        assert_eq!(field_of_view("60"), Ok(60.0));
+        assert!(field_of_view("0").is_err());
+        assert!(field_of_view("180").is_err());
+        assert!(field_of_view("nan").is_err());
+        assert!(positive("0").is_err());
+        assert!(positive("-2").is_err());
+        assert!(positive("inf").is_err());
+        assert_eq!(finite("-30"), Ok(-30.0));
+    }
+
+    #[test]
+    fn size_comes_from_the_flag_then_the_terminal_then_the_environment() {
+        let env = |k: &str| match k {
+            "COLUMNS" => Some("100".to_string()),
+            "LINES" => Some("junk".to_string()),
+            _ => None,
+        };
+        let given = Some(Size { cols: 5, rows: 6 });
+        assert_eq!(
+            resolve_size(given, Some((90, 30)), env),
+            Size { cols: 5, rows: 6 }
+        );
+        assert_eq!(
+            resolve_size(None, Some((90, 30)), env),
+            Size { cols: 90, rows: 30 }
+        );
+        assert_eq!(
+            resolve_size(None, None, env),
+            Size {
+                cols: 100,
+                rows: 24
+            }
+        );
+        assert_eq!(resolve_size(None, None, |_| None), Size::DEFAULT);
+    }
+}

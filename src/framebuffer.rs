@@ -1,0 +1,213 @@
+//! The colour and depth buffers that the rasterizer writes and the encoder reads.
+
+use std::fmt;
+
+/// An sRGB colour, 8 bits a channel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+pub struct Rgb {
+    /// Red.
+    pub r: u8,
+    /// Green.
+    pub g: u8,
+    /// Blue.
+    pub b: u8,
+}
+
+impl Rgb {
+    /// The colour (r, g, b).
+    pub const fn new(r: u8, g: u8, b: u8) -> Self {
+        Rgb { r, g, b }
+    }
+
+    /// The colour scaled by `k` (clamped to 0..=1), each channel rounded to nearest.
+    pub fn scaled(self, k: f32) -> Rgb {
+        let k = k.clamp(0.0, 1.0);
+        let s = |c: u8| (c as f32 * k).round() as u8;
+        Rgb::new(s(self.r), s(self.g), s(self.b))
+    }
+
+    /// Rec. 709 luma of the sRGB bytes, 0 (black) to 255 (white), computed in integers.
+    pub fn luma(self) -> u8 {
+        // 0.2126 R + 0.7152 G + 0.0722 B, weights scaled to sum to 10000.
+        ((2126 * self.r as u32 + 7152 * self.g as u32 + 722 * self.b as u32 + 5000) / 10000) as u8
+    }
+
+    fn key(self) -> u32 {
+        (self.r as u32) << 16 | (self.g as u32) << 8 | self.b as u32
+    }
+}
+
+impl fmt::Display for Rgb {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "#{:02x}{:02x}{:02x}", self.r, self.g, self.b)
+    }
+}
+
+/// A `width × height` image of optional colours (`None` is the terminal's own background)
+/// with a depth buffer beside it.
+///
+/// Depth is stored as 1/s, s = −z the distance along the view axis, so that it can be
+/// interpolated linearly in screen space (perspective-correct) and so that 0 means
+/// "nothing here yet": larger is nearer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Framebuffer {
+    width: u32,
+    height: u32,
+    colour: Vec<Option<Rgb>>,
+    depth: Vec<f32>,
+}
+
+impl Framebuffer {
+    /// A cleared buffer of `width × height` pixels.
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = width as usize * height as usize;
+        Framebuffer {
+            width,
+            height,
+            colour: vec![None; n],
+            depth: vec![0.0; n],
+        }
+    }
+
+    /// Changes the size, keeping the allocations when they are large enough; the contents are cleared.
+    pub fn resize(&mut self, width: u32, height: u32) {
+        self.width = width;
+        self.height = height;
+        let n = width as usize * height as usize;
+        self.colour.resize(n, None);
+        self.depth.resize(n, 0.0);
+        self.clear();
+    }
+
+    /// Sets every pixel to background and every depth to "infinitely far".
+    pub fn clear(&mut self) {
+        self.colour.fill(None);
+        self.depth.fill(0.0);
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The colour of pixel (x, y), `None` for background or outside the image.
+    pub fn pixel(&self, x: u32, y: u32) -> Option<Rgb> {
+        if x < self.width && y < self.height {
+            self.colour[(y * self.width + x) as usize]
+        } else {
+            None
+        }
+    }
+
+    /// The stored depth (1/s) of pixel (x, y); 0 for background or outside the image.
+    pub fn depth(&self, x: u32, y: u32) -> f32 {
+        if x < self.width && y < self.height {
+            self.depth[(y * self.width + x) as usize]
+        } else {
+            0.0
+        }
+    }
+
+    /// One row of pixels.
+    pub fn row(&self, y: u32) -> &[Option<Rgb>] {
+        let w = self.width as usize;
+        &self.colour[y as usize * w..(y as usize + 1) * w]
+    }
+
+    /// Sets pixel (x, y) to `colour` regardless of depth (for drawing overlays and tests).
+    pub fn set_pixel(&mut self, x: u32, y: u32, colour: Option<Rgb>) {
+        if x < self.width && y < self.height {
+            self.colour[(y * self.width + x) as usize] = colour;
+        }
+    }
+
+    /// The depth test: writes `colour` at (x, y) when `inv_depth` (1/s) is nearer than what is there.
+    ///
+    /// Equal depths are broken by the colour value, never by drawing order, so the image
+    /// does not depend on the order of the faces. Out-of-range coordinates are ignored.
+    #[inline]
+    pub fn plot(&mut self, x: u32, y: u32, inv_depth: f32, colour: Rgb) {
+        if x < self.width && y < self.height {
+            let i = (y * self.width + x) as usize;
+            self.plot_index(i, inv_depth, colour);
+        }
+    }
+
+    /// [`Framebuffer::plot`] for a run of pixels `x0..x1` of row `y` whose depth starts at
+    /// `inv_depth` (at the first pixel's centre) and grows by `step` per pixel.
+    #[inline]
+    pub(crate) fn plot_span(
+        &mut self,
+        y: u32,
+        x0: u32,
+        x1: u32,
+        mut inv_depth: f32,
+        step: f32,
+        colour: Rgb,
+    ) {
+        let row = (y * self.width) as usize;
+        for i in row + x0 as usize..row + x1 as usize {
+            self.plot_index(i, inv_depth, colour);
+            inv_depth += step;
+        }
+    }
+
+    #[inline]
+    fn plot_index(&mut self, i: usize, inv_depth: f32, colour: Rgb) {
+        let old = self.depth[i];
+        let wins = inv_depth > old
+            || (inv_depth == old
+                && old > 0.0
+                && self.colour[i].is_some_and(|c| colour.key() > c.key()));
+        if wins {
+            self.depth[i] = inv_depth;
+            self.colour[i] = Some(colour);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_wins_and_ties_do_not_depend_on_order() {
+        let (a, b) = (Rgb::new(10, 0, 0), Rgb::new(0, 10, 0));
+        let mut fb = Framebuffer::new(2, 1);
+        fb.plot(0, 0, 0.5, a);
+        fb.plot(0, 0, 0.25, b);
+        assert_eq!(fb.pixel(0, 0), Some(a));
+        fb.plot(0, 0, 0.75, b);
+        assert_eq!(fb.pixel(0, 0), Some(b));
+
+        let mut one = Framebuffer::new(1, 1);
+        one.plot(0, 0, 0.5, a);
+        one.plot(0, 0, 0.5, b);
+        let mut two = Framebuffer::new(1, 1);
+        two.plot(0, 0, 0.5, b);
+        two.plot(0, 0, 0.5, a);
+        assert_eq!(one, two);
+    }
+
+    #[test]
+    fn out_of_range_is_ignored() {
+        let mut fb = Framebuffer::new(2, 2);
+        fb.plot(2, 0, 1.0, Rgb::new(1, 2, 3));
+        fb.plot(0, 2, 1.0, Rgb::new(1, 2, 3));
+        assert_eq!(fb.pixel(5, 5), None);
+        assert!(fb.colour.iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn scaling_and_luma_round_to_nearest() {
+        assert_eq!(Rgb::new(200, 100, 1).scaled(0.5), Rgb::new(100, 50, 1));
+        assert_eq!(Rgb::new(255, 255, 255).luma(), 255);
+        assert_eq!(Rgb::new(0, 0, 0).luma(), 0);
+        assert_eq!(Rgb::new(0, 255, 0).luma(), 182);
+    }
+}

@@ -1,0 +1,57 @@
+//! tty3d: a 3D renderer for the text terminal.
+//!
+//! A model goes through one pipeline, one module per stage, data flowing one way:
+//!
+//! ```text
+//! load / shapes ─▶ Mesh ─▶ camera (view + projection) ─▶ clip (near plane, guard band)
+//!   ─▶ raster (fixed-point polygons, lines, depth) ─▶ shade (flat headlight)
+//!   ─▶ Framebuffer ─▶ encode (half-block cells ─▶ truecolor SGR text, or a plain picture)
+//! ```
+//!
+//! The camera contract (see [`Camera`]): right-handed world, +Y up; an orbit camera at
+//! eye = T + d·(cos θ·sin ψ, sin θ, cos θ·cos ψ) looking at T; an image of W × H pixels
+//! with focal length f = (H/2)/tan(fov/2); a camera-space point (x, y, z), z < 0, lands on
+//! px = W/2 + f·x/(−z), py = H/2 − f·y/(−z). Pixel (i, j) is covered when its centre
+//! (i+½, j+½) is inside a polygon, ties by the top-left rule. Character cell (c, r) shows
+//! pixels (c, 2r) over (c, 2r+1).
+//!
+//! ```
+//! use tty3d::{Camera, Framebuffer, RenderOptions, Renderer};
+//!
+//! let mesh = tty3d::builtin("cube").unwrap();
+//! let (cols, rows) = (40, 12);
+//! let camera = Camera {
+//!     distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, cols, 2 * rows),
+//!     ..Camera::default()
+//! };
+//! let mut fb = Framebuffer::new(cols, 2 * rows);
+//! Renderer::new().render(&mesh, &camera, &RenderOptions::default(), &mut fb);
+//! let ansi = tty3d::to_ansi(&fb); // what a terminal shows
+//! let picture = tty3d::to_text(&fb); // what a snapshot diff shows
+//! assert_eq!(ansi.lines().count(), 12);
+//! assert!(picture.chars().any(|c| c != ' ' && c != '\n'));
+//! ```
+
+#![warn(missing_docs)]
+
+mod camera;
+mod clip;
+mod encode;
+mod framebuffer;
+mod load;
+mod mesh;
+mod raster;
+mod render;
+mod shade;
+mod shapes;
+
+pub use camera::{Camera, PITCH_LIMIT, Projection, View};
+pub use clip::{Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect};
+pub use encode::{HALF_BLOCKS, LUMA_RAMP, to_ansi, to_text, write_ansi};
+pub use framebuffer::{Framebuffer, Rgb};
+pub use load::{LoadError, Loaded, SUPPORTED_FORMATS, load, open_model, parse_obj};
+pub use mesh::{DEFAULT_COLOR, Material, Mesh, MeshError};
+pub use raster::{Fixed, PolygonFiller, SUBPIXEL, SUBPIXEL_BITS, line_pixels};
+pub use render::{Mode, RenderOptions, Renderer, render};
+pub use shade::{AMBIENT, DIFFUSE, flat_colour, headlight_brightness, newell_normal};
+pub use shapes::{BUILTIN_NAMES, builtin, cube, tetrahedron, to_obj, torus, uv_sphere};

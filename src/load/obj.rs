@@ -1,0 +1,522 @@
+//! Wavefront OBJ (with MTL materials), read from bytes in one pass.
+//!
+//! Read: `v x y z [w]`, `f` with any number of vertices in the forms `v`, `v/vt`,
+//! `v//vn` and `v/vt/vn` (negative indices count back from the last vertex), `l`
+//! polylines, `mtllib` and `usemtl` (each face takes its material's `Kd`), comments,
+//! blank lines, CRLF and `\` line continuations. Accepted and ignored: `vt`, `vn`, `vp`,
+//! `o`, `g`, `s`, `p` and the free-form geometry statements. Anything else is an error
+//! naming the line. A missing `.mtl` or an unknown material is only a warning.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::{LoadError, Loaded};
+use crate::framebuffer::Rgb;
+use crate::mesh::{Material, Mesh};
+
+/// Statements that are valid OBJ but draw nothing here.
+const IGNORED: &[&[u8]] = &[
+    b"vt",
+    b"vn",
+    b"vp",
+    b"o",
+    b"g",
+    b"s",
+    b"p",
+    b"mg",
+    b"cstype",
+    b"deg",
+    b"bmat",
+    b"step",
+    b"curv",
+    b"curv2",
+    b"surf",
+    b"parm",
+    b"trim",
+    b"hole",
+    b"scrv",
+    b"sp",
+    b"end",
+    b"con",
+    b"bevel",
+    b"c_interp",
+    b"d_interp",
+    b"lod",
+    b"shadow_obj",
+    b"trace_obj",
+    b"ctech",
+    b"stech",
+    b"maplib",
+    b"usemap",
+    b"call",
+    b"csh",
+];
+
+/// Parses OBJ text; `path` names the file in errors and locates its `mtllib` files.
+pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
+    let mut p = ObjParser {
+        path,
+        mesh: Mesh::new(),
+        warnings: Vec::new(),
+        materials: HashMap::new(),
+        unknown_materials: Vec::new(),
+        missing_library: false,
+        current_material: 0,
+        face: Vec::new(),
+    };
+    let mut joined = Vec::new();
+    let mut lines = bytes.split(|&b| b == b'\n').enumerate();
+    while let Some((index, raw)) = lines.next() {
+        let line_no = index + 1;
+        let mut line = strip_cr(raw);
+        // A line ending in `\` continues on the next one.
+        if line.last() == Some(&b'\\') {
+            joined.clear();
+            joined.extend_from_slice(&line[..line.len() - 1]);
+            for (_, next) in lines.by_ref() {
+                let next = strip_cr(next);
+                joined.push(b' ');
+                match next.strip_suffix(b"\\") {
+                    Some(more) => joined.extend_from_slice(more),
+                    None => {
+                        joined.extend_from_slice(next);
+                        break;
+                    }
+                }
+            }
+            line = &joined;
+        }
+        p.statement(line, line_no)
+            .map_err(|message| LoadError::Syntax {
+                path: path.to_path_buf(),
+                line: line_no,
+                message,
+            })?;
+    }
+    if p.mesh.face_count() == 0 && p.mesh.segments().is_empty() {
+        return Err(LoadError::Invalid {
+            path: path.to_path_buf(),
+            message: format!(
+                "no faces: expected at least one `f` (or `l`) line, found {} vertices and nothing that uses them",
+                p.mesh.positions().len()
+            ),
+        });
+    }
+    Ok(Loaded {
+        mesh: p.mesh,
+        warnings: p.warnings,
+    })
+}
+
+fn strip_cr(line: &[u8]) -> &[u8] {
+    line.strip_suffix(b"\r").unwrap_or(line)
+}
+
+struct ObjParser<'a> {
+    path: &'a Path,
+    mesh: Mesh,
+    warnings: Vec<String>,
+    materials: HashMap<Vec<u8>, u32>,
+    unknown_materials: Vec<Vec<u8>>,
+    /// A `mtllib` could not be read: its materials are unknown, and that was said once already.
+    missing_library: bool,
+    current_material: u32,
+    face: Vec<u32>,
+}
+
+impl ObjParser<'_> {
+    /// Handles one logical line; an `Err` is the message for a syntax error on it.
+    fn statement(&mut self, line: &[u8], line_no: usize) -> Result<(), String> {
+        let line = match line.iter().position(|&b| b == b'#') {
+            Some(i) => &line[..i],
+            None => line,
+        };
+        let mut tokens = line
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|t| !t.is_empty());
+        let Some(keyword) = tokens.next() else {
+            return Ok(());
+        };
+        match keyword {
+            b"v" => {
+                let mut xyz = [0.0f32; 3];
+                for (axis, slot) in ["x", "y", "z"].iter().zip(&mut xyz) {
+                    let tok = tokens.next().ok_or_else(|| {
+                        format!(
+                            "expected 3 coordinates after `v`, the {axis} coordinate is missing"
+                        )
+                    })?;
+                    *slot = parse_finite(tok, axis)?;
+                }
+                // A fourth (w) or fourth to sixth (vertex colour) value may follow; not used here.
+                self.mesh
+                    .add_vertex(Vec3::from(xyz))
+                    .map_err(|e| e.to_string())?;
+            }
+            b"f" => {
+                self.face.clear();
+                for tok in tokens {
+                    let i = self.vertex_ref(tok)?;
+                    self.face.push(i);
+                }
+                if self.face.len() < 3 {
+                    return Err(format!(
+                        "expected at least 3 vertices after `f`, found {}",
+                        self.face.len()
+                    ));
+                }
+                self.mesh
+                    .add_face_with_material(&self.face, self.current_material)
+                    .map_err(|e| e.to_string())?;
+            }
+            b"l" => {
+                self.face.clear();
+                for tok in tokens {
+                    let i = self.vertex_ref(tok)?;
+                    self.face.push(i);
+                }
+                if self.face.len() < 2 {
+                    return Err(format!(
+                        "expected at least 2 vertices after `l`, found {}",
+                        self.face.len()
+                    ));
+                }
+                for w in self.face.windows(2) {
+                    self.mesh
+                        .add_segment(w[0], w[1])
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+            b"mtllib" => {
+                for name in tokens {
+                    self.material_library(name, line_no);
+                }
+            }
+            b"usemtl" => {
+                let name = tokens.next().unwrap_or_default();
+                self.current_material = match self.materials.get(name) {
+                    Some(&m) => m,
+                    None => {
+                        if !self.missing_library
+                            && !self.unknown_materials.iter().any(|n| n == name)
+                        {
+                            self.unknown_materials.push(name.to_vec());
+                            self.warnings.push(format!(
+                                "{}:{line_no}: unknown material `{}`; its faces get the default colour",
+                                self.path.display(),
+                                shown(name)
+                            ));
+                        }
+                        0
+                    }
+                };
+            }
+            k if IGNORED.contains(&k) => {}
+            k => {
+                return Err(format!(
+                    "expected an OBJ statement (v, vt, vn, f, l, o, g, s, usemtl, mtllib), found `{}`",
+                    shown(k)
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The zero-based vertex index of one `f`/`l` element: `v`, `v/vt`, `v//vn` or `v/vt/vn`.
+    fn vertex_ref(&self, tok: &[u8]) -> Result<u32, String> {
+        let mut parts = tok.split(|&b| b == b'/');
+        let v = parts.next().unwrap_or_default();
+        let vi = parse_index(v).ok_or_else(|| {
+            format!(
+                "expected a vertex index (v, v/vt, v//vn or v/vt/vn), found `{}`",
+                shown(tok)
+            )
+        })?;
+        // The texture and normal references must be numbers (or empty), even if unused here.
+        for (k, part) in parts.enumerate() {
+            let ok = k < 2 && (part.is_empty() && k == 0 || parse_index(part).is_some());
+            if !ok {
+                return Err(format!(
+                    "expected a vertex index (v, v/vt, v//vn or v/vt/vn), found `{}`",
+                    shown(tok)
+                ));
+            }
+        }
+        let count = self.mesh.positions().len() as i64;
+        // 1-based from the start, or negative: −1 is the last vertex defined so far.
+        let zero_based = if vi > 0 { vi - 1 } else { count + vi };
+        if zero_based < 0 || zero_based >= count {
+            return Err(format!(
+                "vertex index {vi} is out of range: {count} vertices are defined before this line"
+            ));
+        }
+        Ok(zero_based as u32)
+    }
+
+    /// Reads one MTL file named by `mtllib`, relative to the OBJ file's folder.
+    fn material_library(&mut self, name: &[u8], line_no: usize) {
+        let name = String::from_utf8_lossy(name);
+        let file = self
+            .path
+            .parent()
+            .unwrap_or_else(|| Path::new(""))
+            .join(name.as_ref());
+        match std::fs::read(&file) {
+            Ok(bytes) => {
+                for (name, colour) in parse_mtl(&bytes, &file, &mut self.warnings) {
+                    let id = self.mesh.add_material(Material::new(
+                        String::from_utf8_lossy(&name).into_owned(),
+                        colour,
+                    ));
+                    self.materials.insert(name, id);
+                }
+            }
+            Err(e) => {
+                self.missing_library = true;
+                self.warnings.push(format!(
+                    "{}:{line_no}: cannot read material library {} ({e}); using the default colour",
+                    self.path.display(),
+                    file.display()
+                ));
+            }
+        }
+    }
+}
+
+/// The materials of an MTL file as (name, diffuse colour); problems become warnings.
+fn parse_mtl(bytes: &[u8], file: &Path, warnings: &mut Vec<String>) -> Vec<(Vec<u8>, Rgb)> {
+    let mut out: Vec<(Vec<u8>, Rgb)> = Vec::new();
+    for (index, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = strip_cr(raw);
+        let line = line.split(|&b| b == b'#').next().unwrap_or_default();
+        let mut tokens = line
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|t| !t.is_empty());
+        match tokens.next() {
+            Some(b"newmtl") => {
+                let name = tokens.next().unwrap_or_default().to_vec();
+                out.push((name, crate::mesh::DEFAULT_COLOR));
+            }
+            Some(b"Kd") => {
+                let values: Vec<&[u8]> = tokens.collect();
+                let parsed: Option<Vec<f32>> = values
+                    .iter()
+                    .map(|t| {
+                        std::str::from_utf8(t)
+                            .ok()?
+                            .parse::<f32>()
+                            .ok()
+                            .filter(|v| v.is_finite())
+                    })
+                    .collect();
+                let rgb = match parsed.as_deref() {
+                    Some(&[r, g, b]) => Some((r, g, b)),
+                    Some(&[k]) => Some((k, k, k)),
+                    _ => None,
+                };
+                match (rgb, out.last_mut()) {
+                    (Some((r, g, b)), Some(m)) => {
+                        m.1 = Rgb::new(unit_to_byte(r), unit_to_byte(g), unit_to_byte(b))
+                    }
+                    (None, _) => warnings.push(format!(
+                        "{}:{}: expected `Kd r g b` with numbers from 0 to 1; ignored",
+                        file.display(),
+                        index + 1
+                    )),
+                    (Some(_), None) => warnings.push(format!(
+                        "{}:{}: `Kd` before any `newmtl`; ignored",
+                        file.display(),
+                        index + 1
+                    )),
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+fn unit_to_byte(v: f32) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// A finite float, or a message naming what the token should have been.
+fn parse_finite(tok: &[u8], what: &str) -> Result<f32, String> {
+    let v = std::str::from_utf8(tok)
+        .ok()
+        .and_then(|s| s.parse::<f32>().ok())
+        .ok_or_else(|| {
+            format!(
+                "expected a number for the {what} coordinate, found `{}`",
+                shown(tok)
+            )
+        })?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!(
+            "expected a finite number for the {what} coordinate, found `{}`",
+            shown(tok)
+        ))
+    }
+}
+
+/// A non-zero decimal integer with an optional sign, or `None`.
+fn parse_index(tok: &[u8]) -> Option<i64> {
+    let (neg, digits) = match tok.split_first()? {
+        (b'-', rest) => (true, rest),
+        (b'+', rest) => (false, rest),
+        _ => (false, tok),
+    };
+    if digits.is_empty() || digits.len() > 12 || !digits.iter().all(u8::is_ascii_digit) {
+        return None;
+    }
+    let n = digits.iter().fold(0i64, |n, &d| n * 10 + (d - b'0') as i64);
+    match n {
+        0 => None,
+        n if neg => Some(-n),
+        n => Some(n),
+    }
+}
+
+/// A token as shown in a message: printable ASCII, at most 40 characters.
+fn shown(tok: &[u8]) -> String {
+    let mut s: String = tok
+        .iter()
+        .take(40)
+        .flat_map(|b| b.escape_ascii())
+        .map(char::from)
+        .collect();
+    if tok.len() > 40 {
+        s.push('…');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Loaded, LoadError> {
+        parse_obj(text.as_bytes(), Path::new("test.obj"))
+    }
+
+    fn error(text: &str) -> String {
+        parse(text).err().map(|e| e.to_string()).unwrap_or_default()
+    }
+
+    #[test]
+    fn index_forms_and_negative_indices() {
+        let m = parse(
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n\
+             f 1 2 3\nf 1/1 2/1 3/1\nf 1//1 2//1 3//1\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf -4 -3 -2 -1\n",
+        )
+        .unwrap()
+        .mesh;
+        assert_eq!(m.face_count(), 5);
+        assert_eq!(m.face(3), &[0, 1, 2, 3]);
+        assert_eq!(m.face(4), &[0, 1, 2, 3]);
+    }
+
+    #[test]
+    fn comments_blank_lines_crlf_tabs_groups_and_continuations() {
+        let m = parse(
+            "# a comment\r\n\r\no thing\r\ng part\r\nv\t0 0 0 # trailing\r\nv 1  0 0\r\nv 0 1 0\r\ns off\r\nf 1 2 \\\r\n 3\r\n",
+        )
+        .unwrap()
+        .mesh;
+        assert_eq!(m.positions().len(), 3);
+        assert_eq!(m.face(0), &[0, 1, 2]);
+    }
+
+    #[test]
+    fn polylines_become_segments() {
+        let m = parse("v 0 0 0\nv 1 0 0\nv 1 1 0\nl 1 2 3\n").unwrap().mesh;
+        assert_eq!(m.segments(), &[[0, 1], [1, 2]]);
+    }
+
+    #[test]
+    fn errors_name_the_file_the_line_and_what_was_expected() {
+        assert_eq!(
+            error("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 9\n"),
+            "test.obj:4: vertex index 9 is out of range: 3 vertices are defined before this line"
+        );
+        assert_eq!(
+            error("v 0 0\n"),
+            "test.obj:1: expected 3 coordinates after `v`, the z coordinate is missing"
+        );
+        assert_eq!(
+            error("v 0 zero 0\n"),
+            "test.obj:1: expected a number for the y coordinate, found `zero`"
+        );
+        assert_eq!(
+            error("v 0 0 nan\n"),
+            "test.obj:1: expected a finite number for the z coordinate, found `nan`"
+        );
+        assert_eq!(
+            error("v 0 0 0\nf 1 1\n"),
+            "test.obj:2: expected at least 3 vertices after `f`, found 2"
+        );
+        assert_eq!(
+            error("v 0 0 0\nf 1 x 1\n"),
+            "test.obj:2: expected a vertex index (v, v/vt, v//vn or v/vt/vn), found `x`"
+        );
+        assert_eq!(
+            error("v 0 0 0\nf 0 1 1\n"),
+            "test.obj:2: expected a vertex index (v, v/vt, v//vn or v/vt/vn), found `0`"
+        );
+        assert_eq!(
+            error("\u{89}PNG\r\n"),
+            "test.obj:1: expected an OBJ statement (v, vt, vn, f, l, o, g, s, usemtl, mtllib), found `\\xc2\\x89PNG`"
+        );
+        assert_eq!(
+            error("# nothing\nv 0 0 0\n"),
+            "test.obj: no faces: expected at least one `f` (or `l`) line, found 1 vertices and nothing that uses them"
+        );
+    }
+
+    #[test]
+    fn a_huge_index_is_an_error_not_an_overflow() {
+        assert!(
+            error("v 0 0 0\nf 1 1 99999999999999999999\n")
+                .starts_with("test.obj:2: expected a vertex index")
+        );
+        assert!(
+            error("v 0 0 0\nf 1 1 -999999999999\n")
+                .starts_with("test.obj:2: vertex index -999999999999 is out of range")
+        );
+    }
+
+    #[test]
+    fn materials_colour_faces_and_missing_ones_warn() {
+        let dir = std::env::temp_dir().join(format!("tty3d-obj-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("m.mtl"),
+            "newmtl red\nKd 1 0 0\nnewmtl grey\nKd 0.5\nnewmtl bad\nKd x\n",
+        )
+        .unwrap();
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n\
+                   f 1 2 3\nusemtl red\nf 1 2 3\nusemtl grey\nf 1 2 3\nusemtl nope\nf 1 2 3\nusemtl nope\n";
+        let loaded = parse_obj(obj.as_bytes(), &dir.join("x.obj")).unwrap();
+        let m = &loaded.mesh;
+        let colour = |f: usize| m.materials()[m.face_material(f) as usize].diffuse;
+        assert_eq!(colour(0), crate::mesh::DEFAULT_COLOR);
+        assert_eq!(colour(1), Rgb::new(255, 0, 0));
+        assert_eq!(colour(2), Rgb::new(128, 128, 128));
+        assert_eq!(colour(3), crate::mesh::DEFAULT_COLOR);
+        assert_eq!(loaded.warnings.len(), 2, "{:?}", loaded.warnings);
+        assert!(loaded.warnings[0].contains("m.mtl:6: expected `Kd r g b`"));
+        assert!(loaded.warnings[1].contains("x.obj:10: unknown material `nope`"));
+        // A library that cannot be read is one warning; its materials are not warned again.
+        let obj =
+            "mtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 1 2 3\n";
+        let loaded = parse_obj(obj.as_bytes(), &dir.join("x.obj")).unwrap();
+        assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
+        assert!(loaded.warnings[0].contains("x.obj:1: cannot read material library"));
+        assert_eq!(loaded.mesh.face_count(), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,301 @@
+//! The model: world-space vertices, polygon faces of any size, line segments and materials.
+
+use glam::Vec3;
+
+use crate::framebuffer::Rgb;
+
+/// The colour given to faces that have no material: a soft sky blue.
+pub const DEFAULT_COLOR: Rgb = Rgb::new(120, 180, 240);
+
+/// A named surface colour, as read from an MTL `newmtl` / `Kd` pair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// The material's name (`newmtl NAME`).
+    pub name: String,
+    /// Diffuse colour (`Kd`), in sRGB bytes.
+    pub diffuse: Rgb,
+}
+
+impl Material {
+    /// A material with the given name and diffuse colour.
+    pub fn new(name: impl Into<String>, diffuse: Rgb) -> Self {
+        Material {
+            name: name.into(),
+            diffuse,
+        }
+    }
+}
+
+/// Why a face or a segment could not be added to a [`Mesh`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    /// A face needs at least three vertices.
+    #[error("a face needs at least 3 vertices, got {0}")]
+    TooFewVertices(usize),
+    /// An index does not name a vertex of the mesh.
+    #[error("vertex index {index} is out of range: the mesh has {count} vertices")]
+    IndexOutOfRange {
+        /// The offending (zero-based) index.
+        index: u32,
+        /// How many vertices the mesh has.
+        count: usize,
+    },
+    /// A material index does not name a material of the mesh.
+    #[error("material index {0} is out of range")]
+    MaterialOutOfRange(u32),
+    /// A coordinate is NaN or infinite.
+    #[error("vertex coordinates must be finite, got {0}")]
+    NonFinite(Vec3),
+}
+
+/// A polygon mesh in world space.
+///
+/// Faces are stored flat: face `i` is the vertex list
+/// `indices[face_starts[i]..face_starts[i + 1]]`, so a million triangles cost three
+/// allocations, not a million. Material 0 always exists and is the default colour.
+///
+/// Guarantees: every index names a vertex, every face has at least three vertices,
+/// every coordinate is finite, every face's material exists.
+#[derive(Clone, Debug)]
+pub struct Mesh {
+    positions: Vec<Vec3>,
+    indices: Vec<u32>,
+    face_starts: Vec<u32>,
+    face_materials: Vec<u32>,
+    segments: Vec<[u32; 2]>,
+    materials: Vec<Material>,
+}
+
+impl Default for Mesh {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Mesh {
+    /// An empty mesh whose only material is the default colour.
+    pub fn new() -> Self {
+        Mesh {
+            positions: Vec::new(),
+            indices: Vec::new(),
+            face_starts: vec![0],
+            face_materials: Vec::new(),
+            segments: Vec::new(),
+            materials: vec![Material::new("default", DEFAULT_COLOR)],
+        }
+    }
+
+    /// Adds a vertex and returns its index; refuses NaN and infinite coordinates.
+    pub fn add_vertex(&mut self, p: Vec3) -> Result<u32, MeshError> {
+        if !p.is_finite() {
+            return Err(MeshError::NonFinite(p));
+        }
+        self.positions.push(p);
+        Ok((self.positions.len() - 1) as u32)
+    }
+
+    /// Adds a material and returns its index, for [`Mesh::add_face_with_material`].
+    pub fn add_material(&mut self, material: Material) -> u32 {
+        self.materials.push(material);
+        (self.materials.len() - 1) as u32
+    }
+
+    /// Adds a polygon (three or more vertex indices, in order around its boundary) with the default material.
+    pub fn add_face(&mut self, vertices: &[u32]) -> Result<(), MeshError> {
+        self.add_face_with_material(vertices, 0)
+    }
+
+    /// Adds a polygon with the given material index.
+    pub fn add_face_with_material(
+        &mut self,
+        vertices: &[u32],
+        material: u32,
+    ) -> Result<(), MeshError> {
+        if vertices.len() < 3 {
+            return Err(MeshError::TooFewVertices(vertices.len()));
+        }
+        if material as usize >= self.materials.len() {
+            return Err(MeshError::MaterialOutOfRange(material));
+        }
+        self.check_indices(vertices)?;
+        self.indices.extend_from_slice(vertices);
+        self.face_starts.push(self.indices.len() as u32);
+        self.face_materials.push(material);
+        Ok(())
+    }
+
+    /// Adds a line segment between two vertices (drawn in every mode, like an OBJ `l`).
+    pub fn add_segment(&mut self, a: u32, b: u32) -> Result<(), MeshError> {
+        self.check_indices(&[a, b])?;
+        self.segments.push([a, b]);
+        Ok(())
+    }
+
+    fn check_indices(&self, vertices: &[u32]) -> Result<(), MeshError> {
+        let count = self.positions.len();
+        match vertices.iter().find(|&&i| i as usize >= count) {
+            Some(&index) => Err(MeshError::IndexOutOfRange { index, count }),
+            None => Ok(()),
+        }
+    }
+
+    /// The vertex positions.
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    /// The number of faces (polygons).
+    pub fn face_count(&self) -> usize {
+        self.face_materials.len()
+    }
+
+    /// The number of triangles the faces amount to: a face of n vertices counts n − 2.
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() - 2 * self.face_count()
+    }
+
+    /// The vertex indices of face `i`.
+    ///
+    /// # Panics
+    /// When `i >= face_count()`.
+    pub fn face(&self, i: usize) -> &[u32] {
+        let (a, b) = (
+            self.face_starts[i] as usize,
+            self.face_starts[i + 1] as usize,
+        );
+        &self.indices[a..b]
+    }
+
+    /// The material index of face `i`.
+    pub fn face_material(&self, i: usize) -> u32 {
+        self.face_materials[i]
+    }
+
+    /// Every face's vertex indices, in order.
+    pub fn faces(&self) -> impl ExactSizeIterator<Item = &[u32]> + '_ {
+        self.face_starts
+            .windows(2)
+            .map(|w| &self.indices[w[0] as usize..w[1] as usize])
+    }
+
+    /// The line segments.
+    pub fn segments(&self) -> &[[u32; 2]] {
+        &self.segments
+    }
+
+    /// The materials; index 0 is the default.
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// The axis-aligned bounds (min, max) of the vertices that faces or segments use,
+    /// or `None` when nothing uses a vertex.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut used = self.used_positions();
+        let first = used.next()?;
+        Some(used.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+    }
+
+    fn used_positions(&self) -> impl Iterator<Item = Vec3> + '_ {
+        self.indices
+            .iter()
+            .chain(self.segments.iter().flatten())
+            .map(|&i| self.positions[i as usize])
+    }
+
+    /// The radius of the smallest sphere about `centre` holding every used vertex.
+    pub fn radius_about(&self, centre: Vec3) -> f32 {
+        self.used_positions()
+            .map(|p| p.distance(centre))
+            .fold(0.0, f32::max)
+    }
+
+    /// Centres the model on its bounding box and scales it to fit the unit sphere.
+    ///
+    /// p ↦ (p − c)·(1/r), with c the centre of the bounding box and r the largest
+    /// distance of a used vertex from c. A model that is a single point is only moved.
+    pub fn fit_to_unit_sphere(&mut self) {
+        let Some((lo, hi)) = self.bounds() else {
+            return;
+        };
+        // Halve before adding so that huge coordinates (1e38) do not overflow to infinity.
+        let centre = lo * 0.5 + hi * 0.5;
+        let r = self.radius_about(centre);
+        let scale = if r > 0.0 && r.is_finite() && (1.0 / r).is_finite() {
+            1.0 / r
+        } else {
+            1.0
+        };
+        for p in &mut self.positions {
+            *p = (*p - centre) * scale;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> Mesh {
+        let mut m = Mesh::new();
+        for p in [
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [2.0, 2.0, 0.0],
+            [0.0, 2.0, 0.0],
+        ] {
+            m.add_vertex(Vec3::from(p)).unwrap();
+        }
+        m.add_face(&[0, 1, 2, 3]).unwrap();
+        m
+    }
+
+    #[test]
+    fn faces_are_stored_flat_and_counted_as_triangles() {
+        let mut m = square();
+        m.add_face(&[0, 1, 2]).unwrap();
+        assert_eq!(m.face_count(), 2);
+        assert_eq!(m.triangle_count(), 3);
+        assert_eq!(m.face(0), &[0, 1, 2, 3]);
+        assert_eq!(m.faces().nth(1).unwrap(), &[0, 1, 2]);
+    }
+
+    #[test]
+    fn bad_faces_are_refused() {
+        let mut m = square();
+        assert_eq!(m.add_face(&[0, 1]), Err(MeshError::TooFewVertices(2)));
+        assert_eq!(
+            m.add_face(&[0, 1, 4]),
+            Err(MeshError::IndexOutOfRange { index: 4, count: 4 })
+        );
+        assert_eq!(
+            m.add_face_with_material(&[0, 1, 2], 7),
+            Err(MeshError::MaterialOutOfRange(7))
+        );
+        assert!(m.add_vertex(Vec3::new(f32::NAN, 0.0, 0.0)).is_err());
+        assert!(m.add_vertex(Vec3::new(0.0, f32::INFINITY, 0.0)).is_err());
+        assert_eq!(m.face_count(), 1);
+    }
+
+    #[test]
+    fn fit_centres_on_the_box_and_scales_to_the_unit_sphere() {
+        let mut m = square();
+        m.fit_to_unit_sphere();
+        let s = 1.0 / 2f32.sqrt();
+        assert_eq!(m.positions()[0], Vec3::new(-s, -s, 0.0));
+        assert_eq!(m.positions()[2], Vec3::new(s, s, 0.0));
+        assert!((m.radius_about(Vec3::ZERO) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn fit_ignores_unused_vertices_and_survives_a_point() {
+        let mut m = Mesh::new();
+        for _ in 0..3 {
+            m.add_vertex(Vec3::splat(5.0)).unwrap();
+        }
+        m.add_vertex(Vec3::splat(1000.0)).unwrap();
+        m.add_face(&[0, 1, 2]).unwrap();
+        m.fit_to_unit_sphere();
+        assert_eq!(m.positions()[0], Vec3::ZERO);
+    }
+}

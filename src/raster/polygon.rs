@@ -1,0 +1,334 @@
+//! Watertight polygon filling: exact pixel-centre spans from fixed-point edges.
+//!
+//! Pixel (i, j) covers [i, i+1) × [j, j+1) and is inside a polygon when its centre
+//! (i+½, j+½) is. For each pixel row the filler intersects the centre line y = j+½ with
+//! every edge and fills between pairs of crossings (even–odd rule), so convex and
+//! concave n-gons need no triangulation.
+//!
+//! Ties are broken by one rule, the top-left rule of GPUs: an edge counts for the rows
+//! whose centre lies in [y_top, y_bottom) (top inclusive, bottom exclusive), and a span
+//! holds the centres in [x_left, x_right) (left inclusive, right exclusive). A centre
+//! exactly on an edge shared by two polygons therefore belongs to exactly one of them:
+//! no gaps between neighbours and no pixel painted twice. All of it is integer
+//! arithmetic on vertices snapped to 1/256 pixel, so it is exact and deterministic.
+
+use glam::Vec2;
+
+/// Bits of sub-pixel precision in [`Fixed`] coordinates.
+pub const SUBPIXEL_BITS: u32 = 8;
+/// Fixed-point units per pixel (256).
+pub const SUBPIXEL: i64 = 1 << SUBPIXEL_BITS;
+const HALF: i64 = SUBPIXEL / 2;
+
+/// A screen-space vertex in fixed point: pixel coordinates × [`SUBPIXEL`], rounded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Fixed {
+    /// x in 1/256 pixel.
+    pub x: i64,
+    /// y in 1/256 pixel.
+    pub y: i64,
+}
+
+impl Fixed {
+    /// Snaps a pixel-space point to the fixed-point grid (round to nearest).
+    ///
+    /// The caller keeps |p| well under 2²⁴ pixels (the renderer's guard band does), so
+    /// the edge arithmetic below cannot overflow an `i64`.
+    #[inline]
+    pub fn from_pixels(p: Vec2) -> Fixed {
+        Fixed {
+            x: (p.x as f64 * SUBPIXEL as f64).round() as i64,
+            y: (p.y as f64 * SUBPIXEL as f64).round() as i64,
+        }
+    }
+}
+
+/// An edge oriented downwards (top.y < bottom.y), ready for crossing tests.
+#[derive(Clone, Copy, Debug)]
+struct Edge {
+    top: Fixed,
+    dx: i64,
+    dy: i64,
+    /// y of the bottom end (exclusive).
+    bottom_y: i64,
+}
+
+/// Fills polygons; owns the scratch buffers so that filling allocates nothing once warm.
+#[derive(Clone, Debug, Default)]
+pub struct PolygonFiller {
+    edges: Vec<Edge>,
+    crossings: Vec<i64>,
+}
+
+impl PolygonFiller {
+    /// A filler with empty scratch buffers.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Calls `span(y, x0, x1)` for every run of covered pixels `x0..x1` (x1 exclusive) of
+    /// row `y`, clipped to a `width × height` image, rows in increasing order.
+    ///
+    /// The polygon is closed (last vertex joins the first) and may be concave; a
+    /// self-intersecting one is filled by the even–odd rule. Horizontal edges and
+    /// zero-area polygons cover nothing.
+    pub fn fill(
+        &mut self,
+        polygon: &[Fixed],
+        width: u32,
+        height: u32,
+        mut span: impl FnMut(u32, u32, u32),
+    ) {
+        self.edges.clear();
+        let (mut ymin, mut ymax) = (i64::MAX, i64::MIN);
+        let Some(&last) = polygon.last() else {
+            return;
+        };
+        let mut prev = last;
+        for &cur in polygon {
+            // Orient every edge downwards; a horizontal edge crosses no row centre.
+            let (top, bottom) = match prev.y.cmp(&cur.y) {
+                std::cmp::Ordering::Less => (prev, cur),
+                std::cmp::Ordering::Greater => (cur, prev),
+                std::cmp::Ordering::Equal => {
+                    prev = cur;
+                    continue;
+                }
+            };
+            self.edges.push(Edge {
+                top,
+                dx: bottom.x - top.x,
+                dy: bottom.y - top.y,
+                bottom_y: bottom.y,
+            });
+            ymin = ymin.min(top.y);
+            ymax = ymax.max(bottom.y);
+            prev = cur;
+        }
+        if self.edges.is_empty() {
+            return;
+        }
+        // Rows whose centre j·S + S/2 lies in [ymin, ymax): j from ⌈(ymin − S/2)/S⌉ up to ⌈(ymax − S/2)/S⌉.
+        let j0 = ceil_div(ymin - HALF, SUBPIXEL).max(0);
+        let j1 = ceil_div(ymax - HALF, SUBPIXEL).min(height as i64);
+        for j in j0..j1 {
+            let cy = j * SUBPIXEL + HALF;
+            self.crossings.clear();
+            for e in &self.edges {
+                if cy < e.top.y || cy >= e.bottom_y {
+                    continue; // top inclusive, bottom exclusive
+                }
+                // The edge crosses y = cy at x_c = top.x + (cy − top.y)·dx/dy. The first pixel whose
+                // centre is at or right of it is the least i with i·S + S/2 ≥ x_c, that is
+                // i = ⌈(top.x·dy + (cy − top.y)·dx − (S/2)·dy) / (S·dy)⌉, exactly, in integers.
+                let num = e.top.x * e.dy + (cy - e.top.y) * e.dx - HALF * e.dy;
+                self.crossings.push(ceil_div(num, SUBPIXEL * e.dy));
+            }
+            // The half-open rule gives every row an even number of crossings.
+            self.crossings.sort_unstable();
+            for pair in self.crossings.chunks_exact(2) {
+                let x0 = pair[0].clamp(0, width as i64);
+                let x1 = pair[1].clamp(0, width as i64);
+                if x0 < x1 {
+                    span(j as u32, x0 as u32, x1 as u32);
+                }
+            }
+        }
+    }
+}
+
+/// ⌈n / d⌉ for d > 0, for negative n too.
+#[inline]
+fn ceil_div(n: i64, d: i64) -> i64 {
+    -((-n).div_euclid(d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn px(x: f32, y: f32) -> Fixed {
+        Fixed::from_pixels(Vec2::new(x, y))
+    }
+
+    /// Coverage counts of a set of polygons on a w × h grid.
+    fn coverage(polys: &[Vec<Fixed>], w: u32, h: u32) -> Vec<u32> {
+        let mut counts = vec![0u32; (w * h) as usize];
+        let mut filler = PolygonFiller::new();
+        for p in polys {
+            filler.fill(p, w, h, |y, x0, x1| {
+                for x in x0..x1 {
+                    counts[(y * w + x) as usize] += 1;
+                }
+            });
+        }
+        counts
+    }
+
+    fn picture(counts: &[u32], w: u32) -> String {
+        counts
+            .chunks(w as usize)
+            .map(|r| {
+                r.iter()
+                    .map(|&c| char::from_digit(c, 10).unwrap_or('+'))
+                    .collect::<String>()
+                    + "\n"
+            })
+            .collect()
+    }
+
+    #[test]
+    fn ceil_div_rounds_up_on_both_sides_of_zero() {
+        assert_eq!(ceil_div(7, 2), 4);
+        assert_eq!(ceil_div(8, 2), 4);
+        assert_eq!(ceil_div(-7, 2), -3);
+        assert_eq!(ceil_div(-8, 2), -4);
+        assert_eq!(ceil_div(0, 5), 0);
+    }
+
+    #[test]
+    fn a_square_on_pixel_edges_covers_exactly_its_pixels() {
+        let sq = vec![px(1.0, 1.0), px(3.0, 1.0), px(3.0, 3.0), px(1.0, 3.0)];
+        assert_eq!(
+            picture(&coverage(&[sq], 4, 4), 4),
+            "0000\n0110\n0110\n0000\n"
+        );
+    }
+
+    #[test]
+    fn centres_on_the_top_and_left_edges_are_in_and_on_the_bottom_and_right_out() {
+        // Edges through pixel centres: x from 0.5 to 2.5, y from 0.5 to 2.5.
+        let sq = vec![px(0.5, 0.5), px(2.5, 0.5), px(2.5, 2.5), px(0.5, 2.5)];
+        assert_eq!(picture(&coverage(&[sq], 3, 3), 3), "110\n110\n000\n");
+    }
+
+    #[test]
+    fn a_triangle_covers_the_centres_inside_it() {
+        // Right triangle (0,0),(4,0),(0,4): centre (i+½, j+½) is inside when i + j + 1 < 4,
+        // and on the hypotenuse (i + j + 1 = 4) it is a right edge, so out.
+        let tri = vec![px(0.0, 0.0), px(4.0, 0.0), px(0.0, 4.0)];
+        assert_eq!(
+            picture(&coverage(&[tri], 4, 4), 4),
+            "1110\n1100\n1000\n0000\n"
+        );
+    }
+
+    #[test]
+    fn a_concave_polygon_leaves_its_notch_empty() {
+        // A U shape, 6 × 4, with a 2 × 3 notch from the top.
+        let u = vec![
+            px(0.0, 0.0),
+            px(2.0, 0.0),
+            px(2.0, 3.0),
+            px(4.0, 3.0),
+            px(4.0, 0.0),
+            px(6.0, 0.0),
+            px(6.0, 4.0),
+            px(0.0, 4.0),
+        ];
+        assert_eq!(
+            picture(&coverage(&[u], 6, 4), 6),
+            "110011\n110011\n110011\n111111\n"
+        );
+    }
+
+    #[test]
+    fn degenerate_polygons_cover_nothing() {
+        let line = vec![px(0.0, 0.0), px(3.0, 3.0), px(1.5, 1.5)];
+        let flat = vec![px(0.0, 1.5), px(3.0, 1.5), px(2.0, 1.5)];
+        assert!(
+            coverage(&[line, flat, vec![]], 3, 3)
+                .iter()
+                .all(|&c| c == 0)
+        );
+    }
+
+    #[test]
+    fn parts_outside_the_image_are_clipped() {
+        let big = vec![
+            px(-100.0, -100.0),
+            px(100.0, -100.0),
+            px(100.0, 100.0),
+            px(-100.0, 100.0),
+        ];
+        assert!(coverage(&[big], 3, 2).iter().all(|&c| c == 1));
+    }
+
+    #[test]
+    fn a_fan_around_an_off_grid_centre_covers_its_disc_exactly_once() {
+        let c = Vec2::new(10.3, 9.7);
+        let n = 17;
+        let rim: Vec<Vec2> = (0..n)
+            .map(|k| {
+                let a = k as f32 / n as f32 * std::f32::consts::TAU;
+                c + Vec2::new(a.cos(), a.sin()) * 8.6
+            })
+            .collect();
+        let fan: Vec<Vec<Fixed>> = (0..n)
+            .map(|k| {
+                vec![
+                    Fixed::from_pixels(c),
+                    Fixed::from_pixels(rim[k]),
+                    Fixed::from_pixels(rim[(k + 1) % n]),
+                ]
+            })
+            .collect();
+        let whole: Vec<Fixed> = rim.iter().map(|&p| Fixed::from_pixels(p)).collect();
+        assert_eq!(coverage(&fan, 21, 20), coverage(&[whole], 21, 20));
+    }
+
+    proptest! {
+        /// A grid of quads with jittered shared corners covers its rectangle exactly once.
+        #[test]
+        fn a_jittered_grid_covers_every_pixel_once(jitter in prop::collection::vec((-0.45f32..0.45, -0.45f32..0.45), 36)) {
+            let n = 5; // 5 × 5 cells, 6 × 6 corners, each cell ~3 px
+            let corner = |i: usize, j: usize| {
+                let (dx, dy) = if i == 0 || j == 0 || i == n || j == n { (0.0, 0.0) } else { jitter[j * (n + 1) + i] };
+                Fixed::from_pixels(Vec2::new((i as f32 + dx) * 3.0, (j as f32 + dy) * 3.0))
+            };
+            let mut quads = Vec::new();
+            for j in 0..n {
+                for i in 0..n {
+                    quads.push(vec![corner(i, j), corner(i + 1, j), corner(i + 1, j + 1), corner(i, j + 1)]);
+                }
+            }
+            let counts = coverage(&quads, 15, 15);
+            prop_assert!(counts.iter().all(|&c| c == 1), "\n{}", picture(&counts, 15));
+        }
+
+        /// Random points inside a square, triangulated as a fan from a random interior point
+        /// to the square's boundary: every pixel of the square is covered exactly once.
+        #[test]
+        fn a_random_triangulation_of_a_square_covers_it_once(
+            centre in (0.5f32..11.5, 0.5f32..11.5),
+            cuts in prop::collection::btree_set(1u32..192, 3..20),
+        ) {
+            // Extra boundary points at quarter-pixel positions along the square's perimeter.
+            let perim = |t: u32| -> Vec2 {
+                let s = t as f32 * 0.25; // quarter-pixel steps along the 48 px perimeter
+                match s {
+                    s if s < 12.0 => Vec2::new(s, 0.0),
+                    s if s < 24.0 => Vec2::new(12.0, s - 12.0),
+                    s if s < 36.0 => Vec2::new(36.0 - s, 12.0),
+                    s => Vec2::new(0.0, 48.0 - s),
+                }
+            };
+            let mut ring: Vec<Vec2> = vec![Vec2::ZERO, Vec2::new(12.0, 0.0), Vec2::new(12.0, 12.0), Vec2::new(0.0, 12.0)];
+            ring.extend(cuts.iter().map(|&t| perim(t)));
+            // Order the ring by position along the perimeter.
+            let key = |p: &Vec2| -> f32 {
+                if p.y == 0.0 && p.x < 12.0 { p.x } else if p.x == 12.0 && p.y < 12.0 { 12.0 + p.y }
+                else if p.y == 12.0 && p.x > 0.0 { 36.0 - p.x } else { 48.0 - p.y }
+            };
+            ring.sort_by(|a, b| key(a).total_cmp(&key(b)));
+            ring.dedup();
+            let c = Fixed::from_pixels(Vec2::new(centre.0, centre.1));
+            let tris: Vec<Vec<Fixed>> = (0..ring.len())
+                .map(|k| vec![c, Fixed::from_pixels(ring[k]), Fixed::from_pixels(ring[(k + 1) % ring.len()])])
+                .collect();
+            let counts = coverage(&tris, 12, 12);
+            prop_assert!(counts.iter().all(|&c| c == 1), "\n{}", picture(&counts, 12));
+        }
+    }
+}

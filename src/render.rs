@@ -1,0 +1,459 @@
+//! The whole pipeline for one frame, top to bottom.
+//!
+//! mesh (world) → camera space → near clip → projection → guard-band clip → fixed point
+//! → fill / lines with depth test → flat shading → framebuffer.
+
+use glam::{Vec2, Vec3};
+
+use crate::camera::{Camera, Projection, View};
+use crate::clip::{
+    Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect,
+};
+use crate::framebuffer::{Framebuffer, Rgb};
+use crate::mesh::Mesh;
+use crate::raster::{Fixed, PolygonFiller, line_pixels};
+use crate::shade::{flat_colour, newell_normal};
+
+/// How faces are drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// Filled, flat-shaded polygons with hidden surfaces removed.
+    #[default]
+    Solid,
+    /// The edges of every face, depth-tested against each other.
+    Wireframe,
+}
+
+/// What to draw, beyond where the camera is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct RenderOptions {
+    /// Solid or wireframe.
+    pub mode: Mode,
+}
+
+/// How far outside the image, in pixels, a projected vertex may lie before its polygon
+/// is clipped in screen space. Keeps fixed-point coordinates far below overflow.
+const GUARD: f32 = 16384.0;
+
+/// Renders meshes into framebuffers; keeps its working buffers between frames, so that
+/// a frame allocates nothing once the buffers have grown to the model's size.
+#[derive(Clone, Debug, Default)]
+pub struct Renderer {
+    /// Each vertex in camera space.
+    camera_space: Vec<Vec3>,
+    /// Each vertex in fixed-point pixels, valid where `simple` is true.
+    fixed: Vec<Fixed>,
+    /// In front of the near plane and inside the guard band: usable without clipping.
+    simple: Vec<bool>,
+    poly: Vec<Vec3>,
+    clipped: Vec<Vec3>,
+    screen: Vec<Vec2>,
+    screen_scratch: Vec<Vec2>,
+    screen_clipped: Vec<Vec2>,
+    poly_fixed: Vec<Fixed>,
+    filler: PolygonFiller,
+}
+
+impl Renderer {
+    /// A renderer with empty working buffers.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Clears `fb` and draws `mesh` as seen by `camera` into it, at `fb`'s size.
+    pub fn render(
+        &mut self,
+        mesh: &Mesh,
+        camera: &Camera,
+        options: &RenderOptions,
+        fb: &mut Framebuffer,
+    ) {
+        fb.clear();
+        if fb.width() == 0 || fb.height() == 0 {
+            return;
+        }
+        let view = camera.view();
+        let proj = Projection::new(camera, fb.width(), fb.height());
+        self.transform_vertices(mesh, &view, &proj);
+        match options.mode {
+            Mode::Solid => {
+                for i in 0..mesh.face_count() {
+                    self.fill_face(mesh, i, &view, &proj, fb);
+                }
+            }
+            Mode::Wireframe => {
+                for i in 0..mesh.face_count() {
+                    self.gather(mesh.face(i));
+                    let colour = flat_colour(face_diffuse(mesh, i), newell_normal(&self.poly));
+                    let f = mesh.face(i);
+                    for k in 0..f.len() {
+                        let (a, b) = (f[k], f[(k + 1) % f.len()]);
+                        self.segment(a, b, colour, &view, &proj, fb);
+                    }
+                }
+            }
+        }
+        let segment_colour = mesh.materials()[0].diffuse;
+        for &[a, b] in mesh.segments() {
+            self.segment(a, b, segment_colour, &view, &proj, fb);
+        }
+    }
+
+    /// Camera space for every vertex, and fixed-point pixels for those that need no clipping.
+    fn transform_vertices(&mut self, mesh: &Mesh, view: &View, proj: &Projection) {
+        let near = view.near();
+        let guard = guard_band(proj);
+        self.camera_space.clear();
+        self.fixed.clear();
+        self.simple.clear();
+        for &p in mesh.positions() {
+            let c = view.to_camera(p);
+            self.camera_space.push(c);
+            let s = if c.z <= -near {
+                proj.project(c)
+            } else {
+                Vec2::NAN
+            };
+            let simple = guard.contains(s); // false for NaN
+            self.simple.push(simple);
+            self.fixed.push(if simple {
+                Fixed::from_pixels(s)
+            } else {
+                Fixed { x: 0, y: 0 }
+            });
+        }
+    }
+
+    /// Copies face `f`'s camera-space vertices into `self.poly`.
+    fn gather(&mut self, f: &[u32]) {
+        self.poly.clear();
+        self.poly
+            .extend(f.iter().map(|&i| self.camera_space[i as usize]));
+    }
+
+    /// Fills face `i`, flat-shaded, with a perspective-correct depth test.
+    fn fill_face(
+        &mut self,
+        mesh: &Mesh,
+        i: usize,
+        view: &View,
+        proj: &Projection,
+        fb: &mut Framebuffer,
+    ) {
+        let f = mesh.face(i);
+        self.gather(f);
+        let normal = newell_normal(&self.poly);
+        if normal == Vec3::ZERO || !normal.is_finite() {
+            return; // zero area: covers nothing
+        }
+        let colour = flat_colour(face_diffuse(mesh, i), normal);
+        let centroid = self.poly.iter().copied().sum::<Vec3>() / self.poly.len() as f32;
+        let plane = DepthPlane::new(normal, centroid, proj, view.near());
+
+        self.poly_fixed.clear();
+        if f.iter().all(|&v| self.simple[v as usize]) {
+            // The common case: shared vertices snap to the same fixed point in every face.
+            self.poly_fixed
+                .extend(f.iter().map(|&v| self.fixed[v as usize]));
+        } else {
+            clip_polygon_near(&self.poly, view.near(), &mut self.clipped);
+            self.screen.clear();
+            self.screen
+                .extend(self.clipped.iter().map(|&c| proj.project(c)));
+            let guard = guard_band(proj);
+            let pts = if self.screen.iter().all(|&s| guard.contains(s)) {
+                &self.screen
+            } else {
+                clip_polygon_rect(
+                    &self.screen,
+                    guard,
+                    &mut self.screen_scratch,
+                    &mut self.screen_clipped,
+                );
+                &self.screen_clipped
+            };
+            self.poly_fixed
+                .extend(pts.iter().map(|&s| Fixed::from_pixels(s)));
+        }
+        self.filler
+            .fill(&self.poly_fixed, fb.width(), fb.height(), |y, x0, x1| {
+                let (start, step) = plane.span(x0, x1, y);
+                fb.plot_span(y, x0, x1, start, step, colour);
+            });
+    }
+
+    /// Draws the edge from vertex `a` to vertex `b`: near-clipped, depth-tested, exact endpoints.
+    fn segment(
+        &mut self,
+        a: u32,
+        b: u32,
+        colour: Rgb,
+        view: &View,
+        proj: &Projection,
+        fb: &mut Framebuffer,
+    ) {
+        let (ca, cb) = (self.camera_space[a as usize], self.camera_space[b as usize]);
+        let Some((ca, cb)) = clip_segment_near(ca, cb, view.near()) else {
+            return;
+        };
+        let (sa, sb) = (proj.project(ca), proj.project(cb));
+        let (ia, ib) = (1.0 / -ca.z, 1.0 / -cb.z);
+        // Only the part over the image (and one pixel around it) is walked.
+        let rect = Rect {
+            min: Vec2::splat(-1.0),
+            max: Vec2::new(fb.width() as f32 + 1.0, fb.height() as f32 + 1.0),
+        };
+        let Some((t0, t1)) = clip_segment_rect(sa, sb, rect) else {
+            return;
+        };
+        let d = sb - sa;
+        let (pa, pb) = (sa + d * t0, sa + d * t1);
+        // 1/z is linear in screen space, so it is interpolated by the screen-space parameter.
+        let (za, zb) = (ia + (ib - ia) * t0, ia + (ib - ia) * t1);
+        let pixel = |p: Vec2| (p.x.floor() as i32, p.y.floor() as i32);
+        line_pixels(pixel(pa), pixel(pb), |x, y, t| {
+            if x >= 0 && y >= 0 {
+                fb.plot(x as u32, y as u32, za + (zb - za) * t, colour);
+            }
+        });
+    }
+}
+
+/// The rectangle outside which a polygon is clipped in screen space.
+fn guard_band(proj: &Projection) -> Rect {
+    Rect {
+        min: Vec2::splat(-GUARD),
+        max: Vec2::new(proj.width as f32 + GUARD, proj.height as f32 + GUARD),
+    }
+}
+
+fn face_diffuse(mesh: &Mesh, i: usize) -> Rgb {
+    mesh.materials()[mesh.face_material(i) as usize].diffuse
+}
+
+/// 1/s across a planar face as an affine function of the pixel position.
+///
+/// The face's plane is n·p = d in camera space. The eye ray through pixel (px, py) is
+/// p = s·(X, Y, −1) with X = (px − W/2)/f and Y = −(py − H/2)/f, so
+/// n·p = s·(nx·X + ny·Y − nz) = d and 1/s = (nx·X + ny·Y − nz)/d: affine in px and py.
+/// That is why depth interpolated in screen space is perspective-correct.
+#[derive(Clone, Copy, Debug)]
+struct DepthPlane {
+    a: f32,
+    b: f32,
+    c: f32,
+    /// The largest valid 1/s: the near plane.
+    max: f32,
+}
+
+impl DepthPlane {
+    fn new(n: Vec3, centroid: Vec3, proj: &Projection, near: f32) -> Self {
+        let max = 1.0 / near;
+        let d = n.dot(centroid);
+        // A plane through the eye is seen edge-on: use the centroid's depth throughout.
+        if d.abs() <= 1e-6 * n.length() * centroid.length() || d == 0.0 {
+            let c = if centroid.z < 0.0 {
+                (1.0 / -centroid.z).min(max)
+            } else {
+                max
+            };
+            return DepthPlane {
+                a: 0.0,
+                b: 0.0,
+                c,
+                max,
+            };
+        }
+        let (f, hw, hh) = (
+            proj.focal,
+            proj.width as f32 * 0.5,
+            proj.height as f32 * 0.5,
+        );
+        let k = 1.0 / (f * d);
+        DepthPlane {
+            a: n.x * k,
+            b: -n.y * k,
+            c: (-n.x * hw + n.y * hh) * k - n.z / d,
+            max,
+        }
+    }
+
+    /// The depth at the first pixel centre of the span `x0..x1` of row `y`, and its step per pixel,
+    /// kept within (0, 1/near] where rounding on a nearly edge-on face would leave it.
+    #[inline]
+    fn span(&self, x0: u32, x1: u32, y: u32) -> (f32, f32) {
+        let at = |x: u32| self.a * (x as f32 + 0.5) + self.b * (y as f32 + 0.5) + self.c;
+        let (first, last) = (at(x0), at(x1 - 1));
+        let ok = |v: f32| v > 0.0 && v <= self.max;
+        if ok(first) && ok(last) {
+            (first, self.a)
+        } else {
+            let clamp = |v: f32| {
+                if v.is_nan() {
+                    f32::MIN_POSITIVE
+                } else {
+                    v.clamp(f32::MIN_POSITIVE, self.max)
+                }
+            };
+            let (first, last) = (clamp(first), clamp(last));
+            let n = (x1 - x0 - 1).max(1) as f32;
+            (first, (last - first) / n)
+        }
+    }
+}
+
+/// Renders `mesh` into a new `width × height` pixel framebuffer (a convenience for one frame).
+pub fn render(
+    mesh: &Mesh,
+    camera: &Camera,
+    options: &RenderOptions,
+    width: u32,
+    height: u32,
+) -> Framebuffer {
+    let mut fb = Framebuffer::new(width, height);
+    Renderer::new().render(mesh, camera, options, &mut fb);
+    fb
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    fn square_at(z: f32, half: f32) -> Mesh {
+        let mut m = Mesh::new();
+        for (x, y) in [(-half, -half), (half, -half), (half, half), (-half, half)] {
+            m.add_vertex(Vec3::new(x, y, z)).unwrap();
+        }
+        m.add_face(&[0, 1, 2, 3]).unwrap();
+        m
+    }
+
+    fn front_camera(distance: f32) -> Camera {
+        Camera {
+            target: Vec3::ZERO,
+            distance,
+            yaw: 0.0,
+            pitch: 0.0,
+            fov: 90.0,
+        }
+    }
+
+    #[test]
+    fn a_square_facing_the_camera_covers_the_projected_pixels_at_full_brightness() {
+        // fov 90°, H = 8 → f = 4. The square ±1 at distance 2 projects to ±2 px around (4, 4).
+        let fb = render(
+            &square_at(0.0, 1.0),
+            &front_camera(2.0),
+            &RenderOptions::default(),
+            8,
+            8,
+        );
+        let c = crate::mesh::DEFAULT_COLOR;
+        for y in 0..8 {
+            for x in 0..8 {
+                let inside = (2..6).contains(&x) && (2..6).contains(&y);
+                assert_eq!(fb.pixel(x, y), inside.then_some(c), "pixel ({x}, {y})");
+            }
+        }
+        // 1/s = 1/2 everywhere on a plane facing the camera.
+        assert_eq!(fb.depth(3, 3), 0.5);
+    }
+
+    #[test]
+    fn the_nearer_surface_wins_whatever_the_order() {
+        let mut m = Mesh::new();
+        let red = m.add_material(crate::mesh::Material::new("red", Rgb::new(255, 0, 0)));
+        for (z, half) in [(0.0, 1.0), (0.5, 0.5)] {
+            let base = m.positions().len() as u32;
+            for (x, y) in [(-half, -half), (half, -half), (half, half), (-half, half)] {
+                m.add_vertex(Vec3::new(x, y, z)).unwrap();
+            }
+            let mat = if z == 0.0 { 0 } else { red };
+            m.add_face_with_material(&[base, base + 1, base + 2, base + 3], mat)
+                .unwrap();
+        }
+        let fb = render(&m, &front_camera(2.0), &RenderOptions::default(), 8, 8);
+        assert_eq!(fb.pixel(4, 4), Some(Rgb::new(255, 0, 0)));
+        assert_eq!(fb.pixel(2, 2), Some(crate::mesh::DEFAULT_COLOR));
+        assert_eq!(fb.depth(4, 4), 1.0 / 1.5);
+    }
+
+    #[test]
+    fn depth_is_perspective_correct_on_a_slanted_face() {
+        // A floor-like plane tilted away: every stored depth must equal 1/s of the true
+        // intersection of the eye ray with the plane.
+        let mut m = Mesh::new();
+        for p in [
+            [-1.0, -1.0, 1.0],
+            [1.0, -1.0, 1.0],
+            [1.0, 1.0, -1.0],
+            [-1.0, 1.0, -1.0],
+        ] {
+            m.add_vertex(Vec3::from(p)).unwrap();
+        }
+        m.add_face(&[0, 1, 2, 3]).unwrap();
+        let cam = front_camera(3.0);
+        let fb = render(&m, &cam, &RenderOptions::default(), 32, 32);
+        let f = cam.focal_length(32);
+        let mut checked = 0;
+        for y in 0..32 {
+            for x in 0..32 {
+                if fb.pixel(x, y).is_none() {
+                    continue;
+                }
+                // Ray (X, Y, −1)·s from the eye at z = 3; plane y = −z (world) → Y·s = −(3 − s).
+                let yy = -(y as f32 + 0.5 - 16.0) / f;
+                let s = 3.0 / (1.0 - yy);
+                assert!((fb.depth(x, y) - 1.0 / s).abs() < 1e-5, "({x}, {y})");
+                checked += 1;
+            }
+        }
+        assert!(checked > 100);
+    }
+
+    #[test]
+    fn a_face_through_the_camera_is_clipped_not_divided_by_zero() {
+        // The camera sits inside the big square's plane span: z from +5 to −5 passes the eye.
+        let mut m = Mesh::new();
+        for p in [
+            [-1.0, -0.5, 5.0],
+            [1.0, -0.5, 5.0],
+            [1.0, -0.5, -5.0],
+            [-1.0, -0.5, -5.0],
+        ] {
+            m.add_vertex(Vec3::from(p)).unwrap();
+        }
+        m.add_face(&[0, 1, 2, 3]).unwrap();
+        let fb = render(&m, &front_camera(2.0), &RenderOptions::default(), 40, 20);
+        // The floor fills the bottom half up to its horizon and nothing above it.
+        assert!(fb.pixel(20, 19).is_some());
+        assert!(fb.pixel(20, 5).is_none());
+        assert!((0..20).all(|y| (0..40).all(|x| fb.depth(x, y) <= 1.0 / front_camera(2.0).near())));
+    }
+
+    #[test]
+    fn wireframe_draws_edges_with_exact_corners() {
+        let opts = RenderOptions {
+            mode: Mode::Wireframe,
+        };
+        let fb = render(&square_at(0.0, 1.0), &front_camera(2.0), &opts, 8, 8);
+        // Corners at pixels (2,2)..(6,6) in pixel space: floor of 2.0 and 6.0.
+        for (x, y) in [(2, 2), (6, 2), (6, 6), (2, 6), (4, 2), (2, 4)] {
+            assert!(fb.pixel(x, y).is_some(), "({x}, {y})");
+        }
+        assert!(fb.pixel(4, 4).is_none());
+    }
+
+    #[test]
+    fn an_empty_image_is_fine() {
+        let fb = render(
+            &shapes::cube(),
+            &Camera::default(),
+            &RenderOptions::default(),
+            0,
+            0,
+        );
+        assert_eq!(fb.width(), 0);
+    }
+}

@@ -1,0 +1,291 @@
+//! The binary as a user runs it: one frame to a pipe, its text contract, and bad input.
+
+use std::io::Read;
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+
+fn tty3d(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args(args)
+        .env_remove("COLUMNS")
+        .env_remove("LINES")
+        .stdin(Stdio::null())
+        .output()
+        .expect("run tty3d")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8(o.stdout.clone()).expect("utf-8 output")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A file in a fresh temporary folder for this test.
+fn temp_file(test: &str, name: &str, contents: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tty3d-cli-{test}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, contents).unwrap();
+    path
+}
+
+/// Strips SGR sequences, checking on the way that nothing else is ever escaped.
+fn without_sgr(text: &str) -> String {
+    let mut out = String::new();
+    let mut chars = text.chars();
+    while let Some(c) = chars.next() {
+        if c == '\x1b' {
+            assert_eq!(chars.next(), Some('['), "only CSI sequences");
+            let body: String = chars.by_ref().take_while(|&c| c != 'm').collect();
+            assert!(
+                body.chars().all(|c| c.is_ascii_digit() || c == ';'),
+                "only SGR, found {body:?}"
+            );
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+#[test]
+fn one_frame_has_rows_lines_of_cols_cells_and_nothing_but_sgr() {
+    let o = tty3d(&["cube", "--frame", "--size", "80x24"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "");
+    let text = stdout(&o);
+    assert!(text.ends_with("\x1b[0m\n"));
+    let lines: Vec<&str> = text.split_terminator('\n').collect();
+    assert_eq!(lines.len(), 24);
+    for line in &lines {
+        assert!(
+            line.ends_with("\x1b[0m"),
+            "every line ends with a reset: {line:?}"
+        );
+        let plain = without_sgr(line);
+        assert_eq!(plain.chars().count(), 80, "{plain:?}");
+        assert!(
+            plain.chars().all(|c| matches!(c, ' ' | '▀' | '▄')),
+            "{plain:?}"
+        );
+    }
+    assert!(text.contains('▀') || text.contains('▄'));
+}
+
+#[test]
+fn the_same_arguments_give_the_same_bytes() {
+    let args = [
+        "torus", "--size", "120x40", "--yaw", "-17.5", "--pitch", "33",
+    ];
+    let a = tty3d(&args);
+    let b = tty3d(&args);
+    assert!(a.status.success());
+    assert_eq!(a.stdout, b.stdout);
+    let different = tty3d(&["torus", "--size", "120x40", "--yaw", "-17"]);
+    assert_ne!(a.stdout, different.stdout);
+}
+
+#[test]
+fn a_pipe_gets_one_frame_without_frame_flag_sized_by_the_environment() {
+    let o = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args(["sphere"])
+        .env("COLUMNS", "50")
+        .env("LINES", "10")
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = stdout(&o);
+    assert_eq!(text.lines().count(), 10);
+    assert_eq!(
+        without_sgr(text.lines().next().unwrap()).chars().count(),
+        50
+    );
+    // Without them: 80x24.
+    assert_eq!(stdout(&tty3d(&["sphere"])).lines().count(), 24);
+}
+
+#[test]
+fn every_flag_is_accepted() {
+    let o = tty3d(&[
+        "tetrahedron",
+        "--frame",
+        "--size",
+        "30x10",
+        "--yaw",
+        "10",
+        "--pitch",
+        "-95",
+        "--distance",
+        "4",
+        "--fov",
+        "70",
+        "--mode",
+        "wireframe",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).lines().count(), 10);
+    let path = temp_file(
+        "nofit",
+        "far.obj",
+        "v 100 100 100\nv 101 100 100\nv 100 101 100\nf 1 2 3\n",
+    );
+    // --no-fit looks at the origin: a triangle far away and off to the side is not in view...
+    let o = tty3d(&[
+        path.to_str().unwrap(),
+        "--no-fit",
+        "--size",
+        "20x5",
+        "--distance",
+        "3",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stdout(&o).contains('▀') && !stdout(&o).contains('▄'));
+    // ...while the default centres it.
+    let o = tty3d(&[path.to_str().unwrap(), "--size", "20x5"]);
+    assert!(stdout(&o).contains("38;2"));
+}
+
+#[test]
+fn help_and_version() {
+    let o = tty3d(&["--help"]);
+    assert!(o.status.success());
+    for flag in [
+        "--frame",
+        "--size",
+        "--yaw",
+        "--pitch",
+        "--distance",
+        "--fov",
+        "--no-fit",
+        "--mode",
+    ] {
+        assert!(stdout(&o).contains(flag), "{flag} missing from --help");
+    }
+    assert!(stdout(&tty3d(&["--version"])).starts_with("tty3d "));
+}
+
+/// Each bad input: a one-line message on stderr naming what is wrong, a non-zero exit, no panic.
+#[test]
+fn bad_input_is_one_clear_line_and_a_failure() {
+    let malformed = temp_file(
+        "bad",
+        "malformed.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nvx 1 2\n",
+    );
+    let out_of_range = temp_file("bad", "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 4\n");
+    let no_faces = temp_file("bad", "empty.obj", "# nothing here\nv 1 2 3\n");
+    let nan = temp_file("bad", "nan.obj", "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n");
+    let not_obj = temp_file("bad", "picture.png", "\u{89}PNG\r\n");
+    let s = |p: &PathBuf| p.to_str().unwrap().to_owned();
+    let cases: Vec<(Vec<String>, String)> = vec![
+        (
+            vec!["/no/such/model.obj".into()],
+            "/no/such/model.obj: cannot read the file".into(),
+        ),
+        (
+            vec![s(&malformed)],
+            format!("{}:5: expected an OBJ statement", s(&malformed)),
+        ),
+        (
+            vec![s(&out_of_range)],
+            format!("{}:5: vertex index 4 is out of range", s(&out_of_range)),
+        ),
+        (vec![s(&no_faces)], format!("{}: no faces", s(&no_faces))),
+        (
+            vec![s(&nan)],
+            format!(
+                "{}:2: expected a finite number for the z coordinate",
+                s(&nan)
+            ),
+        ),
+        (
+            vec![s(&not_obj)],
+            format!("{}: unknown model format (supported: .obj)", s(&not_obj)),
+        ),
+        (
+            vec!["dodecahedron".into()],
+            "not a built-in model (built-ins: cube, tetrahedron, sphere, torus)".into(),
+        ),
+        (
+            vec!["--size".into(), "0x24".into()],
+            "expected COLSxROWS".into(),
+        ),
+        (
+            vec!["--size".into(), "80by24".into()],
+            "expected COLSxROWS".into(),
+        ),
+        (
+            vec!["--fov".into(), "180".into()],
+            "strictly between 0 and 180".into(),
+        ),
+        (
+            vec!["--fov".into(), "0".into()],
+            "strictly between 0 and 180".into(),
+        ),
+        (
+            vec!["--distance".into(), "0".into()],
+            "greater than 0".into(),
+        ),
+        (
+            vec!["--distance".into(), "-1".into()],
+            "greater than 0".into(),
+        ),
+        (vec!["--yaw".into(), "nan".into()], "finite number".into()),
+        (
+            vec!["--mode".into(), "dots".into()],
+            "invalid value 'dots'".into(),
+        ),
+    ];
+    for (args, expected) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = tty3d(&args);
+        let err = stderr(&o);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(
+            err.contains(&expected),
+            "{args:?}: expected {expected:?} in\n{err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?} panicked:\n{err}");
+        assert!(o.stdout.is_empty(), "{args:?} printed a frame");
+        if !args[0].starts_with("--") {
+            assert_eq!(err.lines().count(), 1, "{args:?}: one line, got\n{err}");
+            assert!(err.starts_with("tty3d: error: "), "{err}");
+        }
+    }
+}
+
+#[test]
+fn a_missing_material_library_warns_and_still_renders() {
+    let path = temp_file(
+        "mtl",
+        "lonely.obj",
+        "mtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl shiny\nf 1 2 3\n",
+    );
+    let o = tty3d(&[path.to_str().unwrap(), "--size", "20x6"]);
+    assert!(o.status.success());
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("tty3d: warning: ") && err.contains("nowhere.mtl"),
+        "{err}"
+    );
+    assert!(stdout(&o).contains("38;2"));
+}
+
+/// `tty3d --frame | head -c 10`: the reader goes away, tty3d ends quietly with success.
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args(["sphere", "--frame", "--size", "400x200"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut head = [0u8; 10];
+    child.stdout.take().unwrap().read_exact(&mut head).unwrap(); // then the pipe closes
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "exit {:?}", o.status);
+    assert_eq!(stderr(&o), "");
+}

@@ -1,0 +1,8 @@
+//! Integration tests, one binary: whole frames, the command line, loaders and models.
+
+mod cli;
+mod common;
+mod frames;
+mod models;
+mod properties;
+mod roundtrip;
