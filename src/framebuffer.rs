@@ -22,7 +22,8 @@ impl Rgb {
     /// The colour scaled by `k` (clamped to 0..=1), each channel rounded to nearest.
     pub fn scaled(self, k: f32) -> Rgb {
         let k = k.clamp(0.0, 1.0);
-        let s = |c: u8| (c as f32 * k).round() as u8;
+        // + ½ then truncate: round to nearest for these non-negative values, without libm.
+        let s = |c: u8| (c as f32 * k + 0.5) as u8;
         Rgb::new(s(self.r), s(self.g), s(self.b))
     }
 

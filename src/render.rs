@@ -141,21 +141,18 @@ impl Renderer {
         fb: &mut Framebuffer,
     ) {
         let f = mesh.face(i);
-        self.gather(f);
-        let normal = newell_normal(&self.poly);
-        if normal == Vec3::ZERO || !normal.is_finite() {
-            return; // zero area: covers nothing
-        }
-        let colour = flat_colour(face_diffuse(mesh, i), normal);
-        let centroid = self.poly.iter().copied().sum::<Vec3>() / self.poly.len() as f32;
-        let plane = DepthPlane::new(normal, centroid, proj, view.near());
-
         self.poly_fixed.clear();
-        if f.iter().all(|&v| self.simple[v as usize]) {
+        let all_simple = f.iter().all(|&v| self.simple[v as usize]);
+        if all_simple {
             // The common case: shared vertices snap to the same fixed point in every face.
             self.poly_fixed
                 .extend(f.iter().map(|&v| self.fixed[v as usize]));
-        } else {
+            if !PolygonFiller::may_cover(&self.poly_fixed, fb.width(), fb.height()) {
+                return; // between pixel centres or off the image: nothing to shade
+            }
+        }
+        self.gather(f);
+        if !all_simple {
             clip_polygon_near(&self.poly, view.near(), &mut self.clipped);
             self.screen.clear();
             self.screen
@@ -175,6 +172,22 @@ impl Renderer {
             self.poly_fixed
                 .extend(pts.iter().map(|&s| Fixed::from_pixels(s)));
         }
+        let normal = newell_normal(&self.poly);
+        if normal == Vec3::ZERO || !normal.is_finite() {
+            return; // zero area: covers nothing
+        }
+        let colour = flat_colour(face_diffuse(mesh, i), normal);
+        let centroid = self.poly.iter().copied().sum::<Vec3>() / self.poly.len() as f32;
+        let drawn = if all_simple {
+            &self.poly
+        } else {
+            &self.clipped
+        };
+        let range = drawn.iter().fold((f32::INFINITY, 0.0f32), |(lo, hi), p| {
+            let inv = 1.0 / -p.z;
+            (lo.min(inv), hi.max(inv))
+        });
+        let plane = DepthPlane::new(normal, centroid, proj, range);
         self.filler
             .fill(&self.poly_fixed, fb.width(), fb.height(), |y, x0, x1| {
                 let (start, step) = plane.span(x0, x1, y);
@@ -237,30 +250,31 @@ fn face_diffuse(mesh: &Mesh, i: usize) -> Rgb {
 /// p = s·(X, Y, −1) with X = (px − W/2)/f and Y = −(py − H/2)/f, so
 /// n·p = s·(nx·X + ny·Y − nz) = d and 1/s = (nx·X + ny·Y − nz)/d: affine in px and py.
 /// That is why depth interpolated in screen space is perspective-correct.
+///
+/// Inside a planar polygon 1/s lies between its vertices' values, so the result is kept
+/// in that range: exact for planar faces, and sane for a face that is not flat (a folded
+/// quad), whose plane can otherwise put parts of it behind the eye.
 #[derive(Clone, Copy, Debug)]
 struct DepthPlane {
     a: f32,
     b: f32,
     c: f32,
-    /// The largest valid 1/s: the near plane.
+    /// The smallest and largest 1/s of the face's vertices (as drawn, after clipping).
+    min: f32,
     max: f32,
 }
 
 impl DepthPlane {
-    fn new(n: Vec3, centroid: Vec3, proj: &Projection, near: f32) -> Self {
-        let max = 1.0 / near;
+    fn new(n: Vec3, centroid: Vec3, proj: &Projection, (min, max): (f32, f32)) -> Self {
         let d = n.dot(centroid);
         // A plane through the eye is seen edge-on: use the centroid's depth throughout.
         if d.abs() <= 1e-6 * n.length() * centroid.length() || d == 0.0 {
-            let c = if centroid.z < 0.0 {
-                (1.0 / -centroid.z).min(max)
-            } else {
-                max
-            };
+            let c = (1.0 / -centroid.z).clamp(min, max);
             return DepthPlane {
                 a: 0.0,
                 b: 0.0,
                 c,
+                min,
                 max,
             };
         }
@@ -274,25 +288,27 @@ impl DepthPlane {
             a: n.x * k,
             b: -n.y * k,
             c: (-n.x * hw + n.y * hh) * k - n.z / d,
+            min,
             max,
         }
     }
 
-    /// The depth at the first pixel centre of the span `x0..x1` of row `y`, and its step per pixel,
-    /// kept within (0, 1/near] where rounding on a nearly edge-on face would leave it.
+    /// The depth at the first pixel centre of the span `x0..x1` of row `y`, and its step
+    /// per pixel, kept within the face's depth range.
     #[inline]
     fn span(&self, x0: u32, x1: u32, y: u32) -> (f32, f32) {
         let at = |x: u32| self.a * (x as f32 + 0.5) + self.b * (y as f32 + 0.5) + self.c;
         let (first, last) = (at(x0), at(x1 - 1));
-        let ok = |v: f32| v > 0.0 && v <= self.max;
-        if ok(first) && ok(last) {
+        let inside = |v: f32| v >= self.min && v <= self.max;
+        if inside(first) && inside(last) {
             (first, self.a)
         } else {
+            // NaN (from a degenerate plane) takes the far end of the range.
             let clamp = |v: f32| {
                 if v.is_nan() {
-                    f32::MIN_POSITIVE
+                    self.min
                 } else {
-                    v.clamp(f32::MIN_POSITIVE, self.max)
+                    v.clamp(self.min, self.max)
                 }
             };
             let (first, last) = (clamp(first), clamp(last));
@@ -412,6 +428,49 @@ mod tests {
         assert!(checked > 100);
     }
 
+    /// Regression: the plane fitted to this folded (non-planar) quad put one of its covered
+    /// pixels at 1/s = 0, behind everything, so the pixel stayed background: a crack.
+    #[test]
+    fn a_folded_quad_is_drawn_wherever_it_covers() {
+        let camera_space = [
+            Vec3::new(0.37536678, 0.02401632, -1.7286088),
+            Vec3::new(0.547948, -0.3026414, -1.5116335),
+            Vec3::new(0.5350359, -0.13951379, -1.4083056),
+            Vec3::new(0.25658864, -0.10167065, -1.3843268),
+        ];
+        let cam = Camera {
+            distance: 2.0,
+            yaw: 0.0,
+            pitch: 0.0,
+            ..Camera::default()
+        };
+        let mut m = Mesh::new();
+        for c in camera_space {
+            m.add_vertex(c + Vec3::new(0.0, 0.0, 2.0)).unwrap();
+        }
+        m.add_face(&[0, 1, 2, 3]).unwrap();
+        let fb = render(&m, &cam, &RenderOptions::default(), 60, 40);
+        let proj = Projection::new(&cam, 60, 40);
+        let fixed: Vec<Fixed> = camera_space
+            .iter()
+            .map(|&c| Fixed::from_pixels(proj.project(c)))
+            .collect();
+        let mut covered = 0;
+        PolygonFiller::new().fill(&fixed, 60, 40, |y, x0, x1| {
+            for x in x0..x1 {
+                covered += 1;
+                assert!(fb.pixel(x, y).is_some(), "({x}, {y}) covered but not drawn");
+                let inv = fb.depth(x, y);
+                let (lo, hi) = (1.0 / 1.7286088f32, 1.0 / 1.3843268f32);
+                assert!(
+                    inv >= lo * 0.9999 && inv <= hi * 1.0001,
+                    "({x}, {y}): 1/s = {inv}"
+                );
+            }
+        });
+        assert!(covered > 10);
+    }
+
     #[test]
     fn a_face_through_the_camera_is_clipped_not_divided_by_zero() {
         // The camera sits inside the big square's plane span: z from +5 to −5 passes the eye.
@@ -430,6 +489,7 @@ mod tests {
         assert!(fb.pixel(20, 19).is_some());
         assert!(fb.pixel(20, 5).is_none());
         assert!((0..20).all(|y| (0..40).all(|x| fb.depth(x, y) <= 1.0 / front_camera(2.0).near())));
+        assert!((0..20).all(|y| (0..40).all(|x| fb.pixel(x, y).is_none() || fb.depth(x, y) > 0.0)));
     }
 
     #[test]

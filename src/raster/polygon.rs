@@ -30,27 +30,77 @@ pub struct Fixed {
 }
 
 impl Fixed {
-    /// Snaps a pixel-space point to the fixed-point grid (round to nearest).
+    /// Snaps a pixel-space point to the fixed-point grid (round to nearest, half away from zero).
     ///
     /// The caller keeps |p| well under 2²⁴ pixels (the renderer's guard band does), so
     /// the edge arithmetic below cannot overflow an `i64`.
     #[inline]
     pub fn from_pixels(p: Vec2) -> Fixed {
         Fixed {
-            x: (p.x as f64 * SUBPIXEL as f64).round() as i64,
-            y: (p.y as f64 * SUBPIXEL as f64).round() as i64,
+            x: round_to_i64(p.x as f64 * SUBPIXEL as f64),
+            y: round_to_i64(p.y as f64 * SUBPIXEL as f64),
         }
     }
 }
 
-/// An edge oriented downwards (top.y < bottom.y), ready for crossing tests.
+/// An edge oriented downwards (top.y < bottom.y), stepped row by row in exact integers.
+///
+/// For the row with centre cy the first pixel at or right of the crossing
+/// x_c = top.x + (cy − top.y)·dx/dy is the least i with i·S + S/2 ≥ x_c, that is
+/// i = ⌈N / D⌉ with N = top.x·dy + (cy − top.y)·dx − (S/2)·dy and D = S·dy. Each row
+/// adds S·dx to N; writing S·dx = D·q + m and keeping the remainder r = i·D − N in
+/// [0, D), the next row's i follows without a division.
 #[derive(Clone, Copy, Debug)]
 struct Edge {
-    top: Fixed,
-    dx: i64,
-    dy: i64,
-    /// y of the bottom end (exclusive).
-    bottom_y: i64,
+    /// First and one-past-last row whose centre the edge crosses, clamped to the image.
+    first: i64,
+    end: i64,
+    /// The crossing pixel of the current row and its remainder r ∈ [0, D).
+    i: i64,
+    r: i64,
+    /// Per-row step: q whole pixels and m remainder units, with D = S·dy.
+    q: i64,
+    m: i64,
+    d: i64,
+}
+
+impl Edge {
+    /// The edge from `top` to `bottom` (top.y < bottom.y), or `None` when it crosses no
+    /// row centre of an image `height` rows tall.
+    fn new(top: Fixed, bottom: Fixed, height: i64) -> Option<Edge> {
+        let (dx, dy) = (bottom.x - top.x, bottom.y - top.y);
+        // Rows whose centre j·S + S/2 lies in [top.y, bottom.y): top inclusive, bottom exclusive.
+        let first = ceil_div(top.y - HALF, SUBPIXEL).max(0);
+        let end = ceil_div(bottom.y - HALF, SUBPIXEL).min(height);
+        if first >= end {
+            return None;
+        }
+        let cy = first * SUBPIXEL + HALF;
+        let d = SUBPIXEL * dy;
+        let n = top.x * dy + (cy - top.y) * dx - HALF * dy;
+        let i = ceil_div(n, d);
+        Some(Edge {
+            first,
+            end,
+            i,
+            r: i * d - n,
+            q: dx.div_euclid(dy),
+            m: SUBPIXEL * dx.rem_euclid(dy),
+            d,
+        })
+    }
+
+    /// Moves to the next row: N grows by D·q + m, so i grows by q and r shrinks by m,
+    /// borrowing one D (and one more pixel) when it would go negative.
+    #[inline]
+    fn step(&mut self) {
+        self.i += self.q;
+        self.r -= self.m;
+        if self.r < 0 {
+            self.r += self.d;
+            self.i += 1;
+        }
+    }
 }
 
 /// Fills polygons; owns the scratch buffers so that filling allocates nothing once warm.
@@ -80,49 +130,35 @@ impl PolygonFiller {
         mut span: impl FnMut(u32, u32, u32),
     ) {
         self.edges.clear();
-        let (mut ymin, mut ymax) = (i64::MAX, i64::MIN);
         let Some(&last) = polygon.last() else {
             return;
         };
+        let (mut j0, mut j1) = (i64::MAX, i64::MIN);
         let mut prev = last;
         for &cur in polygon {
             // Orient every edge downwards; a horizontal edge crosses no row centre.
-            let (top, bottom) = match prev.y.cmp(&cur.y) {
-                std::cmp::Ordering::Less => (prev, cur),
-                std::cmp::Ordering::Greater => (cur, prev),
-                std::cmp::Ordering::Equal => {
-                    prev = cur;
-                    continue;
-                }
+            let (top, bottom) = if prev.y < cur.y {
+                (prev, cur)
+            } else {
+                (cur, prev)
             };
-            self.edges.push(Edge {
-                top,
-                dx: bottom.x - top.x,
-                dy: bottom.y - top.y,
-                bottom_y: bottom.y,
-            });
-            ymin = ymin.min(top.y);
-            ymax = ymax.max(bottom.y);
             prev = cur;
+            if top.y == bottom.y {
+                continue;
+            }
+            if let Some(e) = Edge::new(top, bottom, height as i64) {
+                j0 = j0.min(e.first);
+                j1 = j1.max(e.end);
+                self.edges.push(e);
+            }
         }
-        if self.edges.is_empty() {
-            return;
-        }
-        // Rows whose centre j·S + S/2 lies in [ymin, ymax): j from ⌈(ymin − S/2)/S⌉ up to ⌈(ymax − S/2)/S⌉.
-        let j0 = ceil_div(ymin - HALF, SUBPIXEL).max(0);
-        let j1 = ceil_div(ymax - HALF, SUBPIXEL).min(height as i64);
         for j in j0..j1 {
-            let cy = j * SUBPIXEL + HALF;
             self.crossings.clear();
-            for e in &self.edges {
-                if cy < e.top.y || cy >= e.bottom_y {
-                    continue; // top inclusive, bottom exclusive
+            for e in &mut self.edges {
+                if j >= e.first && j < e.end {
+                    self.crossings.push(e.i);
+                    e.step();
                 }
-                // The edge crosses y = cy at x_c = top.x + (cy − top.y)·dx/dy. The first pixel whose
-                // centre is at or right of it is the least i with i·S + S/2 ≥ x_c, that is
-                // i = ⌈(top.x·dy + (cy − top.y)·dx − (S/2)·dy) / (S·dy)⌉, exactly, in integers.
-                let num = e.top.x * e.dy + (cy - e.top.y) * e.dx - HALF * e.dy;
-                self.crossings.push(ceil_div(num, SUBPIXEL * e.dy));
             }
             // The half-open rule gives every row an even number of crossings.
             self.crossings.sort_unstable();
@@ -135,6 +171,33 @@ impl PolygonFiller {
             }
         }
     }
+
+    /// Whether the polygon's bounding box holds a pixel centre of a `width × height`
+    /// image: a cheap test that skips most sub-pixel and off-screen faces before any
+    /// shading is done for them.
+    pub fn may_cover(polygon: &[Fixed], width: u32, height: u32) -> bool {
+        let Some(&first) = polygon.first() else {
+            return false;
+        };
+        let (mut lo, mut hi) = (first, first);
+        for p in polygon {
+            lo.x = lo.x.min(p.x);
+            lo.y = lo.y.min(p.y);
+            hi.x = hi.x.max(p.x);
+            hi.y = hi.y.max(p.y);
+        }
+        // Centres k·S + S/2 in [lo, hi): k from ⌈(lo − S/2)/S⌉ up to ⌈(hi − S/2)/S⌉, within the image.
+        let any = |lo: i64, hi: i64, n: u32| {
+            ceil_div(lo - HALF, SUBPIXEL).max(0) < ceil_div(hi - HALF, SUBPIXEL).min(n as i64)
+        };
+        any(lo.x, hi.x, width) && any(lo.y, hi.y, height)
+    }
+}
+
+/// Rounds half away from zero, as `f64::round` does, without a call into libm.
+#[inline]
+fn round_to_i64(v: f64) -> i64 {
+    (v + 0.5f64.copysign(v)) as i64
 }
 
 /// ⌈n / d⌉ for d > 0, for negative n too.
@@ -278,7 +341,43 @@ mod tests {
         assert_eq!(coverage(&fan, 21, 20), coverage(&[whole], 21, 20));
     }
 
+    #[test]
+    fn may_cover_skips_boxes_without_a_pixel_centre() {
+        // Between the centres of pixels 0 and 1 (x in [0.6, 1.4]): no centre inside.
+        let thin = vec![px(0.6, 0.0), px(1.4, 0.0), px(1.0, 3.0)];
+        assert!(!PolygonFiller::may_cover(&thin, 4, 4));
+        assert!(PolygonFiller::may_cover(
+            &[px(0.4, 0.0), px(1.4, 0.0), px(1.0, 3.0)],
+            4,
+            4
+        ));
+        // Off the image.
+        assert!(!PolygonFiller::may_cover(
+            &[px(5.0, 0.0), px(9.0, 0.0), px(7.0, 3.0)],
+            4,
+            4
+        ));
+        assert!(!PolygonFiller::may_cover(&[], 4, 4));
+    }
+
     proptest! {
+        /// Stepping an edge row by row gives exactly the crossing computed afresh for each row.
+        #[test]
+        fn edge_stepping_matches_the_direct_formula(
+            top in (-5000i64..5000, -5000i64..5000),
+            d in (-9000i64..9000, 1i64..9000),
+        ) {
+            let (top, bottom) = (Fixed { x: top.0, y: top.1 }, Fixed { x: top.0 + d.0, y: top.1 + d.1 });
+            if let Some(mut e) = Edge::new(top, bottom, 1000) {
+                for j in e.first..e.end {
+                    let cy = j * SUBPIXEL + HALF;
+                    let n = top.x * d.1 + (cy - top.y) * d.0 - HALF * d.1;
+                    prop_assert_eq!(e.i, ceil_div(n, SUBPIXEL * d.1), "row {}", j);
+                    e.step();
+                }
+            }
+        }
+
         /// A grid of quads with jittered shared corners covers its rectangle exactly once.
         #[test]
         fn a_jittered_grid_covers_every_pixel_once(jitter in prop::collection::vec((-0.45f32..0.45, -0.45f32..0.45), 36)) {
