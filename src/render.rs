@@ -51,6 +51,8 @@ pub struct Renderer {
     screen_scratch: Vec<Vec2>,
     screen_clipped: Vec<Vec2>,
     poly_fixed: Vec<Fixed>,
+    /// The covered spans (row, first, end) of the face being drawn.
+    spans: Vec<(u32, u32, u32)>,
     filler: PolygonFiller,
 }
 
@@ -148,7 +150,7 @@ impl Renderer {
             self.poly_fixed
                 .extend(f.iter().map(|&v| self.fixed[v as usize]));
             if !PolygonFiller::may_cover(&self.poly_fixed, fb.width(), fb.height()) {
-                return; // between pixel centres or off the image: nothing to shade
+                return; // between pixel centres or off the image
             }
         }
         self.gather(f);
@@ -172,27 +174,39 @@ impl Renderer {
             self.poly_fixed
                 .extend(pts.iter().map(|&s| Fixed::from_pixels(s)));
         }
+        // Coverage first: most faces of a detailed model cover no pixel centre at terminal
+        // resolution, and those need no shading at all.
+        self.spans.clear();
+        let spans = &mut self.spans;
+        self.filler
+            .fill(&self.poly_fixed, fb.width(), fb.height(), |y, x0, x1| {
+                spans.push((y, x0, x1))
+            });
+        if self.spans.is_empty() {
+            return;
+        }
         let normal = newell_normal(&self.poly);
         if normal == Vec3::ZERO || !normal.is_finite() {
-            return; // zero area: covers nothing
+            return; // zero area in camera space
         }
         let colour = flat_colour(face_diffuse(mesh, i), normal);
         let centroid = self.poly.iter().copied().sum::<Vec3>() / self.poly.len() as f32;
+        // The face's depth range, from its nearest and farthest vertex as drawn.
         let drawn = if all_simple {
             &self.poly
         } else {
             &self.clipped
         };
-        let range = drawn.iter().fold((f32::INFINITY, 0.0f32), |(lo, hi), p| {
-            let inv = 1.0 / -p.z;
-            (lo.min(inv), hi.max(inv))
-        });
-        let plane = DepthPlane::new(normal, centroid, proj, range);
-        self.filler
-            .fill(&self.poly_fixed, fb.width(), fb.height(), |y, x0, x1| {
-                let (start, step) = plane.span(x0, x1, y);
-                fb.plot_span(y, x0, x1, start, step, colour);
+        let (near_z, far_z) = drawn
+            .iter()
+            .fold((f32::NEG_INFINITY, f32::INFINITY), |(hi, lo), p| {
+                (hi.max(p.z), lo.min(p.z))
             });
+        let plane = DepthPlane::new(normal, centroid, proj, (1.0 / -far_z, 1.0 / -near_z));
+        for &(y, x0, x1) in &self.spans {
+            let (start, step) = plane.span(x0, x1, y);
+            fb.plot_span(y, x0, x1, start, step, colour);
+        }
     }
 
     /// Draws the edge from vertex `a` to vertex `b`: near-clipped, depth-tested, exact endpoints.
@@ -268,7 +282,7 @@ impl DepthPlane {
     fn new(n: Vec3, centroid: Vec3, proj: &Projection, (min, max): (f32, f32)) -> Self {
         let d = n.dot(centroid);
         // A plane through the eye is seen edge-on: use the centroid's depth throughout.
-        if d.abs() <= 1e-6 * n.length() * centroid.length() || d == 0.0 {
+        if d * d <= 1e-12 * n.length_squared() * centroid.length_squared() || d == 0.0 {
             let c = (1.0 / -centroid.z).clamp(min, max);
             return DepthPlane {
                 a: 0.0,

@@ -79,13 +79,19 @@ impl Edge {
         let d = SUBPIXEL * dy;
         let n = top.x * dy + (cy - top.y) * dx - HALF * dy;
         let i = ceil_div(n, d);
+        // Most edges of a small face cross one row: they never step, so skip that division.
+        let (q, m) = if end - first > 1 {
+            (dx.div_euclid(dy), SUBPIXEL * dx.rem_euclid(dy))
+        } else {
+            (0, 0)
+        };
         Some(Edge {
             first,
             end,
             i,
             r: i * d - n,
-            q: dx.div_euclid(dy),
-            m: SUBPIXEL * dx.rem_euclid(dy),
+            q,
+            m,
             d,
         })
     }
