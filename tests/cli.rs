@@ -249,10 +249,11 @@ fn bad_input_is_one_clear_line_and_a_failure() {
         );
         assert!(!err.contains("panicked"), "{args:?} panicked:\n{err}");
         assert!(o.stdout.is_empty(), "{args:?} printed a frame");
-        if !args[0].starts_with("--") {
-            assert_eq!(err.lines().count(), 1, "{args:?}: one line, got\n{err}");
-            assert!(err.starts_with("tty3d: error: "), "{err}");
-        }
+        assert_eq!(err.lines().count(), 1, "{args:?}: one line, got\n{err}");
+        assert!(err.starts_with("tty3d: error: "), "{err}");
+        // 2 for a malformed command line, 1 for a model that cannot be drawn.
+        let code = if args[0].starts_with("--") { 2 } else { 1 };
+        assert_eq!(o.status.code(), Some(code), "{args:?}");
     }
 }
 
