@@ -47,7 +47,7 @@ mod shapes;
 
 pub use camera::{Camera, PITCH_LIMIT, Projection, View};
 pub use clip::{Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect};
-pub use encode::{HALF_BLOCKS, LUMA_RAMP, to_ansi, to_text, write_ansi};
+pub use encode::{Cell, CellGrid, HALF_BLOCKS, LUMA_RAMP, Screen, to_ansi, to_text, write_ansi};
 pub use framebuffer::{Framebuffer, Rgb};
 pub use load::{LoadError, Loaded, SUPPORTED_FORMATS, load, open_model, parse_obj};
 pub use mesh::{DEFAULT_COLOR, Material, Mesh, MeshError};

@@ -6,3 +6,4 @@ mod frames;
 mod models;
 mod properties;
 mod roundtrip;
+mod screen;

@@ -60,6 +60,21 @@ pub(crate) struct Pen {
 }
 
 impl Pen {
+    /// Writes a character of text in the terminal's default colours.
+    pub(crate) fn text(&mut self, out: &mut Vec<u8>, ch: char) {
+        self.reset(out);
+        let mut buf = [0u8; 4];
+        out.extend_from_slice(ch.encode_utf8(&mut buf).as_bytes());
+    }
+
+    /// Goes back to the default colours, writing `ESC[0m` only if any colour is set.
+    pub(crate) fn reset(&mut self, out: &mut Vec<u8>) {
+        if *self != Pen::default() {
+            out.extend_from_slice(RESET);
+            *self = Pen::default();
+        }
+    }
+
     /// Writes one cell showing `top` over `bottom`, with only the SGR changes it needs.
     pub(crate) fn cell(&mut self, out: &mut Vec<u8>, top: Option<Rgb>, bottom: Option<Rgb>) {
         match (top, bottom) {
@@ -126,7 +141,7 @@ fn push_colour(out: &mut Vec<u8>, prefix: &[u8], c: Rgb) {
 }
 
 /// Appends `v` in decimal without allocating.
-fn push_u8(out: &mut Vec<u8>, v: u8) {
+pub(crate) fn push_u8(out: &mut Vec<u8>, v: u8) {
     if v >= 100 {
         out.push(b'0' + v / 100);
     }
