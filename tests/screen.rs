@@ -55,8 +55,11 @@ fn grids(cols: u16, rows: u16, n: usize) -> impl Strategy<Value = Vec<CellGrid>>
     })
 }
 
+/// Cells to change in one frame: (col, row, new cell).
+type Edits = Vec<(u16, u16, Cell)>;
+
 /// Random frames that change a few cells at a time, like a spinning model does.
-fn edited(cols: u16, rows: u16) -> impl Strategy<Value = (CellGrid, Vec<Vec<(u16, u16, Cell)>>)> {
+fn edited(cols: u16, rows: u16) -> impl Strategy<Value = (CellGrid, Vec<Edits>)> {
     let edit = (0..cols, 0..rows, cell_strategy());
     (grids(cols, rows, 1), prop::collection::vec(prop::collection::vec(edit, 0..12), 1..6))
         .prop_map(|(mut first, edits)| (first.remove(0), edits))
