@@ -50,6 +50,19 @@ pub struct Args {
     /// How faces are drawn.
     #[arg(long, value_enum, default_value_t = ModeArg::Solid)]
     pub mode: ModeArg,
+
+    /// Viewer: auto-spin speed in degrees per second; 0 starts still.
+    #[arg(long, default_value_t = crate::viewer::DEFAULT_SPIN, value_parser = finite, value_name = "DEG_PER_S")]
+    pub spin: f32,
+
+    /// Viewer: the most frames per second, 1 to 240.
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=240), value_name = "N")]
+    pub fps: u32,
+
+    /// Viewer: leave a cell alone while its colours are within N (0 to 255) per channel
+    /// of what the screen shows; saves bytes on slow links.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub tolerance: u8,
 }
 
 /// `--mode` values.

@@ -1,7 +1,8 @@
-//! The `tty3d` binary: parse the arguments, load the model, print a frame. Errors are
-//! handled here, at the edge; a closed pipe is a quiet success.
+//! The `tty3d` binary: parse the arguments, load the model, then print one frame or run
+//! the viewer. Errors are handled here, at the edge; a closed pipe is a quiet success.
 
 mod cli;
+mod viewer;
 
 use std::io::{self, IsTerminal, Write};
 use std::process::ExitCode;
@@ -54,12 +55,38 @@ fn run(args: &Args) -> anyhow::Result<()> {
         mesh.fit_to_unit_sphere();
     }
     let stdout = io::stdout();
+    let interactive = !args.frame && stdout.is_terminal() && io::stdin().is_terminal();
     let terminal = if stdout.is_terminal() {
         crossterm::terminal::size().ok()
     } else {
         None
     };
     let size = cli::resolve_size(args.size, terminal, |k| std::env::var(k).ok());
+    if interactive {
+        // The first frame keeps one row for the status line.
+        let picture = cli::Size {
+            rows: size.rows.saturating_sub(1).max(1),
+            ..size
+        };
+        let config = viewer::Config {
+            model: args.model.clone(),
+            no_fit: args.no_fit,
+            camera: cli::camera_for(args, &mesh, picture),
+            mode: args.mode.into(),
+            spin: args.spin,
+            fps: args.fps,
+            tolerance: args.tolerance,
+        };
+        let outcome = viewer::run(&mesh, &config)?;
+        if let Some(command) = outcome.command {
+            println!("{command}");
+        }
+        if let Some(sig) = outcome.signal {
+            // Ended by a signal: the conventional status 128 + its number.
+            std::process::exit(128 + sig);
+        }
+        return Ok(());
+    }
     let camera = cli::camera_for(args, &mesh, size);
     let options = tty3d::RenderOptions {
         mode: args.mode.into(),

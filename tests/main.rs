@@ -7,3 +7,4 @@ mod models;
 mod properties;
 mod roundtrip;
 mod screen;
+mod viewer;

@@ -32,7 +32,12 @@ fn decode(parser: &vt100::Parser, cols: u16, rows: u16) -> CellGrid {
 }
 
 fn cell_strategy() -> impl Strategy<Value = Cell> {
-    let palette = [Rgb::new(0, 0, 0), Rgb::new(250, 250, 250), Rgb::new(30, 160, 90), Rgb::new(30, 162, 91)];
+    let palette = [
+        Rgb::new(0, 0, 0),
+        Rgb::new(250, 250, 250),
+        Rgb::new(30, 160, 90),
+        Rgb::new(30, 162, 91),
+    ];
     let colour = prop::option::weighted(0.7, (0usize..4).prop_map(move |i| palette[i]));
     prop_oneof![
         8 => (colour.clone(), colour).prop_map(|(t, b)| Cell::Pixels(t, b)),
@@ -41,7 +46,11 @@ fn cell_strategy() -> impl Strategy<Value = Cell> {
 }
 
 fn grids(cols: u16, rows: u16, n: usize) -> impl Strategy<Value = Vec<CellGrid>> {
-    prop::collection::vec(prop::collection::vec(cell_strategy(), (cols * rows) as usize), n).prop_map(move |frames| {
+    prop::collection::vec(
+        prop::collection::vec(cell_strategy(), (cols * rows) as usize),
+        n,
+    )
+    .prop_map(move |frames| {
         frames
             .into_iter()
             .map(|cells| {
@@ -61,7 +70,10 @@ type Edits = Vec<(u16, u16, Cell)>;
 /// Random frames that change a few cells at a time, like a spinning model does.
 fn edited(cols: u16, rows: u16) -> impl Strategy<Value = (CellGrid, Vec<Edits>)> {
     let edit = (0..cols, 0..rows, cell_strategy());
-    (grids(cols, rows, 1), prop::collection::vec(prop::collection::vec(edit, 0..12), 1..6))
+    (
+        grids(cols, rows, 1),
+        prop::collection::vec(prop::collection::vec(edit, 0..12), 1..6),
+    )
         .prop_map(|(mut first, edits)| (first.remove(0), edits))
 }
 

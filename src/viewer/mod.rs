@@ -1,0 +1,406 @@
+//! The interactive viewer: the same renderer and encoder as one frame, drawn again as the
+//! camera moves, writing only the cells that changed.
+//!
+//! The loop waits on one channel for keys, mouse, resizes and signals, so a still scene
+//! costs no CPU and writes no bytes. A frame is drawn when something changed (or the
+//! model spins) and the frame interval has passed; inputs that arrived meanwhile are all
+//! applied first, so key repeats coalesce into one frame. When the terminal has not yet
+//! taken the last frame (its output queue is not empty) or writing blocks, frames are
+//! dropped and the interval grows: the picture lags less, rather than queueing behind a
+//! slow link.
+
+mod input;
+mod state;
+mod terminal;
+
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::time::{Duration, Instant};
+
+use tty3d::{Camera, Cell, CellGrid, Framebuffer, Mesh, Mode, RenderOptions, Renderer, Screen};
+
+use input::Msg;
+use state::{Action, ViewState};
+
+/// The auto-spin speed when `--spin` is not given, in degrees per second.
+pub const DEFAULT_SPIN: f32 = 20.0;
+
+/// Frames are held back while the terminal's output queue holds more than this.
+const BACKLOG_LIMIT: usize = 1024;
+
+/// How the viewer opens.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// The model as named on the command line, for the status line and `p`.
+    pub model: String,
+    /// Whether `--no-fit` was given (repeated by `p`).
+    pub no_fit: bool,
+    /// The camera to open with.
+    pub camera: Camera,
+    /// Solid or wireframe.
+    pub mode: Mode,
+    /// Auto-spin in degrees per second; 0 starts still.
+    pub spin: f32,
+    /// The most frames per second.
+    pub fps: u32,
+    /// Per-channel colour difference left alone on screen.
+    pub tolerance: u8,
+}
+
+/// How the viewer ended.
+#[derive(Clone, Debug, Default)]
+pub struct Outcome {
+    /// The one-frame command line of the last view, when `p` was pressed.
+    pub command: Option<String>,
+    /// The signal that ended it (SIGTERM, SIGHUP, SIGINT), if one did.
+    pub signal: Option<i32>,
+}
+
+/// Runs the viewer until the user quits, a signal ends it or the terminal goes away.
+pub fn run(mesh: &Mesh, config: &Config) -> anyhow::Result<Outcome> {
+    terminal::install_panic_hook();
+    let (tx, rx) = mpsc::channel();
+    input::spawn_signals(tx.clone())?;
+    let guard = terminal::enter()?;
+    input::spawn_input(tx);
+    let (cols, rows) = crossterm::terminal::size()?;
+    let mut viewer = Viewer::new(mesh, config, (cols, rows));
+    let outcome = viewer.run(&rx, &guard);
+    drop(guard);
+    outcome?;
+    Ok(Outcome {
+        command: viewer.state.print_on_exit.then(|| viewer.command_line()),
+        signal: viewer.signal,
+    })
+}
+
+/// What the loop should do after a message.
+enum Flow {
+    Continue,
+    Draw,
+    Quit,
+}
+
+struct Viewer<'a> {
+    mesh: &'a Mesh,
+    config: &'a Config,
+    state: ViewState,
+    size: (u16, u16),
+    renderer: Renderer,
+    fb: Framebuffer,
+    grid: CellGrid,
+    screen: Screen,
+    out: Vec<u8>,
+    /// The time between frames now: 1/fps, longer while the link is behind.
+    interval: Duration,
+    /// When auto-spin last advanced the yaw.
+    spun_at: Instant,
+    /// When the last frame was drawn, and the frame rate and size measured so far.
+    drawn_at: Option<Instant>,
+    fps: f32,
+    bytes: usize,
+    /// The signal that ended the viewer.
+    signal: Option<i32>,
+}
+
+impl<'a> Viewer<'a> {
+    fn new(mesh: &'a Mesh, config: &'a Config, size: (u16, u16)) -> Self {
+        Viewer {
+            mesh,
+            config,
+            state: ViewState::new(config.camera, config.mode, config.spin),
+            size,
+            renderer: Renderer::new(),
+            fb: Framebuffer::new(0, 0),
+            grid: CellGrid::new(0, 0),
+            screen: Screen::new(),
+            out: Vec::new(),
+            interval: Duration::from_secs_f64(1.0 / config.fps.max(1) as f64),
+            spun_at: Instant::now(),
+            drawn_at: None,
+            fps: 0.0,
+            bytes: 0,
+            signal: None,
+        }
+    }
+
+    fn run(&mut self, rx: &Receiver<Msg>, guard: &terminal::Guard) -> anyhow::Result<()> {
+        let mut dirty = true;
+        let mut earliest = Instant::now();
+        let mut was_spinning = self.state.spinning;
+        loop {
+            // Wait: for input only when nothing moves, else at most until the next frame is due.
+            let first = if dirty || self.state.spinning {
+                let wait = earliest.saturating_duration_since(Instant::now());
+                match rx.recv_timeout(wait) {
+                    Ok(m) => Some(m),
+                    Err(RecvTimeoutError::Timeout) => None,
+                    Err(RecvTimeoutError::Disconnected) => return Ok(()),
+                }
+            } else {
+                match rx.recv() {
+                    Ok(m) => Some(m),
+                    Err(_) => return Ok(()),
+                }
+            };
+            // Apply everything that is waiting before drawing once.
+            let mut next = first;
+            while let Some(msg) = next {
+                match self.handle(msg, guard)? {
+                    Flow::Quit => return Ok(()),
+                    Flow::Draw => dirty = true,
+                    Flow::Continue => {}
+                }
+                next = rx.try_recv().ok();
+            }
+            let now = Instant::now();
+            if self.state.spinning && !was_spinning {
+                self.spun_at = now; // start from here, without a jump
+            }
+            was_spinning = self.state.spinning;
+            if !(dirty || self.state.spinning) || now < earliest {
+                continue;
+            }
+            if terminal::output_backlog() > BACKLOG_LIMIT {
+                // The terminal has not taken the last frame: skip this one.
+                earliest = now + self.interval;
+                continue;
+            }
+            if self.state.spinning {
+                let dt = now.duration_since(self.spun_at).as_secs_f32();
+                self.state.turn(self.state.spin_rate * dt, 0.0);
+                self.spun_at = now;
+            }
+            let took = self.draw()?;
+            self.pace(took);
+            earliest = now + self.interval;
+            dirty = false;
+        }
+    }
+
+    fn handle(&mut self, msg: Msg, guard: &terminal::Guard) -> anyhow::Result<Flow> {
+        let action = match msg {
+            Msg::Event(crossterm::event::Event::Resize(cols, rows)) => {
+                self.size = (cols, rows);
+                Action::Repaint
+            }
+            Msg::Event(event) => self.state.on_event(&event),
+            Msg::InputClosed => Action::Quit,
+            Msg::Terminate(sig) => {
+                self.signal = Some(sig);
+                Action::Quit
+            }
+            Msg::Suspend => Action::Suspend,
+            Msg::Continued => {
+                // Stopped from outside: the shell may have reset the terminal meanwhile.
+                guard.suspend_and_resume(|| {})?;
+                Action::Repaint
+            }
+        };
+        Ok(match action {
+            Action::None => Flow::Continue,
+            Action::Redraw => Flow::Draw,
+            Action::Repaint => {
+                self.screen.invalidate();
+                Flow::Draw
+            }
+            Action::Quit => Flow::Quit,
+            Action::Suspend => {
+                guard.suspend_and_resume(|| {
+                    let _ = signal_hook::low_level::raise(signal_hook::consts::SIGSTOP);
+                })?;
+                if let Ok(size) = crossterm::terminal::size() {
+                    self.size = size;
+                }
+                self.screen.invalidate();
+                Flow::Draw
+            }
+        })
+    }
+
+    /// The rows the picture takes: all but the status line, when it is shown.
+    fn frame_rows(&self) -> u16 {
+        let rows = self.size.1;
+        if self.state.status && rows >= 2 {
+            rows - 1
+        } else {
+            rows
+        }
+    }
+
+    /// Renders, composes and writes one frame; returns how long the write took.
+    fn draw(&mut self) -> anyhow::Result<Duration> {
+        let (cols, rows) = self.size;
+        let frame_rows = self.frame_rows();
+        let (w, h) = (cols as u32, 2 * frame_rows as u32);
+        if self.fb.width() != w || self.fb.height() != h {
+            self.fb.resize(w, h);
+        }
+        let options = RenderOptions {
+            mode: self.state.mode,
+        };
+        self.renderer
+            .render(self.mesh, &self.state.camera, &options, &mut self.fb);
+        if self.grid.cols() != cols || self.grid.rows() != rows {
+            self.grid.resize(cols, rows);
+        }
+        self.grid.put_frame(&self.fb, 0);
+        if frame_rows < rows {
+            let status = self.status_line();
+            for c in 0..cols {
+                self.grid.set(c, frame_rows, Cell::BLANK);
+            }
+            self.grid.put_text(0, frame_rows, &status);
+        }
+        if self.state.help {
+            put_help(&mut self.grid);
+        }
+        self.out.clear();
+        let n = self
+            .screen
+            .draw(&self.grid, self.config.tolerance, &mut self.out);
+        let start = Instant::now();
+        if n > 0 {
+            terminal::write_all(&self.out)?;
+            self.bytes = n;
+        }
+        let now = Instant::now();
+        if let Some(prev) = self.drawn_at {
+            let rate = 1.0 / now.duration_since(prev).as_secs_f32().max(1e-3);
+            self.fps = if self.fps == 0.0 {
+                rate
+            } else {
+                0.8 * self.fps + 0.2 * rate
+            };
+        }
+        self.drawn_at = Some(now);
+        Ok(now - start)
+    }
+
+    /// Lengthens the frame interval while writes block (the link is behind), and brings
+    /// it back to 1/fps when they do not.
+    fn pace(&mut self, took: Duration) {
+        let base = Duration::from_secs_f64(1.0 / self.config.fps.max(1) as f64);
+        self.interval = if took > base / 2 {
+            (took * 2).clamp(base, Duration::from_secs(1))
+        } else {
+            self.interval.mul_f32(0.9).max(base)
+        };
+    }
+
+    fn status_line(&self) -> String {
+        let c = &self.state.camera;
+        let mode = match self.state.mode {
+            Mode::Solid => "solid",
+            Mode::Wireframe => "wireframe",
+        };
+        let fps = if self.state.spinning {
+            format!("{:.0} fps", self.fps)
+        } else {
+            "still".to_string()
+        };
+        format!(
+            " {} │ {} triangles │ {mode} │ yaw {:.0}° pitch {:.0}° distance {:.2} fov {:.0}° │ {fps} │ {} B/frame │ ? keys",
+            self.config.model,
+            self.mesh.triangle_count(),
+            c.yaw,
+            c.pitch,
+            c.distance,
+            c.fov,
+            self.bytes
+        )
+    }
+
+    /// The command that renders the current view as one frame, at the picture's size.
+    fn command_line(&self) -> String {
+        let c = &self.state.camera;
+        let mode = match self.state.mode {
+            Mode::Solid => "solid",
+            Mode::Wireframe => "wireframe",
+        };
+        format!(
+            "tty3d {} --frame --size {}x{} --yaw {} --pitch {} --distance {} --fov {} --mode {mode}{}",
+            shell_quote(&self.config.model),
+            self.size.0.max(1),
+            self.frame_rows().max(1),
+            c.yaw,
+            c.pitch,
+            c.distance,
+            c.fov,
+            if self.config.no_fit { " --no-fit" } else { "" }
+        )
+    }
+}
+
+const HELP: &[&str] = &[
+    "tty3d keys",
+    "",
+    "← → h l         turn (yaw)",
+    "↑ ↓ k j         tilt (pitch)",
+    "+ - PgUp PgDn   zoom (and the wheel)",
+    "[ ]             field of view",
+    "drag            orbit with the mouse",
+    "w               solid / wireframe",
+    "space           spin on / off",
+    "r               reset the view",
+    "s               status line",
+    "p               print this view's command on exit",
+    "Ctrl-L          repaint",
+    "Ctrl-Z          suspend",
+    "q Esc Ctrl-C    quit",
+    "?               close this help",
+];
+
+/// Draws the key list in a box in the middle of the grid (clipped when it does not fit).
+fn put_help(grid: &mut CellGrid) {
+    let inner = HELP.iter().map(|l| l.chars().count()).max().unwrap_or(0) as u16 + 2;
+    let (w, h) = (inner + 2, HELP.len() as u16 + 2);
+    let (x0, y0) = (
+        grid.cols().saturating_sub(w) / 2,
+        grid.rows().saturating_sub(h) / 2,
+    );
+    let bar = "─".repeat(inner as usize);
+    grid.put_text(x0, y0, &format!("┌{bar}┐"));
+    for (k, line) in HELP.iter().enumerate() {
+        let pad = inner as usize - 1 - line.chars().count();
+        grid.put_text(
+            x0,
+            y0 + 1 + k as u16,
+            &format!("│ {line}{}│", " ".repeat(pad)),
+        );
+    }
+    grid.put_text(x0, y0 + h - 1, &format!("└{bar}┘"));
+}
+
+/// `s` as one shell word: as it is when plain, else in single quotes.
+fn shell_quote(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_./-+:@%,".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shell_words_are_quoted_only_when_needed() {
+        assert_eq!(shell_quote("models/cube.obj"), "models/cube.obj");
+        assert_eq!(shell_quote("my model.obj"), "'my model.obj'");
+        assert_eq!(shell_quote("it's.obj"), "'it'\\''s.obj'");
+    }
+
+    #[test]
+    fn the_help_box_fits_and_is_clipped_without_panic() {
+        let mut g = CellGrid::new(80, 24);
+        put_help(&mut g);
+        assert_ne!(g.get(40, 12), Cell::BLANK);
+        for (c, r) in [(3, 3), (1, 1), (0, 0)] {
+            put_help(&mut CellGrid::new(c, r));
+        }
+    }
+}

@@ -1,0 +1,95 @@
+//! The terminal's modes: entering the viewer's (raw, alternate screen, hidden cursor,
+//! mouse), and giving them back on every way out, exactly once.
+//!
+//! [`restore`] may run from the main loop, a drop guard, the panic hook or the signal
+//! thread; it writes straight to the file descriptor so that it never waits on a lock
+//! held by a thread that is stuck or panicking.
+
+use std::io;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Whether the terminal is in the viewer's modes now.
+static ACTIVE: AtomicBool = AtomicBool::new(false);
+
+/// Alternate screen, hidden cursor, mouse buttons and drags in SGR encoding.
+const ENTER: &[u8] = b"\x1b[?1049h\x1b[?25l\x1b[?1000h\x1b[?1002h\x1b[?1006h";
+
+/// CAN ends any escape sequence a cut-off write left open; then: end a synchronized
+/// frame, default colours, mouse off, cursor shown, main screen.
+const LEAVE: &[u8] = b"\x18\x1b[?2026l\x1b[0m\x1b[?1006l\x1b[?1002l\x1b[?1000l\x1b[?25h\x1b[?1049l";
+
+/// Puts the terminal into the viewer's modes; the guard gives them back when dropped.
+pub fn enter() -> io::Result<Guard> {
+    crossterm::terminal::enable_raw_mode()?;
+    ACTIVE.store(true, Ordering::SeqCst);
+    write_all(ENTER)?;
+    Ok(Guard(()))
+}
+
+/// Gives the terminal back as it was: idempotent, safe from any thread.
+pub fn restore() {
+    if ACTIVE.swap(false, Ordering::SeqCst) {
+        let _ = write_all(LEAVE);
+        let _ = crossterm::terminal::disable_raw_mode();
+    }
+}
+
+/// Restores the terminal when dropped: on return, on `?`, and while unwinding.
+pub struct Guard(());
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        restore();
+    }
+}
+
+impl Guard {
+    /// Leaves the viewer's modes for a while (Ctrl-Z) and takes them up again after.
+    pub fn suspend_and_resume(&self, stop: impl FnOnce()) -> io::Result<()> {
+        restore();
+        stop();
+        crossterm::terminal::enable_raw_mode()?;
+        ACTIVE.store(true, Ordering::SeqCst);
+        write_all(ENTER)
+    }
+}
+
+/// Restores the terminal before the default panic message is printed, so that the
+/// message lands on the main screen, readable, in cooked mode.
+pub fn install_panic_hook() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        restore();
+        previous(info);
+    }));
+}
+
+/// Writes all of `bytes` to standard output in as few `write` calls as the kernel allows.
+pub fn write_all(mut bytes: &[u8]) -> io::Result<()> {
+    while !bytes.is_empty() {
+        // SAFETY: fd 1 stays open for the life of the process; the pointer and length
+        // describe a live slice.
+        let n = unsafe { libc::write(libc::STDOUT_FILENO, bytes.as_ptr().cast(), bytes.len()) };
+        if n < 0 {
+            let e = io::Error::last_os_error();
+            if e.kind() == io::ErrorKind::Interrupted {
+                continue;
+            }
+            return Err(e);
+        }
+        if n == 0 {
+            return Err(io::ErrorKind::WriteZero.into());
+        }
+        bytes = &bytes[n as usize..];
+    }
+    Ok(())
+}
+
+/// Bytes written to the terminal that it has not taken yet (the tty's output queue),
+/// or 0 where the system cannot tell.
+pub fn output_backlog() -> usize {
+    let mut n: libc::c_int = 0;
+    // SAFETY: TIOCOUTQ writes one c_int through the pointer, which points at `n`.
+    let rc = unsafe { libc::ioctl(libc::STDOUT_FILENO, libc::TIOCOUTQ, &mut n) };
+    if rc == 0 { n.max(0) as usize } else { 0 }
+}
