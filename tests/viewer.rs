@@ -312,3 +312,18 @@ fn ctrl_z_suspends_and_fg_resumes() {
     assert!(v.wait_exit().success());
     v.screen(|s| assert!(restored(s)));
 }
+
+/// Regression: a key pressed right after a resize was lost (crossterm's reader returned
+/// the resize and, edge-triggered, missed the input that came with it), so `q` hung.
+#[test]
+fn a_key_right_after_a_resize_is_not_lost() {
+    for _ in 0..5 {
+        let mut v = Viewer::spawn(&["sphere", "--spin", "0"], 60, 20);
+        v.wait_for("the sphere", shows_a_model);
+        v.resize(100, 30);
+        v.resize(1, 1);
+        v.resize(40, 12);
+        v.send(b"q");
+        assert!(v.wait_exit().success());
+    }
+}

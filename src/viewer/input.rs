@@ -1,18 +1,22 @@
 //! Everything the main loop waits for, in one channel: key and mouse events, resizes
-//! and signals. The loop blocks on the channel, so a still scene uses no CPU.
+//! and signals. The loop blocks on the channel, so a still scene uses no CPU; the input
+//! thread blocks in `poll`, the signal thread on signal-hook's pipe.
 
 use std::sync::mpsc::Sender;
 use std::time::Duration;
 
-use signal_hook::consts::{SIGCONT, SIGHUP, SIGINT, SIGTERM, SIGTSTP};
+use signal_hook::consts::{SIGCONT, SIGHUP, SIGINT, SIGTERM, SIGTSTP, SIGWINCH};
 
+use super::keys::InputParser;
 use super::terminal;
 
 /// One thing that happened.
 #[derive(Debug)]
 pub enum Msg {
-    /// A key, the mouse, a resize, from the terminal.
+    /// A key or the mouse.
     Event(crossterm::event::Event),
+    /// SIGWINCH: the terminal has a new size.
+    Resize,
     /// The terminal cannot be read any more (the connection is gone).
     InputClosed,
     /// SIGTERM, SIGHUP or SIGINT: leave now.
@@ -23,20 +27,79 @@ pub enum Msg {
     Continued,
 }
 
-/// Reads terminal events on a thread of their own and sends them on.
+/// How long the rest of an escape sequence may take to arrive before a lone `ESC` is
+/// taken for the Escape key.
+const ESCAPE_WAIT_MS: i32 = 30;
+
+/// Reads the terminal (stdin) on a thread of its own and sends its key and mouse events on.
 pub fn spawn_input(tx: Sender<Msg>) {
     std::thread::spawn(move || {
+        let mut parser = InputParser::new();
+        let mut events = Vec::new();
+        let mut buf = [0u8; 1024];
         loop {
-            let msg = match crossterm::event::read() {
-                Ok(event) => Msg::Event(event),
-                Err(_) => Msg::InputClosed,
+            // While a sequence is unfinished, wait only briefly for the rest of it.
+            let timeout = if parser.has_pending() {
+                ESCAPE_WAIT_MS
+            } else {
+                -1
             };
-            let closed = matches!(msg, Msg::InputClosed);
-            if tx.send(msg).is_err() || closed {
-                return;
+            match wait_readable(timeout) {
+                Ok(true) => match read_stdin(&mut buf) {
+                    Ok(0) | Err(_) => {
+                        let _ = tx.send(Msg::InputClosed);
+                        return;
+                    }
+                    Ok(n) => parser.feed(&buf[..n], &mut events),
+                },
+                Ok(false) => parser.flush(&mut events),
+                Err(_) => {
+                    let _ = tx.send(Msg::InputClosed);
+                    return;
+                }
+            }
+            for event in events.drain(..) {
+                if tx.send(Msg::Event(event)).is_err() {
+                    return;
+                }
             }
         }
     });
+}
+
+/// Waits until stdin can be read (level-triggered `poll`), at most `timeout_ms` (−1: for ever).
+fn wait_readable(timeout_ms: i32) -> std::io::Result<bool> {
+    let mut fd = libc::pollfd {
+        fd: libc::STDIN_FILENO,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    loop {
+        // SAFETY: one valid pollfd, and the count says one.
+        let rc = unsafe { libc::poll(&mut fd, 1, timeout_ms) };
+        if rc >= 0 {
+            // POLLHUP / POLLERR also make the next read report the end.
+            return Ok(rc > 0);
+        }
+        let e = std::io::Error::last_os_error();
+        if e.kind() != std::io::ErrorKind::Interrupted {
+            return Err(e);
+        }
+    }
+}
+
+fn read_stdin(buf: &mut [u8]) -> std::io::Result<usize> {
+    loop {
+        // SAFETY: the pointer and length describe `buf`, which outlives the call.
+        let n = unsafe { libc::read(libc::STDIN_FILENO, buf.as_mut_ptr().cast(), buf.len()) };
+        if n >= 0 {
+            return Ok(n as usize);
+        }
+        let e = std::io::Error::last_os_error();
+        if e.kind() != std::io::ErrorKind::Interrupted {
+            return Err(e);
+        }
+    }
 }
 
 /// Turns signals into messages. If the main loop has not given the terminal back within
@@ -44,12 +107,13 @@ pub fn spawn_input(tx: Sender<Msg>) {
 /// exits with 128 + the signal number.
 pub fn spawn_signals(tx: Sender<Msg>) -> std::io::Result<()> {
     let mut signals =
-        signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT, SIGTSTP, SIGCONT])?;
+        signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT, SIGTSTP, SIGCONT, SIGWINCH])?;
     std::thread::spawn(move || {
         for sig in signals.forever() {
             let msg = match sig {
                 SIGTSTP => Msg::Suspend,
                 SIGCONT => Msg::Continued,
+                SIGWINCH => Msg::Resize,
                 other => Msg::Terminate(other),
             };
             let terminate = matches!(msg, Msg::Terminate(_));

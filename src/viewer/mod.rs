@@ -10,6 +10,7 @@
 //! slow link.
 
 mod input;
+mod keys;
 mod state;
 mod terminal;
 
@@ -179,8 +180,10 @@ impl<'a> Viewer<'a> {
 
     fn handle(&mut self, msg: Msg, guard: &terminal::Guard) -> anyhow::Result<Flow> {
         let action = match msg {
-            Msg::Event(crossterm::event::Event::Resize(cols, rows)) => {
-                self.size = (cols, rows);
+            Msg::Resize => {
+                if let Ok(size) = crossterm::terminal::size() {
+                    self.size = size;
+                }
                 Action::Repaint
             }
             Msg::Event(event) => self.state.on_event(&event),
