@@ -1,0 +1,101 @@
+//! The viewer's frames: a cube spinning at 90°/s drawn at 30 fps on 160x48 cells.
+//! Prints the bytes per frame of full repaints and of diffs, then times render + diff.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use tty3d::{Camera, CellGrid, Framebuffer, Mesh, RenderOptions, Renderer, Screen};
+
+const COLS: u16 = 160;
+const ROWS: u16 = 48;
+/// 90°/s at 30 fps.
+const DEG_PER_FRAME: f32 = 90.0 / 30.0;
+
+struct Spinner {
+    mesh: Mesh,
+    camera: Camera,
+    renderer: Renderer,
+    fb: Framebuffer,
+    grid: CellGrid,
+    screen: Screen,
+    out: Vec<u8>,
+}
+
+impl Spinner {
+    fn new() -> Self {
+        let mut mesh = tty3d::cube();
+        mesh.fit_to_unit_sphere();
+        Spinner {
+            mesh,
+            camera: Camera {
+                distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, COLS as u32, 2 * ROWS as u32),
+                ..Camera::default()
+            },
+            renderer: Renderer::new(),
+            fb: Framebuffer::new(COLS as u32, 2 * ROWS as u32),
+            grid: CellGrid::new(COLS, ROWS),
+            screen: Screen::new(),
+            out: Vec::new(),
+        }
+    }
+
+    /// One frame of the spin; returns the bytes it wrote.
+    fn frame(&mut self, full: bool) -> usize {
+        self.frame_within(full, 0)
+    }
+
+    fn frame_within(&mut self, full: bool, tolerance: u8) -> usize {
+        self.camera.yaw += DEG_PER_FRAME;
+        self.renderer.render(&self.mesh, &self.camera, &RenderOptions::default(), &mut self.fb);
+        self.grid.put_frame(&self.fb, 0);
+        if full {
+            self.screen.invalidate();
+        }
+        self.out.clear();
+        self.screen.draw(&self.grid, tolerance, &mut self.out)
+    }
+}
+
+fn bytes_per_frame() {
+    let frames = 120; // four turns of the clock at 30 fps
+    let mut full = Spinner::new();
+    let full_total: usize = (0..frames).map(|_| full.frame(true)).sum();
+    let mut diff = Spinner::new();
+    diff.frame(false); // the first frame is always whole
+    let diff_total: usize = (0..frames).map(|_| diff.frame(false)).sum();
+    let still = {
+        let mut s = Spinner::new();
+        s.frame(false);
+        s.camera.yaw -= DEG_PER_FRAME; // the same view again
+        s.frame(false)
+    };
+    let (f, d) = (full_total / frames, diff_total / frames);
+    println!(
+        "viewer bytes/frame, cube at 90°/s, 30 fps, {COLS}x{ROWS}: full repaint {f} B, diff {d} B ({:.1}% of full), still scene {still} B",
+        100.0 * d as f64 / f as f64
+    );
+    for tolerance in [4, 8, 16] {
+        let mut s = Spinner::new();
+        s.frame(false);
+        let total: usize = (0..frames).map(|_| s.frame_within(false, tolerance)).sum();
+        let t = total / frames;
+        println!("  with --tolerance {tolerance}: {t} B ({:.1}% of full)", 100.0 * t as f64 / f as f64);
+    }
+}
+
+fn render_and_diff(c: &mut Criterion) {
+    bytes_per_frame();
+    let mut s = Spinner::new();
+    s.frame(false);
+    c.bench_function("viewer/cube-spin-160x48/render+diff", |b| b.iter(|| black_box(s.frame(false))));
+    let mut s = Spinner::new();
+    c.bench_function("viewer/cube-spin-160x48/render+full", |b| b.iter(|| black_box(s.frame(true))));
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    targets = render_and_diff
+}
+criterion_main!(benches);
