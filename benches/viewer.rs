@@ -29,7 +29,12 @@ impl Spinner {
         Spinner {
             mesh,
             camera: Camera {
-                distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, COLS as u32, 2 * ROWS as u32),
+                distance: Camera::framing_distance(
+                    1.0,
+                    Camera::DEFAULT_FOV,
+                    COLS as u32,
+                    2 * ROWS as u32,
+                ),
                 ..Camera::default()
             },
             renderer: Renderer::new(),
@@ -47,7 +52,12 @@ impl Spinner {
 
     fn frame_within(&mut self, full: bool, tolerance: u8) -> usize {
         self.camera.yaw += DEG_PER_FRAME;
-        self.renderer.render(&self.mesh, &self.camera, &RenderOptions::default(), &mut self.fb);
+        self.renderer.render(
+            &self.mesh,
+            &self.camera,
+            &RenderOptions::default(),
+            &mut self.fb,
+        );
         self.grid.put_frame(&self.fb, 0);
         if full {
             self.screen.invalidate();
@@ -80,7 +90,10 @@ fn bytes_per_frame() {
         s.frame(false);
         let total: usize = (0..frames).map(|_| s.frame_within(false, tolerance)).sum();
         let t = total / frames;
-        println!("  with --tolerance {tolerance}: {t} B ({:.1}% of full)", 100.0 * t as f64 / f as f64);
+        println!(
+            "  with --tolerance {tolerance}: {t} B ({:.1}% of full)",
+            100.0 * t as f64 / f as f64
+        );
     }
 }
 
@@ -88,9 +101,13 @@ fn render_and_diff(c: &mut Criterion) {
     bytes_per_frame();
     let mut s = Spinner::new();
     s.frame(false);
-    c.bench_function("viewer/cube-spin-160x48/render+diff", |b| b.iter(|| black_box(s.frame(false))));
+    c.bench_function("viewer/cube-spin-160x48/render+diff", |b| {
+        b.iter(|| black_box(s.frame(false)))
+    });
     let mut s = Spinner::new();
-    c.bench_function("viewer/cube-spin-160x48/render+full", |b| b.iter(|| black_box(s.frame(true))));
+    c.bench_function("viewer/cube-spin-160x48/render+full", |b| {
+        b.iter(|| black_box(s.frame(true)))
+    });
 }
 
 criterion_group! {

@@ -49,8 +49,11 @@ pub use camera::{Camera, PITCH_LIMIT, Projection, View};
 pub use clip::{Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect};
 pub use encode::{Cell, CellGrid, HALF_BLOCKS, LUMA_RAMP, Screen, to_ansi, to_text, write_ansi};
 pub use framebuffer::{Framebuffer, Rgb};
-pub use load::{LoadError, Loaded, SUPPORTED_FORMATS, load, open_model, parse_obj};
-pub use mesh::{DEFAULT_COLOR, Material, Mesh, MeshError};
+pub use load::{
+    LoadError, Loaded, SUPPORTED_FORMATS, load, load_with_progress, open_model,
+    open_model_with_progress, parse_obj,
+};
+pub use mesh::{DEFAULT_COLOR, Material, Mesh, MeshError, NO_NORMAL};
 pub use raster::{Fixed, PolygonFiller, SUBPIXEL, SUBPIXEL_BITS, line_pixels};
 pub use render::{Mode, RenderOptions, Renderer, render};
 pub use shade::{AMBIENT, DIFFUSE, flat_colour, headlight_brightness, newell_normal};

@@ -45,8 +45,26 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
         .any(|io| io.kind() == io::ErrorKind::BrokenPipe)
 }
 
+/// Loads the model; when that takes longer than half a second and stderr is a terminal,
+/// shows how far it has got on one stderr line, cleared when done.
+fn load_showing_progress(spec: &str) -> Result<tty3d::Loaded, tty3d::LoadError> {
+    let start = std::time::Instant::now();
+    let show = io::stderr().is_terminal();
+    let mut shown = false;
+    let result = tty3d::open_model_with_progress(spec, &mut |done, total| {
+        if show && total > 0 && start.elapsed().as_millis() >= 500 {
+            eprint!("\rtty3d: loading {spec}: {:3}%", done * 100 / total);
+            shown = true;
+        }
+    });
+    if shown {
+        eprint!("\r\x1b[K");
+    }
+    result
+}
+
 fn run(args: &Args) -> anyhow::Result<()> {
-    let loaded = tty3d::open_model(&args.model)?;
+    let loaded = load_showing_progress(&args.model)?;
     for w in &loaded.warnings {
         eprintln!("tty3d: warning: {w}");
     }

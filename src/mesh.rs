@@ -59,12 +59,21 @@ pub enum MeshError {
 #[derive(Clone, Debug)]
 pub struct Mesh {
     positions: Vec<Vec3>,
+    /// Per-vertex colours (OBJ `v x y z r g b`, PLY `red green blue`): empty, or one per vertex.
+    colours: Vec<Rgb>,
     indices: Vec<u32>,
     face_starts: Vec<u32>,
     face_materials: Vec<u32>,
+    /// Vertex normals as read (OBJ `vn`), for smooth shading.
+    normals: Vec<Vec3>,
+    /// Empty, or one per entry of `indices`: the normal of that face corner, or [`NO_NORMAL`].
+    normal_indices: Vec<u32>,
     segments: Vec<[u32; 2]>,
     materials: Vec<Material>,
 }
+
+/// A face corner without a normal, in [`Mesh::face_normals`].
+pub const NO_NORMAL: u32 = u32::MAX;
 
 impl Default for Mesh {
     fn default() -> Self {
@@ -77,9 +86,12 @@ impl Mesh {
     pub fn new() -> Self {
         Mesh {
             positions: Vec::new(),
+            colours: Vec::new(),
             indices: Vec::new(),
             face_starts: vec![0],
             face_materials: Vec::new(),
+            normals: Vec::new(),
+            normal_indices: Vec::new(),
             segments: Vec::new(),
             materials: vec![Material::new("default", DEFAULT_COLOR)],
         }
@@ -91,7 +103,98 @@ impl Mesh {
             return Err(MeshError::NonFinite(p));
         }
         self.positions.push(p);
+        if !self.colours.is_empty() {
+            self.colours.push(DEFAULT_COLOR);
+        }
         Ok((self.positions.len() - 1) as u32)
+    }
+
+    /// Gives vertex `v` its own colour; faces with coloured vertices take their average
+    /// instead of their material's colour. Vertices never coloured keep the default colour.
+    pub fn set_vertex_colour(&mut self, v: u32, colour: Rgb) -> Result<(), MeshError> {
+        self.check_indices(&[v])?;
+        if self.colours.is_empty() {
+            self.colours.resize(self.positions.len(), DEFAULT_COLOR);
+        }
+        self.colours[v as usize] = colour;
+        Ok(())
+    }
+
+    /// The per-vertex colours: empty when the model has none.
+    pub fn vertex_colours(&self) -> &[Rgb] {
+        &self.colours
+    }
+
+    /// Adds a vertex normal, normalised, and returns its index; a zero one stays zero (no
+    /// direction), a non-finite one is refused.
+    pub fn add_normal(&mut self, n: Vec3) -> Result<u32, MeshError> {
+        if !n.is_finite() {
+            return Err(MeshError::NonFinite(n));
+        }
+        self.normals.push(n.normalize_or_zero());
+        Ok((self.normals.len() - 1) as u32)
+    }
+
+    /// The vertex normals read from the file.
+    pub fn normals(&self) -> &[Vec3] {
+        &self.normals
+    }
+
+    /// The normal index of each corner of face `i` ([`NO_NORMAL`] where it has none), or
+    /// `None` when the model has no normals at all.
+    pub fn face_normals(&self, i: usize) -> Option<&[u32]> {
+        if self.normal_indices.is_empty() {
+            return None;
+        }
+        let (a, b) = (
+            self.face_starts[i] as usize,
+            self.face_starts[i + 1] as usize,
+        );
+        Some(&self.normal_indices[a..b])
+    }
+
+    /// Adds a polygon whose corners have the given normals (one per vertex, [`NO_NORMAL`] for none).
+    pub fn add_face_with_normals(
+        &mut self,
+        vertices: &[u32],
+        normals: &[u32],
+        material: u32,
+    ) -> Result<(), MeshError> {
+        if normals.len() != vertices.len() {
+            return Err(MeshError::TooFewVertices(normals.len().min(vertices.len())));
+        }
+        if let Some(&bad) = normals
+            .iter()
+            .find(|&&n| n != NO_NORMAL && n as usize >= self.normals.len())
+        {
+            return Err(MeshError::IndexOutOfRange {
+                index: bad,
+                count: self.normals.len(),
+            });
+        }
+        self.add_face_with_material(vertices, material)?;
+        if self.normal_indices.is_empty() {
+            self.normal_indices
+                .resize(self.indices.len() - vertices.len(), NO_NORMAL);
+        }
+        self.normal_indices.extend_from_slice(normals);
+        Ok(())
+    }
+
+    /// The colour face `i` is drawn in: the average of its vertices' colours when the model
+    /// has vertex colours, else its material's diffuse colour.
+    pub fn face_colour(&self, i: usize) -> Rgb {
+        if self.colours.is_empty() {
+            return self.materials[self.face_materials[i] as usize].diffuse;
+        }
+        let f = self.face(i);
+        let sum = f.iter().fold([0u32; 3], |[r, g, b], &v| {
+            let c = self.colours[v as usize];
+            [r + c.r as u32, g + c.g as u32, b + c.b as u32]
+        });
+        let n = f.len() as u32;
+        let avg = |s: u32| ((s + n / 2) / n) as u8;
+        Rgb::new(avg(sum[0]), avg(sum[1]), avg(sum[2]))
     }
 
     /// Adds a material and returns its index, for [`Mesh::add_face_with_material`].
@@ -119,6 +222,10 @@ impl Mesh {
         }
         self.check_indices(vertices)?;
         self.indices.extend_from_slice(vertices);
+        if !self.normal_indices.is_empty() {
+            self.normal_indices
+                .extend(std::iter::repeat_n(NO_NORMAL, vertices.len()));
+        }
         self.face_starts.push(self.indices.len() as u32);
         self.face_materials.push(material);
         Ok(())
@@ -204,30 +311,37 @@ impl Mesh {
     }
 
     /// The radius of the smallest sphere about `centre` holding every used vertex.
+    ///
+    /// Computed in f64, so that coordinates of 1e30 do not overflow and of 1e-30 do not
+    /// vanish when squared.
     pub fn radius_about(&self, centre: Vec3) -> f32 {
+        let c = centre.as_dvec3();
         self.used_positions()
-            .map(|p| p.distance(centre))
-            .fold(0.0, f32::max)
+            .map(|p| p.as_dvec3().distance(c))
+            .fold(0.0, f64::max) as f32
     }
 
     /// Centres the model on its bounding box and scales it to fit the unit sphere.
     ///
     /// p ↦ (p − c)·(1/r), with c the centre of the bounding box and r the largest
-    /// distance of a used vertex from c. A model that is a single point is only moved.
+    /// distance of a used vertex from c, all in f64. A model that is a single point is
+    /// only moved; a flat one is scaled like any other.
     pub fn fit_to_unit_sphere(&mut self) {
         let Some((lo, hi)) = self.bounds() else {
             return;
         };
-        // Halve before adding so that huge coordinates (1e38) do not overflow to infinity.
-        let centre = lo * 0.5 + hi * 0.5;
-        let r = self.radius_about(centre);
-        let scale = if r > 0.0 && r.is_finite() && (1.0 / r).is_finite() {
+        let centre = (lo.as_dvec3() + hi.as_dvec3()) * 0.5;
+        let r = self
+            .used_positions()
+            .map(|p| p.as_dvec3().distance(centre))
+            .fold(0.0, f64::max);
+        let scale = if r > 0.0 && r.is_finite() {
             1.0 / r
         } else {
             1.0
         };
         for p in &mut self.positions {
-            *p = (*p - centre) * scale;
+            *p = ((p.as_dvec3() - centre) * scale).as_vec3();
         }
     }
 }
@@ -285,6 +399,54 @@ mod tests {
         assert_eq!(m.positions()[0], Vec3::new(-s, -s, 0.0));
         assert_eq!(m.positions()[2], Vec3::new(s, s, 0.0));
         assert!((m.radius_about(Vec3::ZERO) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn fit_handles_huge_tiny_and_flat_models() {
+        for scale in [1e30f32, 1e-30, 1.0] {
+            let mut m = Mesh::new();
+            for p in [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0]] {
+                m.add_vertex(Vec3::from(p) * scale).unwrap();
+            }
+            m.add_face(&[0, 1, 2]).unwrap();
+            m.fit_to_unit_sphere();
+            assert!(
+                (m.radius_about(Vec3::ZERO) - 1.0).abs() < 1e-5,
+                "scale {scale}: {:?}",
+                m.positions()
+            );
+        }
+    }
+
+    #[test]
+    fn vertex_colours_average_over_a_face_and_win_over_the_material() {
+        let mut m = square();
+        let red = m.add_material(Material::new("red", Rgb::new(255, 0, 0)));
+        m.add_face_with_material(&[0, 1, 2], red).unwrap();
+        assert_eq!(m.face_colour(1), Rgb::new(255, 0, 0));
+        m.set_vertex_colour(0, Rgb::new(0, 0, 0)).unwrap();
+        m.set_vertex_colour(1, Rgb::new(90, 30, 3)).unwrap();
+        m.set_vertex_colour(2, Rgb::new(0, 0, 0)).unwrap();
+        assert_eq!(m.face_colour(1), Rgb::new(30, 10, 1));
+        m.add_vertex(Vec3::ONE).unwrap();
+        assert_eq!(m.vertex_colours()[4], DEFAULT_COLOR);
+    }
+
+    #[test]
+    fn normals_are_kept_per_face_corner() {
+        let mut m = square();
+        assert_eq!(m.face_normals(0), None);
+        let n = m.add_normal(Vec3::new(0.0, 0.0, 2.0)).unwrap();
+        assert_eq!(m.normals()[0], Vec3::Z);
+        m.add_face_with_normals(&[0, 1, 2], &[n, NO_NORMAL, n], 0)
+            .unwrap();
+        m.add_face(&[0, 2, 3]).unwrap();
+        assert_eq!(m.face_normals(0), Some(&[NO_NORMAL; 4][..]));
+        assert_eq!(m.face_normals(1), Some(&[0, NO_NORMAL, 0][..]));
+        assert_eq!(m.face_normals(2), Some(&[NO_NORMAL; 3][..]));
+        assert!(m.add_face_with_normals(&[0, 1, 2], &[5, 5, 5], 0).is_err());
+        assert!(m.add_normal(Vec3::NAN).is_err());
+        assert_eq!(m.add_normal(Vec3::ZERO), Ok(1));
     }
 
     #[test]

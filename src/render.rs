@@ -86,7 +86,7 @@ impl Renderer {
             Mode::Wireframe => {
                 for i in 0..mesh.face_count() {
                     self.gather(mesh.face(i));
-                    let colour = flat_colour(face_diffuse(mesh, i), newell_normal(&self.poly));
+                    let colour = flat_colour(mesh.face_colour(i), newell_normal(&self.poly));
                     let f = mesh.face(i);
                     for k in 0..f.len() {
                         let (a, b) = (f[k], f[(k + 1) % f.len()]);
@@ -189,7 +189,7 @@ impl Renderer {
         if normal == Vec3::ZERO || !normal.is_finite() {
             return; // zero area in camera space
         }
-        let colour = flat_colour(face_diffuse(mesh, i), normal);
+        let colour = flat_colour(mesh.face_colour(i), normal);
         let centroid = self.poly.iter().copied().sum::<Vec3>() / self.poly.len() as f32;
         // The face's depth range, from its nearest and farthest vertex as drawn.
         let drawn = if all_simple {
@@ -252,10 +252,6 @@ fn guard_band(proj: &Projection) -> Rect {
         min: Vec2::splat(-GUARD),
         max: Vec2::new(proj.width as f32 + GUARD, proj.height as f32 + GUARD),
     }
-}
-
-fn face_diffuse(mesh: &Mesh, i: usize) -> Rgb {
-    mesh.materials()[mesh.face_material(i) as usize].diffuse
 }
 
 /// 1/s across a planar face as an affine function of the pixel position.

@@ -202,7 +202,10 @@ fn bad_input_is_one_clear_line_and_a_failure() {
         ),
         (
             vec![s(&not_obj)],
-            format!("{}: unknown model format (supported: .obj)", s(&not_obj)),
+            format!(
+                "{}: unknown model format (supported: .obj, .stl, .ply)",
+                s(&not_obj)
+            ),
         ),
         (
             vec!["dodecahedron".into()],

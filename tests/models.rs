@@ -69,7 +69,7 @@ fn real_world_models_load_and_render() {
         assert!(drawn > 100, "{name}: only {drawn} pixels drawn\n{fb}");
         seen += 1;
     }
-    assert!(seen >= 13, "only {seen} models read");
+    assert!(seen >= 14, "only {seen} models read");
 }
 
 /// beetle.obj names a material library that is not there: a warning, and still a picture.

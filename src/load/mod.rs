@@ -1,7 +1,10 @@
 //! Model loaders: one file per format, each giving a [`Mesh`] or an error that names the
 //! file, the line and what was expected.
 
+mod lines;
 mod obj;
+mod ply;
+mod stl;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -11,7 +14,7 @@ use crate::mesh::Mesh;
 pub use obj::parse_obj;
 
 /// The formats [`load`] reads, by extension.
-pub const SUPPORTED_FORMATS: &[&str] = &["obj"];
+pub const SUPPORTED_FORMATS: &[&str] = &["obj", "stl", "ply"];
 
 /// A model read from a file, with the problems that did not stop it from loading.
 #[derive(Clone, Debug)]
@@ -69,29 +72,105 @@ impl fmt::Display for SupportedList {
     }
 }
 
-/// Loads a model file, choosing the format by its extension.
+/// Loads a model file; the format is chosen by content first, then by extension.
 pub fn load(path: &Path) -> Result<Loaded, LoadError> {
+    load_with_progress(path, &mut |_, _| {})
+}
+
+/// [`load`], calling `progress(bytes_read, file_size)` now and then while it reads.
+///
+/// The file is read once, front to back, through a buffer: a text model is never held
+/// in memory whole, so memory is about the size of the mesh.
+pub fn load_with_progress(
+    path: &Path,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Loaded, LoadError> {
+    let io = |source| LoadError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let size = file.metadata().map_err(io)?.len();
+    let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
+    let head = std::io::BufRead::fill_buf(&mut reader)
+        .map_err(io)?
+        .to_vec();
+    let mut report = |done: u64| progress(done, size);
+    match detect(&head, size, path) {
+        Some(Format::Ply) => ply::read_ply(reader, size, path, &mut report),
+        Some(Format::StlBinary) => stl::read_binary(reader, size, path, &mut report),
+        Some(Format::StlAscii) => stl::read_ascii(reader, path, &mut report),
+        Some(Format::Obj) => obj::read_obj(reader, path, &mut report),
+        None => Err(LoadError::UnknownFormat {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+/// The formats, as told apart by [`detect`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Obj,
+    StlBinary,
+    StlAscii,
+    Ply,
+}
+
+/// The format of a file from its first bytes, its size and its extension.
+///
+/// Content first: `ply` starts a PLY; a size of exactly 84 + 50·n for the n triangles its
+/// header announces is a binary STL even when it starts with `solid`; `solid … facet` is
+/// an ASCII STL. Then the extension (a `.stl` that fits neither is read as binary, so the
+/// size mismatch is reported). Else OBJ when the first statement is an OBJ one.
+fn detect(head: &[u8], size: u64, path: &Path) -> Option<Format> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
+    if head.starts_with(b"ply\n") || head.starts_with(b"ply\r\n") {
+        return Some(Format::Ply);
+    }
+    if stl::is_binary(head, size) {
+        return Some(Format::StlBinary);
+    }
+    if stl::is_ascii(head) {
+        return Some(Format::StlAscii);
+    }
     match ext.as_deref() {
-        Some("obj") => {
-            let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
-            parse_obj(&bytes, path)
+        Some("stl") => return Some(Format::StlBinary),
+        Some("ply") => return Some(Format::Ply),
+        Some("obj") => return Some(Format::Obj),
+        _ => {}
+    }
+    let first_statement = head
+        .split(|&b| b == b'\n')
+        .map(|l| {
+            l.split(|&b| b == b'#')
+                .next()
+                .unwrap_or_default()
+                .trim_ascii()
+        })
+        .find(|l| !l.is_empty())
+        .and_then(|l| l.split(|b| b.is_ascii_whitespace()).next());
+    match first_statement {
+        Some(b"v" | b"vn" | b"vt" | b"f" | b"o" | b"g" | b"s" | b"mtllib" | b"usemtl" | b"l") => {
+            Some(Format::Obj)
         }
-        _ => Err(LoadError::UnknownFormat {
-            path: path.to_path_buf(),
-        }),
+        _ => None,
     }
 }
 
 /// Opens a model by the name a user gives: a built-in name ([`crate::BUILTIN_NAMES`])
 /// or else a path to a model file.
 pub fn open_model(spec: &str) -> Result<Loaded, LoadError> {
+    open_model_with_progress(spec, &mut |_, _| {})
+}
+
+/// [`open_model`], reporting progress as [`load_with_progress`] does.
+pub fn open_model_with_progress(
+    spec: &str,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Loaded, LoadError> {
     if let Some(mesh) = crate::shapes::builtin(spec) {
         return Ok(Loaded {
             mesh,
@@ -109,5 +188,5 @@ pub fn open_model(spec: &str) -> Result<Loaded, LoadError> {
             ),
         });
     }
-    load(path)
+    load_with_progress(path, progress)
 }

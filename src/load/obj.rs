@@ -8,13 +8,15 @@
 //! naming the line. A missing `.mtl` or an unknown material is only a warning.
 
 use std::collections::HashMap;
+use std::io::BufRead;
 use std::path::Path;
 
 use glam::Vec3;
 
+use super::lines::Lines;
 use super::{LoadError, Loaded};
 use crate::framebuffer::Rgb;
-use crate::mesh::{Material, Mesh};
+use crate::mesh::{Material, Mesh, NO_NORMAL};
 
 /// Statements that are valid OBJ but draw nothing here.
 const IGNORED: &[&[u8]] = &[
@@ -56,6 +58,16 @@ const IGNORED: &[&[u8]] = &[
 
 /// Parses OBJ text; `path` names the file in errors and locates its `mtllib` files.
 pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
+    read_obj(bytes, path, &mut |_| {})
+}
+
+/// Reads OBJ text from `reader` in one pass, one line at a time; `progress` hears the
+/// bytes read so far, now and then.
+pub(super) fn read_obj(
+    reader: impl BufRead,
+    path: &Path,
+    progress: &mut dyn FnMut(u64),
+) -> Result<Loaded, LoadError> {
     let mut p = ObjParser {
         path,
         mesh: Mesh::new(),
@@ -65,35 +77,32 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         missing_library: false,
         current_material: 0,
         face: Vec::new(),
+        face_normals: Vec::new(),
+        normal_count: 0,
     };
-    let mut joined = Vec::new();
-    let mut lines = bytes.split(|&b| b == b'\n').enumerate();
-    while let Some((index, raw)) = lines.next() {
-        let line_no = index + 1;
-        let mut line = strip_cr(raw);
-        // A line ending in `\` continues on the next one.
-        if line.last() == Some(&b'\\') {
-            joined.clear();
-            joined.extend_from_slice(&line[..line.len() - 1]);
-            for (_, next) in lines.by_ref() {
-                let next = strip_cr(next);
-                joined.push(b' ');
-                match next.strip_suffix(b"\\") {
-                    Some(more) => joined.extend_from_slice(more),
-                    None => {
-                        joined.extend_from_slice(next);
-                        break;
-                    }
-                }
+    let mut lines = Lines::new(reader);
+    let mut reported = 0u64;
+    loop {
+        let (line_no, line) = match lines.next_line() {
+            Ok(Some(l)) => l,
+            Ok(None) => break,
+            Err(source) => {
+                return Err(LoadError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                });
             }
-            line = &joined;
-        }
+        };
         p.statement(line, line_no)
             .map_err(|message| LoadError::Syntax {
                 path: path.to_path_buf(),
                 line: line_no,
                 message,
             })?;
+        if lines.consumed() - reported >= 1 << 20 {
+            reported = lines.consumed();
+            progress(reported);
+        }
     }
     if p.mesh.face_count() == 0 && p.mesh.segments().is_empty() {
         return Err(LoadError::Invalid {
@@ -124,6 +133,9 @@ struct ObjParser<'a> {
     missing_library: bool,
     current_material: u32,
     face: Vec<u32>,
+    face_normals: Vec<u32>,
+    /// `vn` lines read so far (the numbering of normal references, zero ones included).
+    normal_count: u32,
 }
 
 impl ObjParser<'_> {
@@ -150,16 +162,53 @@ impl ObjParser<'_> {
                     })?;
                     *slot = parse_finite(tok, axis)?;
                 }
-                // A fourth (w) or fourth to sixth (vertex colour) value may follow; not used here.
-                self.mesh
+                let v = self
+                    .mesh
                     .add_vertex(Vec3::from(xyz))
                     .map_err(|e| e.to_string())?;
+                // `v x y z w` has a weight (unused); `v x y z r g b` a colour, in 0..1 or 0..255.
+                let rest: Vec<&[u8]> = tokens.collect();
+                if rest.len() == 3 {
+                    let mut rgb = [0.0f32; 3];
+                    for (name, (slot, tok)) in ["red", "green", "blue"]
+                        .iter()
+                        .zip(rgb.iter_mut().zip(&rest))
+                    {
+                        *slot = parse_finite(tok, name)?;
+                    }
+                    let scale = if rgb.iter().any(|&c| c > 1.0) {
+                        1.0 / 255.0
+                    } else {
+                        1.0
+                    };
+                    let [r, g, b] = rgb.map(|c| unit_to_byte(c * scale));
+                    self.mesh
+                        .set_vertex_colour(v, Rgb::new(r, g, b))
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+            b"vn" => {
+                let mut xyz = [0.0f32; 3];
+                for (axis, slot) in ["x", "y", "z"].iter().zip(&mut xyz) {
+                    let tok = tokens.next().ok_or_else(|| {
+                        format!(
+                            "expected 3 coordinates after `vn`, the {axis} coordinate is missing"
+                        )
+                    })?;
+                    *slot = parse_finite(tok, axis)?;
+                }
+                self.mesh
+                    .add_normal(Vec3::from(xyz))
+                    .map_err(|e| e.to_string())?;
+                self.normal_count += 1;
             }
             b"f" => {
                 self.face.clear();
+                self.face_normals.clear();
                 for tok in tokens {
-                    let i = self.vertex_ref(tok)?;
-                    self.face.push(i);
+                    let (v, n) = self.corner(tok)?;
+                    self.face.push(v);
+                    self.face_normals.push(n);
                 }
                 if self.face.len() < 3 {
                     return Err(format!(
@@ -167,15 +216,23 @@ impl ObjParser<'_> {
                         self.face.len()
                     ));
                 }
-                self.mesh
-                    .add_face_with_material(&self.face, self.current_material)
-                    .map_err(|e| e.to_string())?;
+                let added = if self.face_normals.iter().all(|&n| n == NO_NORMAL) {
+                    self.mesh
+                        .add_face_with_material(&self.face, self.current_material)
+                } else {
+                    self.mesh.add_face_with_normals(
+                        &self.face,
+                        &self.face_normals,
+                        self.current_material,
+                    )
+                };
+                added.map_err(|e| e.to_string())?;
             }
             b"l" => {
                 self.face.clear();
                 for tok in tokens {
-                    let i = self.vertex_ref(tok)?;
-                    self.face.push(i);
+                    let (v, _) = self.corner(tok)?;
+                    self.face.push(v);
                 }
                 if self.face.len() < 2 {
                     return Err(format!(
@@ -224,35 +281,35 @@ impl ObjParser<'_> {
         Ok(())
     }
 
-    /// The zero-based vertex index of one `f`/`l` element: `v`, `v/vt`, `v//vn` or `v/vt/vn`.
-    fn vertex_ref(&self, tok: &[u8]) -> Result<u32, String> {
-        let mut parts = tok.split(|&b| b == b'/');
-        let v = parts.next().unwrap_or_default();
-        let vi = parse_index(v).ok_or_else(|| {
+    /// The zero-based vertex index and normal index ([`NO_NORMAL`] when none) of one
+    /// `f` or `l` element: `v`, `v/vt`, `v//vn` or `v/vt/vn`.
+    fn corner(&self, tok: &[u8]) -> Result<(u32, u32), String> {
+        let bad = || {
             format!(
                 "expected a vertex index (v, v/vt, v//vn or v/vt/vn), found `{}`",
                 shown(tok)
             )
-        })?;
-        // The texture and normal references must be numbers (or empty), even if unused here.
-        for (k, part) in parts.enumerate() {
-            let ok = k < 2 && (part.is_empty() && k == 0 || parse_index(part).is_some());
-            if !ok {
-                return Err(format!(
-                    "expected a vertex index (v, v/vt, v//vn or v/vt/vn), found `{}`",
-                    shown(tok)
-                ));
-            }
+        };
+        let mut parts = tok.split(|&b| b == b'/');
+        let v = parse_index(parts.next().unwrap_or_default()).ok_or_else(bad)?;
+        // The texture reference must be a number or empty, even if unused here.
+        let vt = parts.next();
+        if vt.is_some_and(|t| !t.is_empty() && parse_index(t).is_none()) {
+            return Err(bad());
         }
-        let count = self.mesh.positions().len() as i64;
-        // 1-based from the start, or negative: −1 is the last vertex defined so far.
-        let zero_based = if vi > 0 { vi - 1 } else { count + vi };
-        if zero_based < 0 || zero_based >= count {
-            return Err(format!(
-                "vertex index {vi} is out of range: {count} vertices are defined before this line"
-            ));
+        let vn = match parts.next() {
+            None => None,
+            Some(n) => Some(parse_index(n).ok_or_else(bad)?),
+        };
+        if parts.next().is_some() {
+            return Err(bad());
         }
-        Ok(zero_based as u32)
+        let v = resolve(v, self.mesh.positions().len(), "vertex")?;
+        let n = match vn {
+            Some(n) => resolve(n, self.normal_count as usize, "normal")?,
+            None => NO_NORMAL,
+        };
+        Ok((v, n))
     }
 
     /// Reads one MTL file named by `mtllib`, relative to the OBJ file's folder.
@@ -340,6 +397,23 @@ fn parse_mtl(bytes: &[u8], file: &Path, warnings: &mut Vec<String>) -> Vec<(Vec<
 
 fn unit_to_byte(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// A 1-based (or negative, counting back from the last) OBJ reference as a zero-based index.
+fn resolve(i: i64, count: usize, what: &str) -> Result<u32, String> {
+    let count = count as i64;
+    let zero_based = if i > 0 { i - 1 } else { count + i };
+    if zero_based < 0 || zero_based >= count {
+        let s = if what == "vertex" {
+            "vertices"
+        } else {
+            "normals"
+        };
+        return Err(format!(
+            "{what} index {i} is out of range: {count} {s} are defined before this line"
+        ));
+    }
+    Ok(zero_based as u32)
 }
 
 /// A finite float, or a message naming what the token should have been.

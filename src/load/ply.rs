@@ -1,0 +1,438 @@
+//! PLY (Stanford polygon files): ASCII, binary little- and big-endian.
+//!
+//! Read: the `vertex` element's `x y z` and optional `red green blue` (bytes, or floats
+//! in 0..1); `face` lists (`vertex_indices` or `vertex_index`) of any size; `tristrips`
+//! lists (strips with −1 restarts, as scanners write them). Other elements and
+//! properties are read past. Counts and list lengths are checked against the file's size
+//! before anything is allocated for them.
+
+use std::io::BufRead;
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::lines::Lines;
+use super::{LoadError, Loaded};
+use crate::framebuffer::Rgb;
+use crate::mesh::Mesh;
+
+/// A scalar type of the format.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(name: &[u8]) -> Option<Scalar> {
+        Some(match name {
+            b"char" | b"int8" => Scalar::I8,
+            b"uchar" | b"uint8" => Scalar::U8,
+            b"short" | b"int16" => Scalar::I16,
+            b"ushort" | b"uint16" => Scalar::U16,
+            b"int" | b"int32" => Scalar::I32,
+            b"uint" | b"uint32" => Scalar::U32,
+            b"float" | b"float32" => Scalar::F32,
+            b"double" | b"float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+enum Property {
+    Scalar(Vec<u8>, Scalar),
+    /// A list: name, length type, item type.
+    List(Vec<u8>, Scalar, Scalar),
+}
+
+#[derive(Clone, Debug)]
+struct Element {
+    name: Vec<u8>,
+    count: u64,
+    properties: Vec<Property>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Format {
+    Ascii,
+    BinaryLe,
+    BinaryBe,
+}
+
+/// Reads a PLY file of `size` bytes.
+pub(super) fn read_ply(
+    reader: impl BufRead,
+    size: u64,
+    path: &Path,
+    progress: &mut dyn FnMut(u64),
+) -> Result<Loaded, LoadError> {
+    let fail = |line: usize, message: String| LoadError::Syntax {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let io = |source| LoadError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    // The header: text lines up to `end_header`.
+    let mut lines = Lines::new(reader);
+    let mut format = None;
+    let mut elements: Vec<Element> = Vec::new();
+    let mut header_lines = 0;
+    loop {
+        let Some((no, line)) = lines.next_line().map_err(io)? else {
+            return Err(fail(
+                header_lines + 1,
+                "expected `end_header`, found the end of the file".into(),
+            ));
+        };
+        header_lines = no;
+        let mut t = line
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|t| !t.is_empty());
+        match (no, t.next()) {
+            (1, Some(b"ply")) => {}
+            (1, _) => return Err(fail(1, "expected `ply` on the first line".into())),
+            (_, Some(b"format")) => {
+                format = Some(match t.next() {
+                    Some(b"ascii") => Format::Ascii,
+                    Some(b"binary_little_endian") => Format::BinaryLe,
+                    Some(b"binary_big_endian") => Format::BinaryBe,
+                    _ => {
+                        return Err(fail(
+                            no,
+                            "expected `format ascii`, `binary_little_endian` or `binary_big_endian`".into(),
+                        ));
+                    }
+                })
+            }
+            (_, Some(b"comment" | b"obj_info") | None) => {}
+            (_, Some(b"element")) => {
+                let name = t
+                    .next()
+                    .ok_or_else(|| fail(no, "expected `element NAME COUNT`".into()))?;
+                let count = t
+                    .next()
+                    .and_then(|c| std::str::from_utf8(c).ok()?.parse::<u64>().ok())
+                    .ok_or_else(|| {
+                        fail(
+                            no,
+                            "expected `element NAME COUNT` with a whole number".into(),
+                        )
+                    })?;
+                // Every element takes at least one byte: more than the file holds cannot be.
+                if count > size {
+                    return Err(fail(
+                        no,
+                        format!("element count {count} is larger than the file ({size} bytes)"),
+                    ));
+                }
+                elements.push(Element {
+                    name: name.to_vec(),
+                    count,
+                    properties: Vec::new(),
+                });
+            }
+            (_, Some(b"property")) => {
+                let e = elements
+                    .last_mut()
+                    .ok_or_else(|| fail(no, "expected `element` before `property`".into()))?;
+                let bad = || {
+                    fail(no, "expected `property TYPE NAME` or `property list COUNT_TYPE ITEM_TYPE NAME` with types such as uchar, int, float".into())
+                };
+                let first = t.next().ok_or_else(bad)?;
+                let prop = if first == b"list" {
+                    let len = t.next().and_then(Scalar::parse).ok_or_else(bad)?;
+                    let item = t.next().and_then(Scalar::parse).ok_or_else(bad)?;
+                    Property::List(t.next().ok_or_else(bad)?.to_vec(), len, item)
+                } else {
+                    let ty = Scalar::parse(first).ok_or_else(bad)?;
+                    Property::Scalar(t.next().ok_or_else(bad)?.to_vec(), ty)
+                };
+                e.properties.push(prop);
+            }
+            (_, Some(b"end_header")) => break,
+            (_, Some(other)) => {
+                return Err(fail(
+                    no,
+                    format!(
+                        "expected a PLY header line (format, element, property, comment, end_header), found `{}`",
+                        other.escape_ascii()
+                    ),
+                ));
+            }
+        }
+    }
+    let format = format.ok_or_else(|| {
+        fail(
+            header_lines,
+            "expected a `format` line in the header".into(),
+        )
+    })?;
+    let header_bytes = lines.consumed();
+    let mut body = match format {
+        Format::Ascii => Body::Ascii {
+            lines,
+            tokens: Vec::new(),
+            at: 0,
+            line: header_lines,
+        },
+        Format::BinaryLe | Format::BinaryBe => Body::Binary {
+            reader: lines.into_inner(),
+            big_endian: format == Format::BinaryBe,
+            offset: header_bytes,
+        },
+    };
+    let mut mesh = Mesh::new();
+    let mut skipped = 0usize;
+    let mut list = Vec::new();
+    let mut poly = Vec::new();
+    for e in &elements {
+        for k in 0..e.count {
+            if k % 65536 == 0 {
+                progress(body.position_bytes());
+            }
+            let mut xyz = [f64::NAN; 3];
+            let mut rgb: [Option<f64>; 3] = [None; 3];
+            let mut float_colour = false;
+            let mut faces_here = false;
+            list.clear();
+            for p in &e.properties {
+                match p {
+                    Property::Scalar(name, ty) => {
+                        let v = body.value(*ty).map_err(|m| body.error(path, m))?;
+                        match name.as_slice() {
+                            b"x" => xyz[0] = v,
+                            b"y" => xyz[1] = v,
+                            b"z" => xyz[2] = v,
+                            b"red" | b"r" => rgb[0] = Some(v),
+                            b"green" | b"g" => rgb[1] = Some(v),
+                            b"blue" | b"b" => rgb[2] = Some(v),
+                            _ => {}
+                        }
+                        float_colour |= matches!(ty, Scalar::F32 | Scalar::F64)
+                            && matches!(
+                                name.as_slice(),
+                                b"red" | b"green" | b"blue" | b"r" | b"g" | b"b"
+                            );
+                    }
+                    Property::List(name, len_ty, item_ty) => {
+                        let len = body.value(*len_ty).map_err(|m| body.error(path, m))?;
+                        // A list cannot hold more items than the file has bytes.
+                        if !(0.0..=size as f64).contains(&len) || len.fract() != 0.0 {
+                            return Err(body.error(
+                                path,
+                                format!("a list length of {len} does not fit in the file"),
+                            ));
+                        }
+                        let wanted = matches!(name.as_slice(), b"vertex_indices" | b"vertex_index");
+                        for _ in 0..len as u64 {
+                            let v = body.value(*item_ty).map_err(|m| body.error(path, m))?;
+                            if wanted {
+                                list.push(v);
+                            }
+                        }
+                        faces_here |= wanted;
+                    }
+                }
+            }
+            match e.name.as_slice() {
+                b"vertex" => {
+                    let p = Vec3::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32);
+                    let v = mesh.add_vertex(p).map_err(|_| {
+                        body.error(
+                            path,
+                            format!("vertex {k}: expected finite x, y and z, found {:?}", xyz),
+                        )
+                    })?;
+                    if let [Some(r), Some(g), Some(b)] = rgb {
+                        let scale = if float_colour { 255.0 } else { 1.0 };
+                        let byte = |c: f64| (c * scale).round().clamp(0.0, 255.0) as u8;
+                        let _ = mesh.set_vertex_colour(v, Rgb::new(byte(r), byte(g), byte(b)));
+                    }
+                }
+                b"face" if faces_here => {
+                    poly.clear();
+                    for &i in &list {
+                        poly.push(
+                            index(i, &mesh)
+                                .map_err(|m| body.error(path, format!("face {k}: {m}")))?,
+                        );
+                    }
+                    if poly.len() >= 3 {
+                        let _ = mesh.add_face(&poly);
+                    } else {
+                        skipped += 1;
+                    }
+                }
+                b"tristrips" if faces_here => {
+                    // v0 v1 v2 v3 …: triangles (v0 v1 v2), (v2 v1 v3), … alternating to keep the winding; −1 restarts.
+                    let mut strip: Vec<u32> = Vec::new();
+                    for &i in list.iter().chain(std::iter::once(&-1.0)) {
+                        if i < 0.0 {
+                            for t in 2..strip.len() {
+                                let (a, b, c) = if t % 2 == 0 {
+                                    (strip[t - 2], strip[t - 1], strip[t])
+                                } else {
+                                    (strip[t - 1], strip[t - 2], strip[t])
+                                };
+                                if a != b && b != c && a != c {
+                                    let _ = mesh.add_face(&[a, b, c]);
+                                }
+                            }
+                            strip.clear();
+                        } else {
+                            strip
+                                .push(index(i, &mesh).map_err(|m| {
+                                    body.error(path, format!("tristrips {k}: {m}"))
+                                })?);
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    if mesh.face_count() == 0 {
+        return Err(LoadError::Invalid {
+            path: path.to_path_buf(),
+            message: "no faces: expected a `face` or `tristrips` element with vertex_indices"
+                .into(),
+        });
+    }
+    let warnings = if skipped > 0 {
+        vec![format!(
+            "{}: skipped {skipped} faces with fewer than 3 vertices",
+            path.display()
+        )]
+    } else {
+        Vec::new()
+    };
+    Ok(Loaded { mesh, warnings })
+}
+
+fn index(i: f64, mesh: &Mesh) -> Result<u32, String> {
+    let n = mesh.positions().len();
+    if i >= 0.0 && i.fract() == 0.0 && (i as usize) < n {
+        Ok(i as u32)
+    } else {
+        Err(format!(
+            "vertex index {i} is out of range: {n} vertices come before it"
+        ))
+    }
+}
+
+/// The body of the file, read value by value.
+enum Body<R> {
+    Ascii {
+        lines: Lines<R>,
+        /// The current line's tokens.
+        tokens: Vec<Vec<u8>>,
+        at: usize,
+        line: usize,
+    },
+    Binary {
+        reader: R,
+        big_endian: bool,
+        offset: u64,
+    },
+}
+
+impl<R: BufRead> Body<R> {
+    fn value(&mut self, ty: Scalar) -> Result<f64, String> {
+        match self {
+            Body::Ascii {
+                lines,
+                tokens,
+                at,
+                line,
+            } => {
+                while *at >= tokens.len() {
+                    let Some((no, text)) = lines.next_line().map_err(|e| e.to_string())? else {
+                        return Err("expected more values, found the end of the file".into());
+                    };
+                    *line = no;
+                    tokens.clear();
+                    tokens.extend(
+                        text.split(|b| b.is_ascii_whitespace())
+                            .filter(|t| !t.is_empty())
+                            .map(<[u8]>::to_vec),
+                    );
+                    *at = 0;
+                }
+                let tok = &tokens[*at];
+                *at += 1;
+                let v = std::str::from_utf8(tok)
+                    .ok()
+                    .and_then(|s| s.parse::<f64>().ok());
+                v.ok_or_else(|| {
+                    format!("expected a number ({ty:?}), found `{}`", tok.escape_ascii())
+                })
+            }
+            Body::Binary {
+                reader,
+                big_endian,
+                offset,
+            } => {
+                let mut b = [0u8; 8];
+                let n = ty.size();
+                reader.read_exact(&mut b[..n]).map_err(|_| {
+                    format!("expected {n} more bytes ({ty:?}), found the end of the file")
+                })?;
+                *offset += n as u64;
+                if *big_endian {
+                    b[..n].reverse();
+                }
+                Ok(match ty {
+                    Scalar::I8 => b[0] as i8 as f64,
+                    Scalar::U8 => b[0] as f64,
+                    Scalar::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
+                    Scalar::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
+                    Scalar::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+                    Scalar::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+                    Scalar::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+                    Scalar::F64 => f64::from_le_bytes(b),
+                })
+            }
+        }
+    }
+
+    fn position_bytes(&self) -> u64 {
+        match self {
+            Body::Ascii { lines, .. } => lines.consumed(),
+            Body::Binary { offset, .. } => *offset,
+        }
+    }
+
+    /// An error at the current place: the line for ASCII, the byte offset for binary.
+    fn error(&self, path: &Path, message: String) -> LoadError {
+        match self {
+            Body::Ascii { line, .. } => LoadError::Syntax {
+                path: path.to_path_buf(),
+                line: *line,
+                message,
+            },
+            Body::Binary { offset, .. } => LoadError::Invalid {
+                path: path.to_path_buf(),
+                message: format!("byte {offset}: {message}"),
+            },
+        }
+    }
+}
