@@ -51,7 +51,7 @@ pub use encode::{Cell, CellGrid, HALF_BLOCKS, LUMA_RAMP, Screen, to_ansi, to_tex
 pub use framebuffer::{Framebuffer, Rgb};
 pub use load::{
     LoadError, Loaded, SUPPORTED_FORMATS, load, load_with_progress, open_model,
-    open_model_with_progress, parse_obj,
+    open_model_with_progress, parse_model, parse_obj,
 };
 pub use mesh::{DEFAULT_COLOR, Material, Mesh, MeshError, NO_NORMAL};
 pub use raster::{Fixed, PolygonFiller, SUBPIXEL, SUBPIXEL_BITS, line_pixels};

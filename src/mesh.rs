@@ -63,7 +63,9 @@ pub struct Mesh {
     colours: Vec<Rgb>,
     indices: Vec<u32>,
     face_starts: Vec<u32>,
-    face_materials: Vec<u32>,
+    /// Runs of faces with one material: (first face, material), by first face. A model
+    /// changes material rarely, so this costs a few entries, not one per face.
+    material_runs: Vec<(u32, u32)>,
     /// Vertex normals as read (OBJ `vn`), for smooth shading.
     normals: Vec<Vec3>,
     /// Empty, or one per entry of `indices`: the normal of that face corner, or [`NO_NORMAL`].
@@ -89,7 +91,7 @@ impl Mesh {
             colours: Vec::new(),
             indices: Vec::new(),
             face_starts: vec![0],
-            face_materials: Vec::new(),
+            material_runs: Vec::new(),
             normals: Vec::new(),
             normal_indices: Vec::new(),
             segments: Vec::new(),
@@ -185,7 +187,7 @@ impl Mesh {
     /// has vertex colours, else its material's diffuse colour.
     pub fn face_colour(&self, i: usize) -> Rgb {
         if self.colours.is_empty() {
-            return self.materials[self.face_materials[i] as usize].diffuse;
+            return self.materials[self.face_material(i) as usize].diffuse;
         }
         let f = self.face(i);
         let sum = f.iter().fold([0u32; 3], |[r, g, b], &v| {
@@ -195,6 +197,25 @@ impl Mesh {
         let n = f.len() as u32;
         let avg = |s: u32| ((s + n / 2) / n) as u8;
         Rgb::new(avg(sum[0]), avg(sum[1]), avg(sum[2]))
+    }
+
+    /// Makes room for `faces` more faces with `corners` vertex indices in all, so that a
+    /// loader that knows its size (binary STL) grows the buffers once.
+    pub fn reserve_faces(&mut self, faces: usize, corners: usize) {
+        self.face_starts.reserve_exact(faces);
+        self.indices.reserve_exact(corners);
+    }
+
+    /// Gives back the spare capacity of every buffer, once a model is complete.
+    pub fn shrink_to_fit(&mut self) {
+        self.positions.shrink_to_fit();
+        self.colours.shrink_to_fit();
+        self.indices.shrink_to_fit();
+        self.face_starts.shrink_to_fit();
+        self.material_runs.shrink_to_fit();
+        self.normals.shrink_to_fit();
+        self.normal_indices.shrink_to_fit();
+        self.segments.shrink_to_fit();
     }
 
     /// Adds a material and returns its index, for [`Mesh::add_face_with_material`].
@@ -227,7 +248,14 @@ impl Mesh {
                 .extend(std::iter::repeat_n(NO_NORMAL, vertices.len()));
         }
         self.face_starts.push(self.indices.len() as u32);
-        self.face_materials.push(material);
+        if self
+            .material_runs
+            .last()
+            .is_none_or(|&(_, m)| m != material)
+        {
+            self.material_runs
+                .push((self.face_starts.len() as u32 - 2, material));
+        }
         Ok(())
     }
 
@@ -253,7 +281,7 @@ impl Mesh {
 
     /// The number of faces (polygons).
     pub fn face_count(&self) -> usize {
-        self.face_materials.len()
+        self.face_starts.len() - 1
     }
 
     /// The number of triangles the faces amount to: a face of n vertices counts n − 2.
@@ -275,7 +303,13 @@ impl Mesh {
 
     /// The material index of face `i`.
     pub fn face_material(&self, i: usize) -> u32 {
-        self.face_materials[i]
+        // The last run that starts at or before face i.
+        let k = self
+            .material_runs
+            .partition_point(|&(first, _)| first as usize <= i);
+        self.material_runs
+            .get(k.wrapping_sub(1))
+            .map_or(0, |&(_, m)| m)
     }
 
     /// Every face's vertex indices, in order.

@@ -3,6 +3,8 @@
 mod cli;
 mod common;
 mod frames;
+mod fuzz;
+mod loaders;
 mod models;
 mod properties;
 mod roundtrip;

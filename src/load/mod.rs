@@ -107,6 +107,22 @@ pub fn load_with_progress(
     }
 }
 
+/// Parses a model held in memory, choosing the format as [`load`] does; `path` names it
+/// in messages, gives the extension, and locates OBJ material libraries.
+pub fn parse_model(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
+    let size = bytes.len() as u64;
+    let mut ignore = |_| {};
+    match detect(bytes, size, path) {
+        Some(Format::Ply) => ply::read_ply(bytes, size, path, &mut ignore),
+        Some(Format::StlBinary) => stl::read_binary(bytes, size, path, &mut ignore),
+        Some(Format::StlAscii) => stl::read_ascii(bytes, path, &mut ignore),
+        Some(Format::Obj) => obj::read_obj(bytes, path, &mut ignore),
+        None => Err(LoadError::UnknownFormat {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
 /// The formats, as told apart by [`detect`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Format {

@@ -113,6 +113,7 @@ pub(super) fn read_obj(
             ),
         });
     }
+    p.mesh.shrink_to_fit();
     Ok(Loaded {
         mesh: p.mesh,
         warnings: p.warnings,

@@ -317,6 +317,7 @@ pub(super) fn read_ply(
                 .into(),
         });
     }
+    mesh.shrink_to_fit();
     let warnings = if skipped > 0 {
         vec![format!(
             "{}: skipped {skipped} faces with fewer than 3 vertices",

@@ -89,6 +89,8 @@ pub(super) fn read_binary(
         });
     }
     let mut w = Welder::new();
+    // The size matched the header, so n is what the file holds: reserve it once.
+    w.mesh.reserve_faces(n as usize, 3 * n as usize);
     let mut skipped = 0usize;
     let mut record = [0u8; RECORD as usize];
     for t in 0..n {
@@ -229,7 +231,8 @@ pub(super) fn read_ascii(
     )
 }
 
-fn finish(mesh: Mesh, skipped: usize, path: &Path, what: &str) -> Result<Loaded, LoadError> {
+fn finish(mut mesh: Mesh, skipped: usize, path: &Path, what: &str) -> Result<Loaded, LoadError> {
+    mesh.shrink_to_fit();
     if mesh.face_count() == 0 {
         return Err(LoadError::Invalid {
             path: path.to_path_buf(),

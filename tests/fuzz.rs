@@ -1,0 +1,161 @@
+//! Fuzzing every parser from a committed seed corpus (`tests/corpus/`): mutated and random
+//! inputs must give a model or an error, never a panic or a hang. More cases:
+//! `PROPTEST_CASES=100000 cargo test --release fuzz`.
+
+use std::path::{Path, PathBuf};
+
+use proptest::prelude::*;
+
+fn corpus() -> Vec<(PathBuf, Vec<u8>)> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
+    let mut seeds: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .map(|p| {
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect();
+    seeds.sort();
+    seeds
+}
+
+/// One edit of a seed.
+#[derive(Clone, Debug)]
+enum Edit {
+    Set(usize, u8),
+    Insert(usize, Vec<u8>),
+    Remove(usize, usize),
+    Truncate(usize),
+    Repeat(usize, usize, usize),
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    let tokens = prop::sample::select(vec![
+        &b"-1"[..],
+        b"0",
+        b"4294967295",
+        b"99999999999999999999",
+        b"nan",
+        b"inf",
+        b"1e39",
+        b"-0",
+        b"/",
+        b"//",
+        b"\\\n",
+        b"\n",
+        b"\r\n",
+        b"\0",
+        b" ",
+        b"f ",
+        b"v ",
+        b"vn ",
+        b"l ",
+        b"usemtl ",
+        b"element vertex 1000000\n",
+        b"property list uint int vertex_indices\n",
+        b"facet normal 0 0 0\n",
+        b"outer loop\n",
+        b"endloop\n",
+        b"vertex 1 2 3\n",
+        b"\xff\xff\xff\xff",
+    ]);
+    prop_oneof![
+        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Set(i, b)),
+        (any::<usize>(), tokens.prop_map(<[u8]>::to_vec)).prop_map(|(i, t)| Edit::Insert(i, t)),
+        (any::<usize>(), 0usize..40).prop_map(|(i, n)| Edit::Remove(i, n)),
+        any::<usize>().prop_map(Edit::Truncate),
+        (any::<usize>(), 1usize..60, 1usize..30).prop_map(|(i, n, k)| Edit::Repeat(i, n, k)),
+    ]
+}
+
+fn apply(mut b: Vec<u8>, edits: &[Edit]) -> Vec<u8> {
+    for e in edits {
+        let at = |i: usize, len: usize| if len == 0 { 0 } else { i % (len + 1) };
+        match e {
+            Edit::Set(i, v) if !b.is_empty() => {
+                let n = b.len();
+                b[i % n] = *v;
+            }
+            Edit::Set(..) => {}
+            Edit::Insert(i, t) => {
+                let i = at(*i, b.len());
+                b.splice(i..i, t.iter().copied());
+            }
+            Edit::Remove(i, n) => {
+                let i = at(*i, b.len());
+                let end = (i + n).min(b.len());
+                b.drain(i..end);
+            }
+            Edit::Truncate(i) => {
+                let i = at(*i, b.len());
+                b.truncate(i);
+            }
+            Edit::Repeat(i, n, k) => {
+                let i = at(*i, b.len());
+                let end = (i + n).min(b.len());
+                let chunk = b[i..end].to_vec();
+                for _ in 0..*k {
+                    b.splice(end..end, chunk.iter().copied());
+                }
+            }
+        }
+    }
+    b
+}
+
+/// Parses as each format would be chosen: by content, under the seed's own name, and
+/// under each other extension. Any result is fine; a panic fails the test.
+fn parse_every_way(bytes: &[u8], seed: &Path) {
+    for name in [
+        seed.file_name().unwrap().to_str().unwrap(),
+        "x.obj",
+        "x.stl",
+        "x.ply",
+        "noext",
+    ] {
+        let path = seed.with_file_name(name);
+        if let Ok(loaded) = tty3d::parse_model(bytes, &path) {
+            // What loads must also be drawable.
+            let mut mesh = loaded.mesh;
+            mesh.fit_to_unit_sphere();
+            let _ = tty3d::render(
+                &mesh,
+                &tty3d::Camera::default(),
+                &tty3d::RenderOptions::default(),
+                24,
+                16,
+            );
+        }
+    }
+}
+
+proptest! {
+    // 200 cases in `cargo test`; PROPTEST_CASES asks for more.
+    #![proptest_config(ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(200)
+    ))]
+
+    #[test]
+    fn mutated_seeds_never_panic(seed in 0usize..5, edits in prop::collection::vec(edit(), 1..8)) {
+        let seeds = corpus();
+        let (path, bytes) = &seeds[seed % seeds.len()];
+        parse_every_way(&apply(bytes.clone(), &edits), path);
+    }
+
+    #[test]
+    fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..600), head in prop::sample::select(vec![&b""[..], b"ply\n", b"solid ", b"v ", b"f "])) {
+        let mut b = head.to_vec();
+        b.extend_from_slice(&bytes);
+        parse_every_way(&b, Path::new("random.bin"));
+    }
+}
+
+#[test]
+fn every_seed_loads() {
+    for (path, bytes) in corpus() {
+        let loaded = tty3d::parse_model(&bytes, &path).unwrap_or_else(|e| panic!("{e}"));
+        assert!(loaded.mesh.face_count() >= 4, "{}", path.display());
+    }
+}
