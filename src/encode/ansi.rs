@@ -76,6 +76,7 @@ impl Pen {
     }
 
     /// Writes one cell showing `top` over `bottom`, with only the SGR changes it needs.
+    #[inline(always)]
     pub(crate) fn cell(&mut self, out: &mut Vec<u8>, top: Option<Rgb>, bottom: Option<Rgb>) {
         match (top, bottom) {
             (None, None) => {
@@ -103,6 +104,7 @@ impl Pen {
 
     /// Writes `glyph` after setting the background to `bg` (`None`: default) and, when
     /// `fg` is `Some`, the foreground to it; a space does not care about the foreground.
+    #[inline(always)]
     fn glyph(&mut self, out: &mut Vec<u8>, glyph: &[u8], fg: Option<Rgb>, bg: Option<Rgb>) {
         let set_bg = self.bg != bg;
         let set_fg = fg.is_some() && self.fg != fg;
@@ -131,6 +133,7 @@ impl Pen {
 }
 
 /// Appends `prefix` then `r;g;b` in decimal.
+#[inline(always)]
 fn push_colour(out: &mut Vec<u8>, prefix: &[u8], c: Rgb) {
     out.extend_from_slice(prefix);
     push_u8(out, c.r);
@@ -141,6 +144,7 @@ fn push_colour(out: &mut Vec<u8>, prefix: &[u8], c: Rgb) {
 }
 
 /// Appends `v` in decimal without allocating.
+#[inline]
 pub(crate) fn push_u8(out: &mut Vec<u8>, v: u8) {
     if v >= 100 {
         out.push(b'0' + v / 100);
