@@ -57,12 +57,19 @@ impl Camera {
     pub const DEFAULT_FOV: f32 = 50.0;
 
     /// The distance at which a sphere of `radius` about the target just fits a
-    /// `width × height` image at vertical field of view `fov`, with a 5% margin:
-    /// d = 1.05·r / sin(α), α the smaller of the vertical and horizontal half-angles.
+    /// `width × height` image of square pixels at vertical field of view `fov`, with a 5%
+    /// margin: d = 1.05·r / sin(α), α the smaller of the vertical and horizontal half-angles.
     pub fn framing_distance(radius: f32, fov: f32, width: u32, height: u32) -> f32 {
+        Self::framing_distance_for_aspect(radius, fov, width, height, 1.0)
+    }
+
+    /// [`Camera::framing_distance`] for pixels `aspect` times as tall as they are wide
+    /// (the horizontal focal length is f·aspect).
+    pub fn framing_distance_for_aspect(radius: f32, fov: f32, width: u32, height: u32, aspect: f32) -> f32 {
         let half_v = (fov as f64).to_radians() / 2.0;
         let f = (height.max(1) as f64 / 2.0) / half_v.tan();
-        let half_h = (width.max(1) as f64 / 2.0 / f).atan();
+        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect as f64 } else { 1.0 };
+        let half_h = (width.max(1) as f64 / 2.0 / (f * aspect)).atan();
         let alpha = half_v.min(half_h);
         let r = if radius > 0.0 { radius as f64 } else { 1.0 };
         (1.05 * r / alpha.sin()) as f32
@@ -148,8 +155,10 @@ pub struct Projection {
     pub width: u32,
     /// Image height H in pixels.
     pub height: u32,
-    /// Focal length f in pixels.
+    /// Focal length f in pixels (vertical).
     pub focal: f32,
+    /// Pixel height over width a: the horizontal focal length is f·a (1 for square pixels).
+    pub aspect: f32,
 }
 
 impl Projection {
@@ -159,16 +168,23 @@ impl Projection {
             width,
             height,
             focal: camera.focal_length(height),
+            aspect: 1.0,
         }
     }
 
+    /// The same projection for pixels `aspect` times as tall as they are wide.
+    pub fn with_aspect(self, aspect: f32) -> Self {
+        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        Projection { aspect, ..self }
+    }
+
     /// Pixel coordinates of a camera-space point in front of the camera (z < 0):
-    /// px = W/2 + f·x/(−z), py = H/2 − f·y/(−z).
+    /// px = W/2 + f·a·x/(−z), py = H/2 − f·y/(−z), with a = 1 for square pixels.
     #[inline]
     pub fn project(&self, p: Vec3) -> Vec2 {
         let k = self.focal / -p.z;
         Vec2::new(
-            self.width as f32 * 0.5 + p.x * k,
+            self.width as f32 * 0.5 + p.x * k * self.aspect,
             self.height as f32 * 0.5 - p.y * k,
         )
     }

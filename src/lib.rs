@@ -55,6 +55,6 @@ pub use load::{
 };
 pub use mesh::{DEFAULT_COLOR, Material, Mesh, MeshError, NO_NORMAL};
 pub use raster::{Fixed, PolygonFiller, SUBPIXEL, SUBPIXEL_BITS, line_pixels};
-pub use render::{Mode, RenderOptions, Renderer, render};
+pub use render::{Mode, PixelAspect, RenderOptions, Renderer, render};
 pub use shade::{AMBIENT, DIFFUSE, flat_colour, headlight_brightness, newell_normal};
 pub use shapes::{BUILTIN_NAMES, builtin, cube, tetrahedron, to_obj, torus, uv_sphere};

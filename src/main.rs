@@ -108,6 +108,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let camera = cli::camera_for(args, &mesh, size);
     let options = tty3d::RenderOptions {
         mode: args.mode.into(),
+        ..Default::default()
     };
     let mut fb = tty3d::Framebuffer::new(size.cols, 2 * size.rows);
     tty3d::Renderer::new().render(&mesh, &camera, &options, &mut fb);

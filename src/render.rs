@@ -29,6 +29,27 @@ pub enum Mode {
 pub struct RenderOptions {
     /// Solid or wireframe.
     pub mode: Mode,
+    /// Height over width of one pixel on screen (1 for half blocks on a 1:2 font; 2 for
+    /// quadrants). The horizontal focal length is scaled by it, so a sphere stays round.
+    pub pixel_aspect: PixelAspect,
+}
+
+/// A pixel's height over its width on screen; 1 when pixels are square.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelAspect(pub f32);
+
+impl Default for PixelAspect {
+    fn default() -> Self {
+        PixelAspect(1.0)
+    }
+}
+
+impl Eq for PixelAspect {}
+
+impl std::hash::Hash for PixelAspect {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.0.to_bits().hash(state);
+    }
 }
 
 /// How far outside the image, in pixels, a projected vertex may lie before its polygon
@@ -75,7 +96,7 @@ impl Renderer {
             return;
         }
         let view = camera.view();
-        let proj = Projection::new(camera, fb.width(), fb.height());
+        let proj = Projection::new(camera, fb.width(), fb.height()).with_aspect(options.pixel_aspect.0);
         self.transform_vertices(mesh, &view, &proj);
         match options.mode {
             Mode::Solid => {
@@ -257,7 +278,7 @@ fn guard_band(proj: &Projection) -> Rect {
 /// 1/s across a planar face as an affine function of the pixel position.
 ///
 /// The face's plane is n·p = d in camera space. The eye ray through pixel (px, py) is
-/// p = s·(X, Y, −1) with X = (px − W/2)/f and Y = −(py − H/2)/f, so
+/// p = s·(X, Y, −1) with X = (px − W/2)/(f·a) and Y = −(py − H/2)/f (a the pixel aspect), so
 /// n·p = s·(nx·X + ny·Y − nz) = d and 1/s = (nx·X + ny·Y − nz)/d: affine in px and py.
 /// That is why depth interpolated in screen space is perspective-correct.
 ///
@@ -288,16 +309,13 @@ impl DepthPlane {
                 max,
             };
         }
-        let (f, hw, hh) = (
-            proj.focal,
-            proj.width as f32 * 0.5,
-            proj.height as f32 * 0.5,
-        );
-        let k = 1.0 / (f * d);
+        let (fx, fy) = (proj.focal * proj.aspect, proj.focal);
+        let (hw, hh) = (proj.width as f32 * 0.5, proj.height as f32 * 0.5);
+        // X = (px − W/2)/fx and Y = −(py − H/2)/fy in the formula above.
         DepthPlane {
-            a: n.x * k,
-            b: -n.y * k,
-            c: (-n.x * hw + n.y * hh) * k - n.z / d,
+            a: n.x / (fx * d),
+            b: -n.y / (fy * d),
+            c: (-n.x * hw / fx + n.y * hh / fy - n.z) / d,
             min,
             max,
         }
@@ -506,6 +524,7 @@ mod tests {
     fn wireframe_draws_edges_with_exact_corners() {
         let opts = RenderOptions {
             mode: Mode::Wireframe,
+            ..RenderOptions::default()
         };
         let fb = render(&square_at(0.0, 1.0), &front_camera(2.0), &opts, 8, 8);
         // Corners at pixels (2,2)..(6,6) in pixel space: floor of 2.0 and 6.0.

@@ -21,7 +21,11 @@ pub fn frame(mesh: &Mesh, cols: u32, rows: u32, yaw: f32, pitch: f32, mode: Mode
 /// Renders `mesh` as it is with `camera` at `cols × rows` cells.
 pub fn render_with(mesh: &Mesh, camera: &Camera, cols: u32, rows: u32, mode: Mode) -> Framebuffer {
     let mut fb = Framebuffer::new(cols, 2 * rows);
-    Renderer::new().render(mesh, camera, &RenderOptions { mode }, &mut fb);
+    let options = RenderOptions {
+        mode,
+        ..RenderOptions::default()
+    };
+    Renderer::new().render(mesh, camera, &options, &mut fb);
     fb
 }
 

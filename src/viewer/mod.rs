@@ -240,6 +240,7 @@ impl<'a> Viewer<'a> {
         }
         let options = RenderOptions {
             mode: self.state.mode,
+            ..RenderOptions::default()
         };
         self.renderer
             .render(self.mesh, &self.state.camera, &options, &mut self.fb);
