@@ -5,7 +5,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use tty3d::{Camera, CellGrid, Framebuffer, Mesh, RenderOptions, Renderer, Screen};
+use tty3d::{Camera, CellGrid, Encoding, Framebuffer, Mesh, RenderOptions, Renderer, Screen};
 
 const COLS: u16 = 160;
 const ROWS: u16 = 48;
@@ -19,6 +19,7 @@ struct Spinner {
     fb: Framebuffer,
     grid: CellGrid,
     screen: Screen,
+    encoding: Encoding,
     out: Vec<u8>,
 }
 
@@ -41,6 +42,7 @@ impl Spinner {
             fb: Framebuffer::new(COLS as u32, 2 * ROWS as u32),
             grid: CellGrid::new(COLS, ROWS),
             screen: Screen::new(),
+            encoding: Encoding::default(),
             out: Vec::new(),
         }
     }
@@ -58,7 +60,7 @@ impl Spinner {
             &RenderOptions::default(),
             &mut self.fb,
         );
-        self.grid.put_frame(&self.fb, 0);
+        self.grid.put_frame(&self.fb, 0, &mut self.encoding);
         if full {
             self.screen.invalidate();
         }

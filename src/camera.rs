@@ -65,10 +65,20 @@ impl Camera {
 
     /// [`Camera::framing_distance`] for pixels `aspect` times as tall as they are wide
     /// (the horizontal focal length is f·aspect).
-    pub fn framing_distance_for_aspect(radius: f32, fov: f32, width: u32, height: u32, aspect: f32) -> f32 {
+    pub fn framing_distance_for_aspect(
+        radius: f32,
+        fov: f32,
+        width: u32,
+        height: u32,
+        aspect: f32,
+    ) -> f32 {
         let half_v = (fov as f64).to_radians() / 2.0;
         let f = (height.max(1) as f64 / 2.0) / half_v.tan();
-        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect as f64 } else { 1.0 };
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect as f64
+        } else {
+            1.0
+        };
         let half_h = (width.max(1) as f64 / 2.0 / (f * aspect)).atan();
         let alpha = half_v.min(half_h);
         let r = if radius > 0.0 { radius as f64 } else { 1.0 };
@@ -174,7 +184,11 @@ impl Projection {
 
     /// The same projection for pixels `aspect` times as tall as they are wide.
     pub fn with_aspect(self, aspect: f32) -> Self {
-        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect
+        } else {
+            1.0
+        };
         Projection { aspect, ..self }
     }
 

@@ -4,7 +4,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use clap::{Parser, ValueEnum};
-use tty3d::{Camera, Mesh, Mode};
+use tty3d::{Camera, ColorDepth, GlyphSet, Mesh, Mode};
 
 /// Largest accepted columns or rows: beyond this a frame is no longer a terminal picture.
 const MAX_CELLS: u32 = 4096;
@@ -51,6 +51,24 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = ModeArg::Solid)]
     pub mode: ModeArg,
 
+    /// Colours: auto (from NO_COLOR, COLORTERM, TERM), truecolor, 256, 16, or none
+    /// (plain ASCII, no escape at all).
+    #[arg(long, value_enum, default_value_t = ColorArg::Auto, value_name = "DEPTH")]
+    pub color: ColorArg,
+
+    /// Characters that draw the pixels: half (2 per cell), quadrant (2x2), sextant (2x3),
+    /// braille (2x4 dots, for wireframes), ascii (a luminance ramp).
+    #[arg(long, value_enum, default_value_t = GlyphArg::Half, value_name = "SET")]
+    pub glyphs: GlyphArg,
+
+    /// Ordered (Bayer) dithering for 256 and 16 colours, against banding.
+    #[arg(long)]
+    pub dither: bool,
+
+    /// How many times taller than wide a character cell is.
+    #[arg(long, default_value_t = 2.0, value_parser = positive_ratio, value_name = "R")]
+    pub cell_aspect: f32,
+
     /// Viewer: auto-spin speed in degrees per second; 0 starts still.
     #[arg(long, default_value_t = crate::viewer::DEFAULT_SPIN, value_parser = finite, value_name = "DEG_PER_S")]
     pub spin: f32,
@@ -63,6 +81,50 @@ pub struct Args {
     /// of what the screen shows; saves bytes on slow links.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub tolerance: u8,
+}
+
+/// `--color` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ColorArg {
+    /// From the environment and whether stdout is a terminal.
+    Auto,
+    /// 24-bit colour.
+    Truecolor,
+    /// The xterm 256-colour palette.
+    #[value(name = "256")]
+    C256,
+    /// The 16 standard colours.
+    #[value(name = "16")]
+    C16,
+    /// No colour, no escape sequence: an ASCII picture.
+    None,
+}
+
+/// `--glyphs` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GlyphArg {
+    /// Half blocks.
+    Half,
+    /// Quadrant blocks.
+    Quadrant,
+    /// Sextants.
+    Sextant,
+    /// Braille dots.
+    Braille,
+    /// An ASCII ramp.
+    Ascii,
+}
+
+impl From<GlyphArg> for GlyphSet {
+    fn from(g: GlyphArg) -> GlyphSet {
+        match g {
+            GlyphArg::Half => GlyphSet::Half,
+            GlyphArg::Quadrant => GlyphSet::Quadrant,
+            GlyphArg::Sextant => GlyphSet::Sextant,
+            GlyphArg::Braille => GlyphSet::Braille,
+            GlyphArg::Ascii => GlyphSet::Ascii,
+        }
+    }
 }
 
 /// `--mode` values.
@@ -141,6 +203,15 @@ fn positive(s: &str) -> Result<f32, String> {
     }
 }
 
+fn positive_ratio(s: &str) -> Result<f32, String> {
+    let v = number(s)?;
+    if v > 0.05 && v < 20.0 {
+        Ok(v)
+    } else {
+        Err(format!("expected a ratio between 0.05 and 20, found `{s}`"))
+    }
+}
+
 fn field_of_view(s: &str) -> Result<f32, String> {
     let v = number(s)?;
     if v > 0.0 && v < 180.0 {
@@ -180,22 +251,38 @@ pub fn resolve_size(
     }
 }
 
-/// The camera the arguments describe for `mesh` (already fitted unless `--no-fit`) at `size`.
-pub fn camera_for(args: &Args, mesh: &Mesh, size: Size) -> Camera {
+/// The camera the arguments describe for `mesh` (already fitted unless `--no-fit`) on an
+/// image of `pixels` (width, height) whose pixels are `aspect` times as tall as wide.
+pub fn camera_for(args: &Args, mesh: &Mesh, pixels: (u32, u32), aspect: f32) -> Camera {
     let (target, radius) = if args.no_fit {
         (glam::Vec3::ZERO, mesh.radius_about(glam::Vec3::ZERO))
     } else {
         (glam::Vec3::ZERO, 1.0)
     };
-    let distance = args
-        .distance
-        .unwrap_or_else(|| Camera::framing_distance(radius, args.fov, size.cols, 2 * size.rows));
+    let distance = args.distance.unwrap_or_else(|| {
+        Camera::framing_distance_for_aspect(radius, args.fov, pixels.0, pixels.1, aspect)
+    });
     Camera {
         target,
         distance,
         yaw: args.yaw,
         pitch: args.pitch,
         fov: args.fov,
+    }
+}
+
+/// The colour depth `--color` asks for; `auto` reads the environment.
+pub fn color_depth(
+    arg: ColorArg,
+    env: impl Fn(&str) -> Option<String>,
+    stdout_is_terminal: bool,
+) -> ColorDepth {
+    match arg {
+        ColorArg::Auto => ColorDepth::detect(env, stdout_is_terminal),
+        ColorArg::Truecolor => ColorDepth::TrueColor,
+        ColorArg::C256 => ColorDepth::Ansi256,
+        ColorArg::C16 => ColorDepth::Ansi16,
+        ColorArg::None => ColorDepth::None,
     }
 }
 

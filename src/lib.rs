@@ -47,7 +47,11 @@ mod shapes;
 
 pub use camera::{Camera, PITCH_LIMIT, Projection, View};
 pub use clip::{Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect};
-pub use encode::{Cell, CellGrid, HALF_BLOCKS, LUMA_RAMP, Screen, to_ansi, to_text, write_ansi};
+pub use encode::{
+    ANSI16, ASCII_RAMP, CUBE_LEVELS, Cell, CellGrid, ColorDepth, Encoding, GlyphSet, HALF_BLOCKS,
+    LUMA_RAMP, Quantizer, Screen, dither, encode_frame, to_ansi, to_text, write_ansi, write_frame,
+    xterm256,
+};
 pub use framebuffer::{Framebuffer, Rgb};
 pub use load::{
     LoadError, Loaded, SUPPORTED_FORMATS, load, load_with_progress, open_model,

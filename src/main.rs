@@ -63,6 +63,13 @@ fn load_showing_progress(spec: &str) -> Result<tty3d::Loaded, tty3d::LoadError> 
     result
 }
 
+/// The terminal's cell height over width from its size in pixels, where it reports one.
+fn terminal_cell_aspect() -> Option<f32> {
+    let w = crossterm::terminal::window_size().ok()?;
+    (w.width > 0 && w.height > 0 && w.columns > 0 && w.rows > 0)
+        .then(|| (w.height as f32 / w.rows as f32) / (w.width as f32 / w.columns as f32))
+}
+
 fn run(args: &Args) -> anyhow::Result<()> {
     let loaded = load_showing_progress(&args.model)?;
     for w in &loaded.warnings {
@@ -80,20 +87,25 @@ fn run(args: &Args) -> anyhow::Result<()> {
         None
     };
     let size = cli::resolve_size(args.size, terminal, |k| std::env::var(k).ok());
+    let depth = cli::color_depth(args.color, |k| std::env::var(k).ok(), stdout.is_terminal());
+    let mut encoding = tty3d::Encoding::new(args.glyphs.into(), depth, args.dither);
     if interactive {
+        // The terminal's own cell shape, where it tells its size in pixels.
+        let cell_aspect = terminal_cell_aspect().unwrap_or(args.cell_aspect);
+        let aspect = encoding.glyphs().pixel_aspect(cell_aspect);
         // The first frame keeps one row for the status line.
-        let picture = cli::Size {
-            rows: size.rows.saturating_sub(1).max(1),
-            ..size
-        };
+        let picture = encoding.pixels_for(size.cols, size.rows.saturating_sub(1).max(1));
         let config = viewer::Config {
             model: args.model.clone(),
             no_fit: args.no_fit,
-            camera: cli::camera_for(args, &mesh, picture),
+            camera: cli::camera_for(args, &mesh, picture, aspect),
             mode: args.mode.into(),
             spin: args.spin,
             fps: args.fps,
             tolerance: args.tolerance,
+            encoding,
+            cell_aspect,
+            dither: args.dither,
         };
         let outcome = viewer::run(&mesh, &config)?;
         if let Some(command) = outcome.command {
@@ -105,15 +117,17 @@ fn run(args: &Args) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let camera = cli::camera_for(args, &mesh, size);
+    let pixels = encoding.pixels_for(size.cols, size.rows);
+    let aspect = encoding.glyphs().pixel_aspect(args.cell_aspect);
+    let camera = cli::camera_for(args, &mesh, pixels, aspect);
     let options = tty3d::RenderOptions {
         mode: args.mode.into(),
-        ..Default::default()
+        pixel_aspect: tty3d::PixelAspect(aspect),
     };
-    let mut fb = tty3d::Framebuffer::new(size.cols, 2 * size.rows);
+    let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
     tty3d::Renderer::new().render(&mesh, &camera, &options, &mut fb);
     let mut out = Vec::new();
-    tty3d::write_ansi(&fb, &mut out);
+    tty3d::write_frame(&fb, &mut encoding, &mut out);
     let mut lock = stdout.lock();
     lock.write_all(&out)
         .and_then(|()| lock.flush())

@@ -96,7 +96,8 @@ impl Renderer {
             return;
         }
         let view = camera.view();
-        let proj = Projection::new(camera, fb.width(), fb.height()).with_aspect(options.pixel_aspect.0);
+        let proj =
+            Projection::new(camera, fb.width(), fb.height()).with_aspect(options.pixel_aspect.0);
         self.transform_vertices(mesh, &view, &proj);
         match options.mode {
             Mode::Solid => {

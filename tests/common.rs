@@ -136,11 +136,7 @@ pub fn decode_screen(
     rows: u16,
     first: u16,
 ) -> Vec<Vec<DecodedCell>> {
-    let colour = |c: vt100::Color| match c {
-        vt100::Color::Default => None,
-        vt100::Color::Rgb(r, g, b) => Some(tty3d::Rgb::new(r, g, b)),
-        vt100::Color::Idx(i) => panic!("an indexed colour {i} in a truecolor frame"),
-    };
+    let colour = parsed_colour;
     (first..first + rows)
         .map(|r| {
             (0..cols)
@@ -181,4 +177,50 @@ pub fn picture(fb: &Framebuffer) -> String {
         s.push_str("|\n");
     }
     s + &bar
+}
+
+/// A colour as the parser holds it, back in RGB (palette entries as xterm shows them).
+pub fn parsed_colour(c: vt100::Color) -> Option<tty3d::Rgb> {
+    match c {
+        vt100::Color::Default => None,
+        vt100::Color::Rgb(r, g, b) => Some(tty3d::Rgb::new(r, g, b)),
+        vt100::Color::Idx(i) => Some(tty3d::xterm256(i)),
+    }
+}
+
+/// One parsed cell as a [`tty3d::Cell`] of `set` (its canonical form, so that a glyph
+/// and its inverse with swapped colours read the same).
+pub fn parsed_cell(cell: &vt100::Cell, set: tty3d::GlyphSet) -> tty3d::Cell {
+    let (fg, bg) = (parsed_colour(cell.fgcolor()), parsed_colour(cell.bgcolor()));
+    let ch = cell.contents().chars().next().unwrap_or(' ');
+    if ch == ' ' {
+        return tty3d::Cell::glyph(tty3d::GlyphSet::Half, 0, None, bg);
+    }
+    match set.pattern_of(ch).filter(|_| set != tty3d::GlyphSet::Ascii) {
+        Some(pattern) => tty3d::Cell::glyph(set, pattern, fg, bg),
+        None => {
+            assert_eq!(bg, None, "a character cell on a coloured background");
+            tty3d::Cell::Char { ch, fg }
+        }
+    }
+}
+
+/// The whole screen (or its first `rows` rows) as cells of `set`.
+pub fn parsed_grid(
+    screen: &vt100::Screen,
+    cols: u16,
+    rows: u16,
+    set: tty3d::GlyphSet,
+) -> tty3d::CellGrid {
+    let mut g = tty3d::CellGrid::new(cols, rows);
+    for r in 0..rows {
+        for c in 0..cols {
+            g.set(
+                c,
+                r,
+                parsed_cell(screen.cell(r, c).expect("cell inside the screen"), set),
+            );
+        }
+    }
+    g
 }

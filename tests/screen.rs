@@ -2,33 +2,13 @@
 //! A→B leaves exactly B on screen.
 
 use proptest::prelude::*;
-use tty3d::{Cell, CellGrid, Rgb, Screen};
+use tty3d::{Cell, CellGrid, GlyphSet, Rgb, Screen};
+
+use crate::common::parsed_grid;
 
 /// What the parser shows, read back as cells.
 fn decode(parser: &vt100::Parser, cols: u16, rows: u16) -> CellGrid {
-    let colour = |c: vt100::Color| match c {
-        vt100::Color::Default => None,
-        vt100::Color::Rgb(r, g, b) => Some(Rgb::new(r, g, b)),
-        vt100::Color::Idx(i) => panic!("indexed colour {i}"),
-    };
-    let mut g = CellGrid::new(cols, rows);
-    for r in 0..rows {
-        for c in 0..cols {
-            let cell = parser.screen().cell(r, c).unwrap();
-            let (fg, bg) = (colour(cell.fgcolor()), colour(cell.bgcolor()));
-            let decoded = match cell.contents() {
-                "" | " " => Cell::Pixels(bg, bg),
-                "▀" => Cell::Pixels(fg, bg),
-                "▄" => Cell::Pixels(bg, fg),
-                text => {
-                    assert_eq!((fg, bg), (None, None), "text in default colours");
-                    Cell::Text(text.chars().next().unwrap())
-                }
-            };
-            g.set(c, r, decoded);
-        }
-    }
-    g
+    parsed_grid(parser.screen(), cols, rows, GlyphSet::Half)
 }
 
 fn cell_strategy() -> impl Strategy<Value = Cell> {
@@ -40,8 +20,8 @@ fn cell_strategy() -> impl Strategy<Value = Cell> {
     ];
     let colour = prop::option::weighted(0.7, (0usize..4).prop_map(move |i| palette[i]));
     prop_oneof![
-        8 => (colour.clone(), colour).prop_map(|(t, b)| Cell::Pixels(t, b)),
-        1 => prop::sample::select(vec!['a', 'Z', '?', '│', '─']).prop_map(Cell::Text),
+        8 => (colour.clone(), colour).prop_map(|(t, b)| Cell::pixels(t, b)),
+        1 => prop::sample::select(vec!['a', 'Z', '?', '│', '─']).prop_map(Cell::text),
     ]
 }
 
@@ -125,7 +105,7 @@ proptest! {
             v = (v + d).clamp(0, 255);
             let c = Rgb::new(v as u8, 255 - v as u8, 7);
             let mut g = CellGrid::new(1, 1);
-            g.set(0, 0, Cell::Pixels(Some(c), Some(c)));
+            g.set(0, 0, Cell::pixels(Some(c), Some(c)));
             let mut out = Vec::new();
             screen.draw(&g, n, &mut out);
             parser.process(&out);

@@ -1,8 +1,8 @@
-//! Half-block cells as truecolor SGR text, with the fewest colour changes.
+//! Cells as SGR text, with the fewest colour changes.
 //!
-//! Character cell (c, r) shows pixel (c, 2r) in its top half and (c, 2r + 1) in its
-//! bottom half. Background pixels (`None`) are the terminal's own background: nothing is
-//! painted there, so a frame blends with any theme.
+//! With the default half blocks, character cell (c, r) shows pixel (c, 2r) in its top
+//! half and (c, 2r + 1) in its bottom half. Background pixels (`None`) are the
+//! terminal's own background: nothing is painted there, so a frame blends with any theme.
 //!
 //! | top    | bottom | glyph | foreground | background |
 //! |--------|--------|-------|------------|------------|
@@ -14,28 +14,39 @@
 //! | A      | B      | `▄`   | B          | A          |
 //!
 //! The last two rows show the same thing; the encoder picks whichever reuses the colours
-//! already set (`▀` on a tie). Colours are emitted only when they change from the
-//! previous cell, combined into one SGR sequence, and every line ends with `ESC[0m`.
+//! already set (`▀` on a tie); quadrants and sextants are inverted the same way. Colours
+//! are emitted only when they change from the previous cell, combined into one SGR
+//! sequence, in the form of the colour depth (`38;2;r;g;b`, `38;5;n`, or `30`–`37` /
+//! `90`–`97`), and every line ends with `ESC[0m`; without colour there is no escape at all.
 
+use super::cells::{Cell, Encoding};
+use super::palette::{ColorDepth, Quantizer};
 use crate::framebuffer::{Framebuffer, Rgb};
 
 /// The glyphs of the half-block set: (upper half, lower half).
 pub const HALF_BLOCKS: (char, char) = ('▀', '▄');
-const UPPER: &[u8] = "▀".as_bytes();
-const LOWER: &[u8] = "▄".as_bytes();
 const RESET: &[u8] = b"\x1b[0m";
 
-/// The one-frame text of `fb`: ⌈H/2⌉ lines of W cells, each line ending in `ESC[0m\n`.
+/// The one-frame text of `fb` in half blocks and truecolor: ⌈H/2⌉ lines of W cells, each
+/// line ending in `ESC[0m\n`.
 pub fn to_ansi(fb: &Framebuffer) -> String {
+    encode_frame(fb, &mut Encoding::default())
+}
+
+/// The one-frame text of `fb` as `encoding` makes it.
+pub fn encode_frame(fb: &Framebuffer, encoding: &mut Encoding) -> String {
     let mut out = Vec::with_capacity(fb.width() as usize * fb.height() as usize * 8);
-    write_ansi(fb, &mut out);
+    write_frame(fb, encoding, &mut out);
     // Only ASCII, whole UTF-8 glyphs and escape sequences are ever written.
     String::from_utf8(out).unwrap_or_default()
 }
 
-/// Appends the one-frame text of `fb` to `out` (see [`to_ansi`]); allocates only if `out` must grow.
+/// Appends the one-frame text of `fb` in half blocks and truecolor (see [`to_ansi`]);
+/// allocates only if `out` must grow.
 pub fn write_ansi(fb: &Framebuffer, out: &mut Vec<u8>) {
-    let (w, h) = (fb.width(), fb.height());
+    let mut pen = Pen::default();
+    let mut q = Quantizer::new(ColorDepth::TrueColor);
+    let h = fb.height();
     for r in 0..h.div_ceil(2) {
         let top = fb.row(2 * r);
         let bottom = if 2 * r + 1 < h {
@@ -43,11 +54,30 @@ pub fn write_ansi(fb: &Framebuffer, out: &mut Vec<u8>) {
         } else {
             None
         };
-        let mut pen = Pen::default();
-        for c in 0..w as usize {
-            pen.cell(out, top[c], bottom.and_then(|b| b[c]));
+        for c in 0..fb.width() as usize {
+            pen.cell(out, Cell::pixels(top[c], bottom.and_then(|b| b[c])), &mut q);
         }
         out.extend_from_slice(RESET);
+        pen = Pen::default();
+        out.push(b'\n');
+    }
+}
+
+/// Appends the one-frame text of `fb` as `encoding` makes it: one line per cell row,
+/// each of `W / cell width` cells, ending in `ESC[0m\n` (just `\n` without colour).
+pub fn write_frame(fb: &Framebuffer, encoding: &mut Encoding, out: &mut Vec<u8>) {
+    let (w, h) = encoding.glyphs().cell_size();
+    let (cols, rows) = (fb.width().div_ceil(w), fb.height().div_ceil(h));
+    let colour = encoding.depth() != ColorDepth::None;
+    for r in 0..rows {
+        let mut pen = Pen::default();
+        for c in 0..cols {
+            let cell = encoding.cell(fb, c, r);
+            pen.cell(out, cell, encoding.quantizer());
+        }
+        if colour {
+            out.extend_from_slice(RESET);
+        }
         out.push(b'\n');
     }
 }
@@ -60,13 +90,6 @@ pub(crate) struct Pen {
 }
 
 impl Pen {
-    /// Writes a character of text in the terminal's default colours.
-    pub(crate) fn text(&mut self, out: &mut Vec<u8>, ch: char) {
-        self.reset(out);
-        let mut buf = [0u8; 4];
-        out.extend_from_slice(ch.encode_utf8(&mut buf).as_bytes());
-    }
-
     /// Goes back to the default colours, writing `ESC[0m` only if any colour is set.
     pub(crate) fn reset(&mut self, out: &mut Vec<u8>) {
         if *self != Pen::default() {
@@ -75,72 +98,145 @@ impl Pen {
         }
     }
 
-    /// Writes one cell showing `top` over `bottom`, with only the SGR changes it needs.
+    /// Writes one cell with only the SGR changes it needs; `q` gives palette indices.
     #[inline(always)]
-    pub(crate) fn cell(&mut self, out: &mut Vec<u8>, top: Option<Rgb>, bottom: Option<Rgb>) {
-        match (top, bottom) {
-            (None, None) => {
+    pub(crate) fn cell(&mut self, out: &mut Vec<u8>, cell: Cell, q: &mut Quantizer) {
+        match cell {
+            Cell::Char { ch, fg } => {
+                if self.bg.is_some() || (fg.is_none() && self.fg.is_some()) {
+                    self.reset_then(out, fg, q);
+                } else if fg.is_some() && self.fg != fg {
+                    self.set(out, fg, None, q);
+                }
+                push_char(out, ch);
+            }
+            Cell::Glyph {
+                pattern: 0,
+                bg: None,
+                ..
+            } => {
                 if self.bg.is_some() {
                     out.extend_from_slice(RESET);
                     *self = Pen::default();
                 }
                 out.push(b' ');
             }
-            (Some(c), None) => self.glyph(out, UPPER, Some(c), None),
-            (None, Some(c)) => self.glyph(out, LOWER, Some(c), None),
-            (Some(a), Some(b)) if a == b => self.glyph(out, b" ", None, Some(a)),
-            (Some(a), Some(b)) => {
-                // ▀ wants (fg a, bg b), ▄ wants (fg b, bg a): count the colours each must change.
-                let changes =
-                    |fg: Rgb, bg: Rgb| (self.fg != Some(fg)) as u8 + (self.bg != Some(bg)) as u8;
-                if changes(b, a) < changes(a, b) {
-                    self.glyph(out, LOWER, Some(b), Some(a));
-                } else {
-                    self.glyph(out, UPPER, Some(a), Some(b));
+            Cell::Glyph {
+                set,
+                pattern,
+                fg,
+                bg,
+            } => {
+                let full = ((1u16 << (set.cell_size().0 * set.cell_size().1)) - 1) as u8;
+                // The same look the other way round: the inverse glyph, colours swapped.
+                let (mut pattern, mut fg, mut bg) = (pattern, fg, bg);
+                if pattern != 0
+                    && fg.is_some()
+                    && bg.is_some()
+                    && set != super::cells::GlyphSet::Braille
+                {
+                    let changes = |f: Option<Rgb>, b: Option<Rgb>| {
+                        (self.fg != f) as u8 + (self.bg != b) as u8
+                    };
+                    if changes(bg, fg) < changes(fg, bg) {
+                        pattern = !pattern & full;
+                        std::mem::swap(&mut fg, &mut bg);
+                    }
                 }
+                let fg = if pattern == 0 { None } else { fg };
+                self.set(out, fg, Some(bg), q);
+                push_char(out, set.glyph(pattern));
             }
         }
     }
 
-    /// Writes `glyph` after setting the background to `bg` (`None`: default) and, when
-    /// `fg` is `Some`, the foreground to it; a space does not care about the foreground.
-    #[inline(always)]
-    fn glyph(&mut self, out: &mut Vec<u8>, glyph: &[u8], fg: Option<Rgb>, bg: Option<Rgb>) {
-        let set_bg = self.bg != bg;
-        let set_fg = fg.is_some() && self.fg != fg;
-        if set_bg || set_fg {
-            out.extend_from_slice(b"\x1b[");
-            if set_bg {
-                match bg {
-                    Some(c) => push_colour(out, b"48;2;", c),
-                    None => out.extend_from_slice(b"49"),
-                }
-                if set_fg {
-                    out.push(b';');
-                }
-            }
-            if let (true, Some(c)) = (set_fg, fg) {
-                push_colour(out, b"38;2;", c);
-            }
-            out.push(b'm');
-            self.bg = bg;
-            if set_fg {
-                self.fg = fg;
-            }
+    /// `ESC[0m`, then the foreground if any.
+    fn reset_then(&mut self, out: &mut Vec<u8>, fg: Option<Rgb>, q: &mut Quantizer) {
+        out.extend_from_slice(RESET);
+        *self = Pen::default();
+        if fg.is_some() {
+            self.set(out, fg, None, q);
         }
-        out.extend_from_slice(glyph);
+    }
+
+    /// Sets the background to `bg` when given (`Some(None)`: default) and, when `fg` is
+    /// `Some`, the foreground, in one SGR sequence; a space does not care about the foreground.
+    #[inline(always)]
+    fn set(
+        &mut self,
+        out: &mut Vec<u8>,
+        fg: Option<Rgb>,
+        bg: Option<Option<Rgb>>,
+        q: &mut Quantizer,
+    ) {
+        let set_bg = bg.is_some_and(|b| self.bg != b);
+        let set_fg = fg.is_some() && self.fg != fg;
+        if !(set_bg || set_fg) {
+            return;
+        }
+        out.extend_from_slice(b"\x1b[");
+        if let (true, Some(b)) = (set_bg, bg) {
+            match b {
+                Some(c) => push_colour(out, Layer::Background, c, q),
+                None => out.extend_from_slice(b"49"),
+            }
+            if set_fg {
+                out.push(b';');
+            }
+            self.bg = b;
+        }
+        if let (true, Some(c)) = (set_fg, fg) {
+            push_colour(out, Layer::Foreground, c, q);
+            self.fg = fg;
+        }
+        out.push(b'm');
     }
 }
 
-/// Appends `prefix` then `r;g;b` in decimal.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Layer {
+    Foreground,
+    Background,
+}
+
+/// Appends the SGR parameters of colour `c` on `layer`, in the quantizer's depth.
 #[inline(always)]
-fn push_colour(out: &mut Vec<u8>, prefix: &[u8], c: Rgb) {
-    out.extend_from_slice(prefix);
-    push_u8(out, c.r);
-    out.push(b';');
-    push_u8(out, c.g);
-    out.push(b';');
-    push_u8(out, c.b);
+fn push_colour(out: &mut Vec<u8>, layer: Layer, c: Rgb, q: &mut Quantizer) {
+    let fg = layer == Layer::Foreground;
+    match q.depth() {
+        ColorDepth::Ansi256 => {
+            out.extend_from_slice(if fg { b"38;5;" } else { b"48;5;" });
+            push_u8(out, q.index(c));
+        }
+        ColorDepth::Ansi16 => {
+            // 30–37 / 90–97 for the foreground, 40–47 / 100–107 for the background.
+            let i = q.index(c);
+            let base = match (fg, i < 8) {
+                (true, true) => 30,
+                (true, false) => 90 - 8,
+                (false, true) => 40,
+                (false, false) => 100 - 8,
+            };
+            push_u8(out, base + i);
+        }
+        _ => {
+            out.extend_from_slice(if fg { b"38;2;" } else { b"48;2;" });
+            push_u8(out, c.r);
+            out.push(b';');
+            push_u8(out, c.g);
+            out.push(b';');
+            push_u8(out, c.b);
+        }
+    }
+}
+
+fn push_char(out: &mut Vec<u8>, ch: char) {
+    if ch.is_ascii() {
+        out.push(ch as u8);
+    } else {
+        let mut buf = [0u8; 4];
+        out.extend_from_slice(ch.encode_utf8(&mut buf).as_bytes());
+    }
 }
 
 /// Appends `v` in decimal without allocating.
@@ -168,7 +264,10 @@ mod tests {
             fb.set_pixel(x as u32, 0, t);
             fb.set_pixel(x as u32, 1, b);
         }
-        to_ansi(&fb)
+        let text = to_ansi(&fb);
+        // The general path gives the very same bytes.
+        assert_eq!(encode_frame(&fb, &mut Encoding::default()), text);
+        text
     }
 
     #[test]
@@ -233,6 +332,29 @@ mod tests {
         let mut fb = Framebuffer::new(1, 3);
         fb.set_pixel(0, 2, Some(A));
         assert_eq!(to_ansi(&fb), " \x1b[0m\n\x1b[38;2;255;0;7m▀\x1b[0m\n");
+    }
+
+    #[test]
+    fn palette_forms() {
+        let mut fb = Framebuffer::new(2, 2);
+        fb.set_pixel(0, 0, Some(Rgb::new(255, 0, 0)));
+        fb.set_pixel(0, 1, Some(Rgb::new(0, 0, 255)));
+        fb.set_pixel(1, 0, Some(Rgb::new(250, 250, 250)));
+        let e256 = encode_frame(
+            &fb,
+            &mut Encoding::new(super::super::GlyphSet::Half, ColorDepth::Ansi256, false),
+        );
+        assert_eq!(e256, "\x1b[48;5;21;38;5;196m▀\x1b[49;38;5;231m▀\x1b[0m\n");
+        let e16 = encode_frame(
+            &fb,
+            &mut Encoding::new(super::super::GlyphSet::Half, ColorDepth::Ansi16, false),
+        );
+        assert_eq!(e16, "\x1b[44;91m▀\x1b[49;97m▀\x1b[0m\n");
+        let none = encode_frame(
+            &fb,
+            &mut Encoding::new(super::super::GlyphSet::Half, ColorDepth::None, false),
+        );
+        assert_eq!(none, ":@\n");
     }
 
     #[test]

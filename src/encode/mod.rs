@@ -5,9 +5,13 @@
 //! changes from one frame to the next ([`Screen`]).
 
 mod ansi;
+mod cells;
+mod palette;
 mod screen;
 mod text;
 
-pub use ansi::{HALF_BLOCKS, to_ansi, write_ansi};
-pub use screen::{Cell, CellGrid, Screen};
+pub use ansi::{HALF_BLOCKS, encode_frame, to_ansi, write_ansi, write_frame};
+pub use cells::{ASCII_RAMP, Cell, CellGrid, Encoding, GlyphSet};
+pub use palette::{ANSI16, CUBE_LEVELS, ColorDepth, Quantizer, dither, xterm256};
+pub use screen::Screen;
 pub use text::{LUMA_RAMP, to_text};

@@ -8,124 +8,10 @@
 //! the same minimal SGR as the one-frame encoder. A frame that changes nothing is empty.
 
 use super::ansi::Pen;
-use crate::framebuffer::{Framebuffer, Rgb};
-
-/// One character cell of a live frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Cell {
-    /// Two pixels, top over bottom, shown as a half block; `None` is the terminal's background.
-    Pixels(Option<Rgb>, Option<Rgb>),
-    /// A character of text (a status line, a help box) in the terminal's default colours.
-    Text(char),
-}
-
-impl Cell {
-    /// A cell of terminal background.
-    pub const BLANK: Cell = Cell::Pixels(None, None);
-
-    /// Whether `self` shows the same as `other` up to `tolerance` per colour channel.
-    pub fn within(self, other: Cell, tolerance: u8) -> bool {
-        let near = |a: Option<Rgb>, b: Option<Rgb>| match (a, b) {
-            (None, None) => true,
-            (Some(a), Some(b)) => {
-                a.r.abs_diff(b.r) <= tolerance
-                    && a.g.abs_diff(b.g) <= tolerance
-                    && a.b.abs_diff(b.b) <= tolerance
-            }
-            _ => false,
-        };
-        match (self, other) {
-            (Cell::Pixels(t1, b1), Cell::Pixels(t2, b2)) => near(t1, t2) && near(b1, b2),
-            (Cell::Text(a), Cell::Text(b)) => a == b,
-            _ => false,
-        }
-    }
-
-    fn write(self, pen: &mut Pen, out: &mut Vec<u8>) {
-        match self {
-            Cell::Pixels(top, bottom) => pen.cell(out, top, bottom),
-            Cell::Text(ch) => pen.text(out, ch),
-        }
-    }
-}
-
-/// A `cols × rows` grid of cells: a rendered frame plus whatever is drawn over it.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct CellGrid {
-    cols: u16,
-    rows: u16,
-    cells: Vec<Cell>,
-}
-
-impl CellGrid {
-    /// A grid of blank cells.
-    pub fn new(cols: u16, rows: u16) -> Self {
-        CellGrid {
-            cols,
-            rows,
-            cells: vec![Cell::BLANK; cols as usize * rows as usize],
-        }
-    }
-
-    /// Changes the size (keeping the allocation where it can) and blanks every cell.
-    pub fn resize(&mut self, cols: u16, rows: u16) {
-        self.cols = cols;
-        self.rows = rows;
-        self.cells.clear();
-        self.cells
-            .resize(cols as usize * rows as usize, Cell::BLANK);
-    }
-
-    /// Columns.
-    pub fn cols(&self) -> u16 {
-        self.cols
-    }
-
-    /// Rows.
-    pub fn rows(&self) -> u16 {
-        self.rows
-    }
-
-    /// The cell at (col, row); blank outside the grid.
-    pub fn get(&self, col: u16, row: u16) -> Cell {
-        if col < self.cols && row < self.rows {
-            self.cells[row as usize * self.cols as usize + col as usize]
-        } else {
-            Cell::BLANK
-        }
-    }
-
-    /// Sets the cell at (col, row); ignored outside the grid.
-    pub fn set(&mut self, col: u16, row: u16, cell: Cell) {
-        if col < self.cols && row < self.rows {
-            self.cells[row as usize * self.cols as usize + col as usize] = cell;
-        }
-    }
-
-    /// Fills the rows from `first_row` down with the framebuffer's pixels, two pixel rows
-    /// per cell row (cell (c, r) shows pixels (c, 2r) over (c, 2r + 1)), clipped to the grid.
-    pub fn put_frame(&mut self, fb: &Framebuffer, first_row: u16) {
-        let rows = (fb.height().div_ceil(2)).min(self.rows.saturating_sub(first_row) as u32);
-        let cols = fb.width().min(self.cols as u32);
-        for r in 0..rows {
-            for c in 0..cols {
-                let cell = Cell::Pixels(fb.pixel(c, 2 * r), fb.pixel(c, 2 * r + 1));
-                self.set(c as u16, first_row + r as u16, cell);
-            }
-        }
-    }
-
-    /// Writes `text` from (col, row) rightwards, one character per cell, clipped to the grid.
-    pub fn put_text(&mut self, col: u16, row: u16, text: &str) {
-        for (k, ch) in text.chars().enumerate() {
-            let c = col as usize + k;
-            if c >= self.cols as usize {
-                break;
-            }
-            self.set(c as u16, row, Cell::Text(ch));
-        }
-    }
-}
+#[cfg(test)]
+use super::cells::Cell;
+use super::cells::CellGrid;
+use super::palette::{ColorDepth, Quantizer};
 
 /// What the terminal shows, cell by cell, so that each frame writes only what changed.
 #[derive(Clone, Debug)]
@@ -134,6 +20,8 @@ pub struct Screen {
     /// False until the first frame, and after [`Screen::invalidate`]: repaint everything.
     known: bool,
     scratch: Vec<u8>,
+    /// Palette indices for the colour depth the cells are written in.
+    quantizer: Quantizer,
 }
 
 impl Default for Screen {
@@ -146,12 +34,18 @@ impl Default for Screen {
 const MAX_REWRITE: u16 = 8;
 
 impl Screen {
-    /// A screen whose contents are unknown: the first frame repaints it whole.
+    /// A truecolor screen whose contents are unknown: the first frame repaints it whole.
     pub fn new() -> Self {
+        Self::with_depth(ColorDepth::TrueColor)
+    }
+
+    /// A screen written in `depth`'s colour codes.
+    pub fn with_depth(depth: ColorDepth) -> Self {
         Screen {
             shown: CellGrid::new(0, 0),
             known: false,
             scratch: Vec::new(),
+            quantizer: Quantizer::new(depth),
         }
     }
 
@@ -174,16 +68,17 @@ impl Screen {
     /// cell and never clears the screen.
     pub fn draw(&mut self, next: &CellGrid, tolerance: u8, out: &mut Vec<u8>) -> usize {
         let start = out.len();
-        let full = !self.known || self.shown.cols != next.cols || self.shown.rows != next.rows;
+        let full =
+            !self.known || self.shown.cols() != next.cols() || self.shown.rows() != next.rows();
         if full {
-            self.shown.resize(next.cols, next.rows);
+            self.shown.resize(next.cols(), next.rows());
         }
         let mut pen = Pen::default();
         let mut began = false;
-        for r in 0..next.rows {
+        for r in 0..next.rows() {
             // Where the cursor is on this row, if known: just after the last cell written.
             let mut cursor: Option<u16> = None;
-            for c in 0..next.cols {
+            for c in 0..next.cols() {
                 let cell = next.get(c, r);
                 if !full && cell.within(self.shown.get(c, r), tolerance) {
                     continue;
@@ -203,7 +98,7 @@ impl Screen {
                         self.scratch.clear();
                         let mut trial = pen;
                         for k in at..c {
-                            next.get(k, r).write(&mut trial, &mut self.scratch);
+                            trial.cell(&mut self.scratch, next.get(k, r), &mut self.quantizer);
                         }
                         let jump = 3 + if c - at > 1 {
                             digits((c - at) as u32)
@@ -223,10 +118,14 @@ impl Screen {
                     Some(at) if at < c => cursor_forward(out, c - at),
                     _ => cursor_to(out, c, r),
                 }
-                cell.write(&mut pen, out);
+                pen.cell(out, cell, &mut self.quantizer);
                 self.shown.set(c, r, cell);
                 // After the last column the cursor waits to wrap: its position is not to be trusted.
-                cursor = if c + 1 < next.cols { Some(c + 1) } else { None };
+                cursor = if c + 1 < next.cols() {
+                    Some(c + 1)
+                } else {
+                    None
+                };
             }
         }
         if began {
@@ -285,6 +184,7 @@ fn push_num(out: &mut Vec<u8>, n: u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::framebuffer::Rgb;
 
     const A: Rgb = Rgb::new(200, 10, 10);
     const B: Rgb = Rgb::new(10, 200, 10);
@@ -301,10 +201,10 @@ mod tests {
     fn the_first_frame_paints_every_cell_then_an_unchanged_frame_is_empty() {
         let g = grid(
             &[
-                Cell::Pixels(Some(A), None),
+                Cell::pixels(Some(A), None),
                 Cell::BLANK,
-                Cell::Text('x'),
-                Cell::Pixels(Some(B), Some(B)),
+                Cell::text('x'),
+                Cell::pixels(Some(B), Some(B)),
             ],
             2,
         );
@@ -326,7 +226,7 @@ mod tests {
         let mut s = Screen::new();
         s.draw(&blank, 0, &mut Vec::new());
         let mut g = blank.clone();
-        g.set(30, 1, Cell::Pixels(Some(A), None));
+        g.set(30, 1, Cell::pixels(Some(A), None));
         let mut out = Vec::new();
         s.draw(&g, 0, &mut out);
         assert_eq!(
@@ -340,8 +240,8 @@ mod tests {
         let mut s = Screen::new();
         s.draw(&CellGrid::new(10, 1), 0, &mut Vec::new());
         let mut g = CellGrid::new(10, 1);
-        g.set(0, 0, Cell::Text('a'));
-        g.set(2, 0, Cell::Text('b'));
+        g.set(0, 0, Cell::text('a'));
+        g.set(2, 0, Cell::text('b'));
         let mut out = Vec::new();
         s.draw(&g, 0, &mut out);
         // The blank between them costs one byte; a jump (ESC[C) costs three.
@@ -354,7 +254,7 @@ mod tests {
     #[test]
     fn tolerance_leaves_near_colours_alone_and_compares_with_what_is_shown() {
         let mut s = Screen::new();
-        let at = |v: u8| grid(&[Cell::Pixels(Some(Rgb::new(v, v, v)), None)], 1);
+        let at = |v: u8| grid(&[Cell::pixels(Some(Rgb::new(v, v, v)), None)], 1);
         s.draw(&at(100), 0, &mut Vec::new());
         assert_eq!(s.draw(&at(103), 3, &mut Vec::new()), 0);
         assert_eq!(s.shown().get(0, 0), at(100).get(0, 0));

@@ -17,7 +17,10 @@ mod terminal;
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
-use tty3d::{Camera, Cell, CellGrid, Framebuffer, Mesh, Mode, RenderOptions, Renderer, Screen};
+use tty3d::{
+    Camera, Cell, CellGrid, ColorDepth, Encoding, Framebuffer, GlyphSet, Mesh, Mode, PixelAspect,
+    RenderOptions, Renderer, Screen,
+};
 
 use input::Msg;
 use state::{Action, ViewState};
@@ -45,6 +48,12 @@ pub struct Config {
     pub fps: u32,
     /// Per-channel colour difference left alone on screen.
     pub tolerance: u8,
+    /// Glyph set and colour depth.
+    pub encoding: Encoding,
+    /// A cell's height over its width (measured, or `--cell-aspect`).
+    pub cell_aspect: f32,
+    /// Whether `--dither` was given (repeated by `p`).
+    pub dither: bool,
 }
 
 /// How the viewer ended.
@@ -90,6 +99,7 @@ struct Viewer<'a> {
     fb: Framebuffer,
     grid: CellGrid,
     screen: Screen,
+    encoding: Encoding,
     out: Vec<u8>,
     /// The time between frames now: 1/fps, longer while the link is behind.
     interval: Duration,
@@ -113,7 +123,8 @@ impl<'a> Viewer<'a> {
             renderer: Renderer::new(),
             fb: Framebuffer::new(0, 0),
             grid: CellGrid::new(0, 0),
-            screen: Screen::new(),
+            screen: Screen::with_depth(config.encoding.depth()),
+            encoding: config.encoding.clone(),
             out: Vec::new(),
             interval: Duration::from_secs_f64(1.0 / config.fps.max(1) as f64),
             spun_at: Instant::now(),
@@ -234,20 +245,20 @@ impl<'a> Viewer<'a> {
     fn draw(&mut self) -> anyhow::Result<Duration> {
         let (cols, rows) = self.size;
         let frame_rows = self.frame_rows();
-        let (w, h) = (cols as u32, 2 * frame_rows as u32);
+        let (w, h) = self.encoding.pixels_for(cols as u32, frame_rows as u32);
         if self.fb.width() != w || self.fb.height() != h {
             self.fb.resize(w, h);
         }
         let options = RenderOptions {
             mode: self.state.mode,
-            ..RenderOptions::default()
+            pixel_aspect: PixelAspect(self.encoding.glyphs().pixel_aspect(self.config.cell_aspect)),
         };
         self.renderer
             .render(self.mesh, &self.state.camera, &options, &mut self.fb);
         if self.grid.cols() != cols || self.grid.rows() != rows {
             self.grid.resize(cols, rows);
         }
-        self.grid.put_frame(&self.fb, 0);
+        self.grid.put_frame(&self.fb, 0, &mut self.encoding);
         if frame_rows < rows {
             let status = self.status_line();
             for c in 0..cols {
@@ -321,8 +332,21 @@ impl<'a> Viewer<'a> {
             Mode::Solid => "solid",
             Mode::Wireframe => "wireframe",
         };
-        format!(
-            "tty3d {} --frame --size {}x{} --yaw {} --pitch {} --distance {} --fov {} --mode {mode}{}",
+        let glyphs = match self.encoding.glyphs() {
+            GlyphSet::Half => "half",
+            GlyphSet::Quadrant => "quadrant",
+            GlyphSet::Sextant => "sextant",
+            GlyphSet::Braille => "braille",
+            GlyphSet::Ascii => "ascii",
+        };
+        let color = match self.encoding.depth() {
+            ColorDepth::TrueColor => "truecolor",
+            ColorDepth::Ansi256 => "256",
+            ColorDepth::Ansi16 => "16",
+            ColorDepth::None => "none",
+        };
+        let mut line = format!(
+            "tty3d {} --frame --size {}x{} --yaw {} --pitch {} --distance {} --fov {} --mode {mode} --glyphs {glyphs} --color {color}",
             shell_quote(&self.config.model),
             self.size.0.max(1),
             self.frame_rows().max(1),
@@ -330,8 +354,17 @@ impl<'a> Viewer<'a> {
             c.pitch,
             c.distance,
             c.fov,
-            if self.config.no_fit { " --no-fit" } else { "" }
-        )
+        );
+        if self.config.cell_aspect != 2.0 {
+            line += &format!(" --cell-aspect {}", self.config.cell_aspect);
+        }
+        if self.config.dither {
+            line += " --dither";
+        }
+        if self.config.no_fit {
+            line += " --no-fit";
+        }
+        line
     }
 }
 

@@ -1,0 +1,624 @@
+//! Pixels → character cells, for a glyph set and a colour depth.
+//!
+//! A cell covers `w × h` pixels (see [`GlyphSet::cell_size`]). A glyph is a pattern of
+//! sub-cells: the pattern's bits show the foreground colour, the others the background,
+//! and a `None` colour is the terminal's own background.
+//!
+//! | set | pixels per cell | glyphs |
+//! |---|---|---|
+//! | `half` | 1 × 2 | ` ▀▄` |
+//! | `quadrant` | 2 × 2 | ` ▘▝▀▖▌▞▛▗▚▐▜▄▙▟` |
+//! | `sextant` | 2 × 3 | U+1FB00–U+1FB3B, plus ` ▌▐` |
+//! | `braille` | 2 × 4 | U+2800–U+28FF, one colour per cell |
+//! | `ascii` | 1 × 2 | ` .:-=+*#%@` by the luma of the drawn pixels |
+//!
+//! A cell of at most two colours is shown exactly; with more, the pattern and the two
+//! colours (each the mean of the pixels it stands for) with the least squared error win.
+
+use super::palette::{ColorDepth, Quantizer, dither};
+use crate::framebuffer::{Framebuffer, Rgb};
+
+/// Which characters draw the pixels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum GlyphSet {
+    /// Upper and lower half blocks: two pixels per cell.
+    #[default]
+    Half,
+    /// Quadrant blocks: 2 × 2 pixels per cell.
+    Quadrant,
+    /// Sextants (Unicode 13, Symbols for Legacy Computing): 2 × 3 pixels per cell.
+    Sextant,
+    /// Braille dots: 2 × 4 pixels per cell, one colour each; for thin wireframe lines.
+    Braille,
+    /// An ASCII luminance ramp: one character per cell of 1 × 2 pixels.
+    Ascii,
+}
+
+/// Quadrant glyphs by pattern: bit 0 top left, 1 top right, 2 bottom left, 3 bottom right.
+const QUADRANTS: [char; 16] = [
+    ' ', '▘', '▝', '▀', '▖', '▌', '▞', '▛', '▗', '▚', '▐', '▜', '▄', '▙', '▟', '█',
+];
+
+/// The ramp of [`GlyphSet::Ascii`], dark to bright.
+pub const ASCII_RAMP: &[u8; 10] = b" .:-=+*#%@";
+
+impl GlyphSet {
+    /// Pixels per cell: (columns, rows).
+    pub fn cell_size(self) -> (u32, u32) {
+        match self {
+            GlyphSet::Half | GlyphSet::Ascii => (1, 2),
+            GlyphSet::Quadrant => (2, 2),
+            GlyphSet::Sextant => (2, 3),
+            GlyphSet::Braille => (2, 4),
+        }
+    }
+
+    /// A pixel's height over its width when a cell is `cell_aspect` times as tall as it
+    /// is wide: cell_aspect · columns / rows (1 for half blocks on a 1:2 font).
+    pub fn pixel_aspect(self, cell_aspect: f32) -> f32 {
+        let (w, h) = self.cell_size();
+        cell_aspect * w as f32 / h as f32
+    }
+
+    /// The pattern with every sub-cell set.
+    fn full(self) -> u8 {
+        let (w, h) = self.cell_size();
+        ((1u16 << (w * h)) - 1) as u8
+    }
+
+    /// Whether the inverse of every pattern is a glyph too, so that foreground and
+    /// background may trade places.
+    fn has_inverse(self) -> bool {
+        matches!(
+            self,
+            GlyphSet::Half | GlyphSet::Quadrant | GlyphSet::Sextant
+        )
+    }
+
+    /// The bit of sub-cell (dx, dy) in a pattern.
+    fn bit(self, dx: u32, dy: u32) -> u8 {
+        match self {
+            // Braille numbers its dots down the left column, then the right, then the bottom row.
+            GlyphSet::Braille => match (dx, dy) {
+                (0, 3) => 6,
+                (1, 3) => 7,
+                (x, y) => (x * 3 + y) as u8,
+            },
+            _ => (dy * self.cell_size().0 + dx) as u8,
+        }
+    }
+
+    /// The character of `pattern`.
+    pub fn glyph(self, pattern: u8) -> char {
+        let pattern = pattern & self.full();
+        match self {
+            GlyphSet::Half => [' ', '▀', '▄', '█'][pattern as usize],
+            GlyphSet::Quadrant => QUADRANTS[pattern as usize],
+            GlyphSet::Sextant => match pattern {
+                0 => ' ',
+                21 => '▌',
+                42 => '▐',
+                63 => '█',
+                // U+1FB00 is pattern 1; the two half blocks are left out of the run.
+                m => char::from_u32(0x1FB00 + m as u32 - 1 - (m > 21) as u32 - (m > 42) as u32)
+                    .unwrap_or('?'),
+            },
+            GlyphSet::Braille => char::from_u32(0x2800 + pattern as u32).unwrap_or('?'),
+            GlyphSet::Ascii => ' ',
+        }
+    }
+
+    /// The pattern a character of this set shows, the inverse of [`GlyphSet::glyph`].
+    pub fn pattern_of(self, ch: char) -> Option<u8> {
+        (0..=self.full()).find(|&m| self.glyph(m) == ch)
+    }
+}
+
+/// One character cell of a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cell {
+    /// A glyph of `set` whose `pattern` sub-cells show `fg` and the others `bg`; made by
+    /// [`Cell::glyph`], which keeps one form for each look, so equal looks compare equal.
+    Glyph {
+        /// The glyph set.
+        set: GlyphSet,
+        /// The sub-cells in the foreground colour.
+        pattern: u8,
+        /// Foreground colour; `None` only when the pattern is empty.
+        fg: Option<Rgb>,
+        /// Background colour; `None` is the terminal's.
+        bg: Option<Rgb>,
+    },
+    /// A character in `fg` (`None`: the default colour) on the terminal's background:
+    /// ramp characters, and text such as a status line.
+    Char {
+        /// The character.
+        ch: char,
+        /// Its colour.
+        fg: Option<Rgb>,
+    },
+}
+
+impl Cell {
+    /// A cell of terminal background: a space.
+    pub const BLANK: Cell = Cell::Glyph {
+        set: GlyphSet::Half,
+        pattern: 0,
+        fg: None,
+        bg: None,
+    };
+
+    /// A half-block cell showing `top` over `bottom`.
+    pub fn pixels(top: Option<Rgb>, bottom: Option<Rgb>) -> Cell {
+        match (top, bottom) {
+            (t, b) if t == b => Cell::glyph(GlyphSet::Half, 0, None, t),
+            (Some(t), b) => Cell::glyph(GlyphSet::Half, 1, Some(t), b),
+            (None, b) => Cell::glyph(GlyphSet::Half, 2, b, None),
+        }
+    }
+
+    /// A character of text in the default colours.
+    pub fn text(ch: char) -> Cell {
+        Cell::Char { ch, fg: None }
+    }
+
+    /// The cell showing `fg` on the sub-cells of `pattern` and `bg` on the rest, in its
+    /// one canonical form: an empty pattern has no foreground (and is a plain space in
+    /// any set); a full one becomes an empty one on that background; the terminal's own
+    /// background is always the background; and where glyphs have inverses, bit 0 is in
+    /// the pattern.
+    pub fn glyph(set: GlyphSet, pattern: u8, fg: Option<Rgb>, bg: Option<Rgb>) -> Cell {
+        let full = set.full();
+        let (mut pattern, mut fg, mut bg) = (pattern & full, fg, bg);
+        if fg == bg {
+            pattern = 0;
+        }
+        if pattern == full && set != GlyphSet::Braille {
+            pattern = 0;
+            bg = fg;
+        }
+        if pattern != 0 && fg.is_none() {
+            // The pattern shows the terminal's background: draw the other sub-cells instead.
+            pattern = !pattern & full;
+            fg = bg;
+            bg = None;
+        }
+        if pattern != 0 && bg.is_some() && set.has_inverse() && pattern & 1 == 0 {
+            pattern = !pattern & full;
+            std::mem::swap(&mut fg, &mut bg);
+        }
+        if pattern == 0 {
+            return Cell::Glyph {
+                set: GlyphSet::Half,
+                pattern: 0,
+                fg: None,
+                bg,
+            };
+        }
+        Cell::Glyph {
+            set,
+            pattern,
+            fg,
+            bg,
+        }
+    }
+
+    /// Whether `self` looks like `other` up to `tolerance` per colour channel.
+    pub fn within(self, other: Cell, tolerance: u8) -> bool {
+        let near = |a: Option<Rgb>, b: Option<Rgb>| match (a, b) {
+            (None, None) => true,
+            (Some(a), Some(b)) => {
+                a.r.abs_diff(b.r) <= tolerance
+                    && a.g.abs_diff(b.g) <= tolerance
+                    && a.b.abs_diff(b.b) <= tolerance
+            }
+            _ => false,
+        };
+        match (self, other) {
+            (
+                Cell::Glyph {
+                    set,
+                    pattern,
+                    fg,
+                    bg,
+                },
+                Cell::Glyph {
+                    set: set2,
+                    pattern: p2,
+                    fg: fg2,
+                    bg: bg2,
+                },
+            ) => set == set2 && pattern == p2 && near(fg, fg2) && near(bg, bg2),
+            (Cell::Char { ch, fg }, Cell::Char { ch: ch2, fg: fg2 }) => ch == ch2 && near(fg, fg2),
+            _ => false,
+        }
+    }
+}
+
+/// How cells are made from pixels: the glyph set, the colour depth, dithering.
+#[derive(Clone, Debug)]
+pub struct Encoding {
+    glyphs: GlyphSet,
+    dither: bool,
+    quantizer: Quantizer,
+}
+
+impl Default for Encoding {
+    /// Half blocks in truecolor: the one-frame contract.
+    fn default() -> Self {
+        Encoding::new(GlyphSet::Half, ColorDepth::TrueColor, false)
+    }
+}
+
+impl Encoding {
+    /// Cells of `glyphs` in `depth`, ordered-dithered when `dither` (256 and 16 colours
+    /// only). `ColorDepth::None` always gives the ASCII ramp without colour.
+    pub fn new(glyphs: GlyphSet, depth: ColorDepth, dither: bool) -> Self {
+        let glyphs = if depth == ColorDepth::None {
+            GlyphSet::Ascii
+        } else {
+            glyphs
+        };
+        Encoding {
+            glyphs,
+            dither,
+            quantizer: Quantizer::new(depth),
+        }
+    }
+
+    /// The glyph set cells are drawn with.
+    pub fn glyphs(&self) -> GlyphSet {
+        self.glyphs
+    }
+
+    /// The colour depth.
+    pub fn depth(&self) -> ColorDepth {
+        self.quantizer.depth()
+    }
+
+    pub(crate) fn quantizer(&mut self) -> &mut Quantizer {
+        &mut self.quantizer
+    }
+
+    /// The framebuffer size for `cols × rows` cells.
+    pub fn pixels_for(&self, cols: u32, rows: u32) -> (u32, u32) {
+        let (w, h) = self.glyphs.cell_size();
+        (cols * w, rows * h)
+    }
+
+    /// The colour the terminal will show for pixel (x, y) of colour `c`.
+    fn shown(&mut self, c: Rgb, x: u32, y: u32) -> Rgb {
+        match self.quantizer.depth() {
+            ColorDepth::TrueColor | ColorDepth::None => c,
+            depth => {
+                let c = if self.dither {
+                    dither(c, x, y, depth)
+                } else {
+                    c
+                };
+                self.quantizer.nearest(c)
+            }
+        }
+    }
+
+    /// The cell for the cell-sized block of `fb` at cell (col, row).
+    pub fn cell(&mut self, fb: &Framebuffer, col: u32, row: u32) -> Cell {
+        let (w, h) = self.glyphs.cell_size();
+        let mut px = [None; 8];
+        for dy in 0..h {
+            for dx in 0..w {
+                let (x, y) = (col * w + dx, row * h + dy);
+                px[(dy * w + dx) as usize] = fb.pixel(x, y).map(|c| self.shown(c, x, y));
+            }
+        }
+        let n = (w * h) as usize;
+        let px = &px[..n];
+        match self.glyphs {
+            GlyphSet::Ascii => {
+                let Some(mean) = mean(px.iter().flatten().copied()) else {
+                    return Cell::BLANK;
+                };
+                // Luma 0..=255 → ramp index 1..=9: a drawn cell is never a space.
+                let ch = ASCII_RAMP[1 + mean.luma() as usize * 9 / 256] as char;
+                let fg = (self.depth() != ColorDepth::None).then(|| self.quantized(mean));
+                Cell::Char { ch, fg }
+            }
+            GlyphSet::Braille => {
+                let mut pattern = 0u8;
+                for dy in 0..h {
+                    for dx in 0..w {
+                        if px[(dy * w + dx) as usize].is_some() {
+                            pattern |= 1 << self.glyphs.bit(dx, dy);
+                        }
+                    }
+                }
+                let fg = mean(px.iter().flatten().copied()).map(|m| self.quantized(m));
+                Cell::glyph(GlyphSet::Braille, pattern, fg, None)
+            }
+            set => self.block_cell(set, px),
+        }
+    }
+
+    /// A palette colour for a mean of palette colours (itself in truecolor).
+    fn quantized(&mut self, c: Rgb) -> Rgb {
+        self.quantizer.nearest(c)
+    }
+
+    /// Half, quadrant, sextant: exact for up to two colours, least squared error beyond.
+    fn block_cell(&mut self, set: GlyphSet, px: &[Option<Rgb>]) -> Cell {
+        let w = set.cell_size().0;
+        let bit = |k: usize| set.bit(k as u32 % w, k as u32 / w);
+        let first = px[0];
+        let second = px.iter().copied().find(|&p| p != first);
+        let Some(second) = second else {
+            return Cell::glyph(set, 0, None, first);
+        };
+        if px.iter().all(|&p| p == first || p == second) {
+            let pattern = px
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| **p == first)
+                .fold(0u8, |m, (k, _)| m | 1 << bit(k));
+            return Cell::glyph(set, pattern, first, second);
+        }
+        // Three or more: try every split (with sub-cell 0 on the foreground side, the
+        // other half are the same splits inverted), each side shown in its mean colour.
+        // The terminal's background counts as black for the error.
+        let value = |p: Option<Rgb>| p.unwrap_or_default();
+        let full = set.full();
+        let mut best = (u64::MAX, 0u8, None, None);
+        for pattern in (1..=full).filter(|m| m & 1 == 1) {
+            let side = |inside: bool| -> Option<Rgb> {
+                let group = || {
+                    px.iter()
+                        .enumerate()
+                        .filter(move |(k, _)| (pattern >> bit(*k) & 1 == 1) == inside)
+                };
+                if group().all(|(_, p)| p.is_none()) {
+                    None
+                } else {
+                    mean(group().map(|(_, p)| value(*p)))
+                }
+            };
+            let (fg, bg) = (side(true), side(false));
+            let error: u64 = px
+                .iter()
+                .enumerate()
+                .map(|(k, &p)| {
+                    let shown = if pattern >> bit(k) & 1 == 1 { fg } else { bg };
+                    distance2(value(p), value(shown))
+                })
+                .sum();
+            if error < best.0 {
+                best = (error, pattern, fg, bg);
+            }
+        }
+        let (_, pattern, fg, bg) = best;
+        let (fg, bg) = (fg.map(|c| self.quantized(c)), bg.map(|c| self.quantized(c)));
+        Cell::glyph(set, pattern, fg, bg)
+    }
+}
+
+fn distance2(a: Rgb, b: Rgb) -> u64 {
+    let d = |x: u8, y: u8| (x as i64 - y as i64).pow(2) as u64;
+    d(a.r, b.r) + d(a.g, b.g) + d(a.b, b.b)
+}
+
+/// The mean of some colours, rounded; `None` for none. Allocates nothing.
+fn mean(colours: impl Iterator<Item = Rgb>) -> Option<Rgb> {
+    let (n, sum) = colours.fold((0u32, [0u32; 3]), |(n, [r, g, b]), c| {
+        (n + 1, [r + c.r as u32, g + c.g as u32, b + c.b as u32])
+    });
+    if n == 0 {
+        return None;
+    }
+    let avg = |s: u32| ((s + n / 2) / n) as u8;
+    Some(Rgb::new(avg(sum[0]), avg(sum[1]), avg(sum[2])))
+}
+
+/// A `cols × rows` grid of cells: a rendered frame plus whatever is drawn over it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CellGrid {
+    cols: u16,
+    rows: u16,
+    cells: Vec<Cell>,
+}
+
+impl CellGrid {
+    /// A grid of blank cells.
+    pub fn new(cols: u16, rows: u16) -> Self {
+        CellGrid {
+            cols,
+            rows,
+            cells: vec![Cell::BLANK; cols as usize * rows as usize],
+        }
+    }
+
+    /// Changes the size (keeping the allocation where it can) and blanks every cell.
+    pub fn resize(&mut self, cols: u16, rows: u16) {
+        self.cols = cols;
+        self.rows = rows;
+        self.cells.clear();
+        self.cells
+            .resize(cols as usize * rows as usize, Cell::BLANK);
+    }
+
+    /// Columns.
+    pub fn cols(&self) -> u16 {
+        self.cols
+    }
+
+    /// Rows.
+    pub fn rows(&self) -> u16 {
+        self.rows
+    }
+
+    /// The cell at (col, row); blank outside the grid.
+    pub fn get(&self, col: u16, row: u16) -> Cell {
+        if col < self.cols && row < self.rows {
+            self.cells[row as usize * self.cols as usize + col as usize]
+        } else {
+            Cell::BLANK
+        }
+    }
+
+    /// Sets the cell at (col, row); ignored outside the grid.
+    pub fn set(&mut self, col: u16, row: u16, cell: Cell) {
+        if col < self.cols && row < self.rows {
+            self.cells[row as usize * self.cols as usize + col as usize] = cell;
+        }
+    }
+
+    /// Fills the rows from `first_row` down with the cells of `fb` as `encoding` makes
+    /// them, clipped to the grid.
+    pub fn put_frame(&mut self, fb: &Framebuffer, first_row: u16, encoding: &mut Encoding) {
+        let (w, h) = encoding.glyphs().cell_size();
+        let rows = fb
+            .height()
+            .div_ceil(h)
+            .min(self.rows.saturating_sub(first_row) as u32);
+        let cols = fb.width().div_ceil(w).min(self.cols as u32);
+        for r in 0..rows {
+            for c in 0..cols {
+                let cell = encoding.cell(fb, c, r);
+                self.set(c as u16, first_row + r as u16, cell);
+            }
+        }
+    }
+
+    /// Writes `text` from (col, row) rightwards, one character per cell, clipped to the grid.
+    pub fn put_text(&mut self, col: u16, row: u16, text: &str) {
+        for (k, ch) in text.chars().enumerate() {
+            let c = col as usize + k;
+            if c >= self.cols as usize {
+                break;
+            }
+            self.set(c as u16, row, Cell::text(ch));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const A: Rgb = Rgb::new(200, 30, 30);
+    const B: Rgb = Rgb::new(20, 40, 220);
+    const C: Rgb = Rgb::new(30, 210, 40);
+
+    #[test]
+    fn glyph_tables() {
+        assert_eq!(GlyphSet::Quadrant.glyph(0b0110), '▞');
+        assert_eq!(GlyphSet::Sextant.glyph(1), '\u{1FB00}');
+        assert_eq!(GlyphSet::Sextant.glyph(20), '\u{1FB13}');
+        assert_eq!(GlyphSet::Sextant.glyph(22), '\u{1FB14}');
+        assert_eq!(GlyphSet::Sextant.glyph(62), '\u{1FB3B}');
+        assert_eq!(GlyphSet::Sextant.glyph(21), '▌');
+        assert_eq!(GlyphSet::Braille.glyph(0xff), '\u{28FF}');
+        // Every pattern has its own character, and reading it back gives the pattern.
+        for set in [
+            GlyphSet::Half,
+            GlyphSet::Quadrant,
+            GlyphSet::Sextant,
+            GlyphSet::Braille,
+        ] {
+            for m in 0..=set.full() {
+                assert_eq!(set.pattern_of(set.glyph(m)), Some(m), "{set:?} {m}");
+            }
+        }
+        assert_eq!(GlyphSet::Braille.bit(0, 3), 6);
+        assert_eq!(GlyphSet::Braille.bit(1, 2), 5);
+    }
+
+    #[test]
+    fn canonical_forms_compare_equal() {
+        let q = GlyphSet::Quadrant;
+        assert_eq!(
+            Cell::glyph(q, 0b0011, Some(A), Some(B)),
+            Cell::glyph(q, 0b1100, Some(B), Some(A))
+        );
+        assert_eq!(
+            Cell::glyph(q, 0b1111, Some(A), None),
+            Cell::glyph(GlyphSet::Half, 0, None, Some(A))
+        );
+        assert_eq!(
+            Cell::glyph(q, 0b0001, None, Some(A)),
+            Cell::glyph(q, 0b1110, Some(A), None)
+        );
+        assert_eq!(Cell::glyph(q, 0, Some(A), None), Cell::BLANK);
+        assert_eq!(
+            Cell::pixels(Some(A), Some(A)),
+            Cell::glyph(GlyphSet::Half, 0, None, Some(A))
+        );
+        assert_eq!(
+            Cell::pixels(None, Some(A)),
+            Cell::glyph(GlyphSet::Half, 2, Some(A), None)
+        );
+    }
+
+    fn fb_of(w: u32, h: u32, px: &[Option<Rgb>]) -> Framebuffer {
+        let mut fb = Framebuffer::new(w, h);
+        for (i, &p) in px.iter().enumerate() {
+            fb.set_pixel(i as u32 % w, i as u32 / w, p);
+        }
+        fb
+    }
+
+    #[test]
+    fn two_colours_are_exact_and_more_take_the_least_error() {
+        let mut e = Encoding::new(GlyphSet::Quadrant, ColorDepth::TrueColor, false);
+        let fb = fb_of(2, 2, &[Some(A), Some(B), None, Some(A)]);
+        // Three values (A, B, background): the split {A, A} against {B, background}…
+        let cell = e.cell(&fb, 0, 0);
+        match cell {
+            Cell::Glyph {
+                set,
+                pattern,
+                fg,
+                bg,
+            } => {
+                assert_eq!(set, GlyphSet::Quadrant);
+                assert_eq!((pattern, fg), (0b1001, Some(A)));
+                assert_eq!(bg, Some(Rgb::new(10, 20, 110)), "mean of B and black");
+            }
+            other => panic!("{other:?}"),
+        }
+        let fb = fb_of(2, 2, &[Some(A), Some(C), Some(C), Some(A)]);
+        assert_eq!(
+            e.cell(&fb, 0, 0),
+            Cell::glyph(GlyphSet::Quadrant, 0b1001, Some(A), Some(C))
+        );
+    }
+
+    #[test]
+    fn ascii_and_braille_cells() {
+        let mut e = Encoding::new(GlyphSet::Half, ColorDepth::None, false);
+        assert_eq!(e.glyphs(), GlyphSet::Ascii);
+        let fb = fb_of(1, 2, &[Some(Rgb::new(255, 255, 255)), None]);
+        assert_eq!(e.cell(&fb, 0, 0), Cell::Char { ch: '@', fg: None });
+        assert_eq!(e.cell(&Framebuffer::new(1, 2), 0, 0), Cell::BLANK);
+        let mut e = Encoding::new(GlyphSet::Braille, ColorDepth::TrueColor, false);
+        let fb = fb_of(
+            2,
+            4,
+            &[Some(A), None, None, None, None, None, Some(A), Some(B)],
+        );
+        assert_eq!(
+            e.cell(&fb, 0, 0),
+            Cell::Glyph {
+                set: GlyphSet::Braille,
+                pattern: 0b1100_0001,
+                fg: Some(Rgb::new(140, 33, 93)),
+                bg: None
+            }
+        );
+    }
+
+    #[test]
+    fn pixel_aspect_keeps_pixels_square_on_a_1_to_2_font() {
+        assert_eq!(GlyphSet::Half.pixel_aspect(2.0), 1.0);
+        assert_eq!(GlyphSet::Quadrant.pixel_aspect(2.0), 2.0);
+        assert_eq!(GlyphSet::Braille.pixel_aspect(2.0), 1.0);
+        assert!((GlyphSet::Sextant.pixel_aspect(2.0) - 4.0 / 3.0).abs() < 1e-6);
+    }
+}
