@@ -4,6 +4,7 @@ mod cli;
 mod common;
 mod frames;
 mod fuzz;
+mod glyphs;
 mod loaders;
 mod models;
 mod properties;

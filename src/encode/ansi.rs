@@ -19,7 +19,7 @@
 //! sequence, in the form of the colour depth (`38;2;r;g;b`, `38;5;n`, or `30`–`37` /
 //! `90`–`97`), and every line ends with `ESC[0m`; without colour there is no escape at all.
 
-use super::cells::{Cell, Encoding};
+use super::cells::{Cell, Encoding, GlyphSet};
 use super::palette::{ColorDepth, Quantizer};
 use crate::framebuffer::{Framebuffer, Rgb};
 
@@ -66,13 +66,18 @@ pub fn write_ansi(fb: &Framebuffer, out: &mut Vec<u8>) {
 /// Appends the one-frame text of `fb` as `encoding` makes it: one line per cell row,
 /// each of `W / cell width` cells, ending in `ESC[0m\n` (just `\n` without colour).
 pub fn write_frame(fb: &Framebuffer, encoding: &mut Encoding, out: &mut Vec<u8>) {
+    if encoding.glyphs() == GlyphSet::Half && encoding.depth() == ColorDepth::TrueColor {
+        // The one-frame contract's own encoder: the same bytes, in fewer steps.
+        return write_ansi(fb, out);
+    }
     let (w, h) = encoding.glyphs().cell_size();
     let (cols, rows) = (fb.width().div_ceil(w), fb.height().div_ceil(h));
     let colour = encoding.depth() != ColorDepth::None;
     for r in 0..rows {
         let mut pen = Pen::default();
+        let lines = encoding.lines(fb, r);
         for c in 0..cols {
-            let cell = encoding.cell(fb, c, r);
+            let cell = encoding.cell_in(&lines, c, r);
             pen.cell(out, cell, encoding.quantizer());
         }
         if colour {
@@ -264,10 +269,7 @@ mod tests {
             fb.set_pixel(x as u32, 0, t);
             fb.set_pixel(x as u32, 1, b);
         }
-        let text = to_ansi(&fb);
-        // The general path gives the very same bytes.
-        assert_eq!(encode_frame(&fb, &mut Encoding::default()), text);
-        text
+        to_ansi(&fb)
     }
 
     #[test]
@@ -355,6 +357,33 @@ mod tests {
             &mut Encoding::new(super::super::GlyphSet::Half, ColorDepth::None, false),
         );
         assert_eq!(none, ":@\n");
+    }
+
+    #[test]
+    fn the_general_encoder_gives_the_contract_bytes_for_half_blocks() {
+        let mut mesh = crate::shapes::builtin("torus").unwrap();
+        mesh.fit_to_unit_sphere();
+        let fb = crate::render::render(
+            &mesh,
+            &crate::camera::Camera::default(),
+            &Default::default(),
+            60,
+            30,
+        );
+        let mut general = Vec::new();
+        let mut enc = Encoding::default();
+        let (w, h) = enc.glyphs().cell_size();
+        for r in 0..fb.height().div_ceil(h) {
+            let mut pen = Pen::default();
+            let lines = enc.lines(&fb, r);
+            for c in 0..fb.width().div_ceil(w) {
+                let cell = enc.cell_in(&lines, c, r);
+                pen.cell(&mut general, cell, enc.quantizer());
+            }
+            general.extend_from_slice(RESET);
+            general.push(b'\n');
+        }
+        assert_eq!(String::from_utf8(general).unwrap(), to_ansi(&fb));
     }
 
     #[test]

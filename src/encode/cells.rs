@@ -203,6 +203,27 @@ impl Cell {
         }
     }
 
+    /// The colour this cell shows at sub-cell (dx, dy) (`None`: the terminal's
+    /// background); a character cell shows no pixels.
+    pub fn pixel(self, dx: u32, dy: u32) -> Option<Rgb> {
+        match self {
+            Cell::Glyph { pattern: 0, bg, .. } => bg,
+            Cell::Glyph {
+                set,
+                pattern,
+                fg,
+                bg,
+            } => {
+                if pattern >> set.bit(dx, dy) & 1 == 1 {
+                    fg
+                } else {
+                    bg
+                }
+            }
+            Cell::Char { .. } => None,
+        }
+    }
+
     /// Whether `self` looks like `other` up to `tolerance` per colour channel.
     pub fn within(self, other: Cell, tolerance: u8) -> bool {
         let near = |a: Option<Rgb>, b: Option<Rgb>| match (a, b) {
@@ -303,19 +324,63 @@ impl Encoding {
 
     /// The cell for the cell-sized block of `fb` at cell (col, row).
     pub fn cell(&mut self, fb: &Framebuffer, col: u32, row: u32) -> Cell {
+        let lines = self.lines(fb, row);
+        self.cell_in(&lines, col, row)
+    }
+
+    /// The pixel rows of cell row `row` (empty past the bottom of the image).
+    #[inline]
+    pub(crate) fn lines<'f>(&self, fb: &'f Framebuffer, row: u32) -> [&'f [Option<Rgb>]; 4] {
+        let h = self.glyphs.cell_size().1;
+        std::array::from_fn(|dy| {
+            let y = row * h + dy as u32;
+            if (dy as u32) < h && y < fb.height() {
+                fb.row(y)
+            } else {
+                &[]
+            }
+        })
+    }
+
+    /// The cell at column `col` of cell row `row`, whose pixel rows are `lines`.
+    #[inline]
+    pub(crate) fn cell_in(&mut self, lines: &[&[Option<Rgb>]; 4], col: u32, row: u32) -> Cell {
         let (w, h) = self.glyphs.cell_size();
-        let mut px = [None; 8];
+        let truecolor = self.quantizer.depth() == ColorDepth::TrueColor;
+        if self.glyphs == GlyphSet::Half {
+            // The common case, without the general block's buffer.
+            let at = |dy: usize| lines[dy].get(col as usize).copied().flatten();
+            let (top, bottom) = (at(0), at(1));
+            if truecolor {
+                return Cell::pixels(top, bottom);
+            }
+            let y = 2 * row;
+            let top = top.map(|c| self.shown(c, col, y));
+            let bottom = bottom.map(|c| self.shown(c, col, y + 1));
+            return Cell::pixels(top, bottom);
+        }
+        // Sub-pixels as packed keys (0x00rrggbb, or NONE_KEY for background): comparing and
+        // copying plain integers is what keeps this loop fast.
+        let mut px = [NONE_KEY; 8];
         for dy in 0..h {
+            let line = lines[dy as usize];
             for dx in 0..w {
-                let (x, y) = (col * w + dx, row * h + dy);
-                px[(dy * w + dx) as usize] = fb.pixel(x, y).map(|c| self.shown(c, x, y));
+                let x = col * w + dx;
+                if let Some(&Some(c)) = line.get(x as usize) {
+                    let c = if truecolor {
+                        c
+                    } else {
+                        self.shown(c, x, row * h + dy)
+                    };
+                    px[(dy * w + dx) as usize] = key(c);
+                }
             }
         }
         let n = (w * h) as usize;
         let px = &px[..n];
         match self.glyphs {
             GlyphSet::Ascii => {
-                let Some(mean) = mean(px.iter().flatten().copied()) else {
+                let Some(mean) = mean(px.iter().filter_map(|&k| unkey(k))) else {
                     return Cell::BLANK;
                 };
                 // Luma 0..=255 → ramp index 1..=9: a drawn cell is never a space.
@@ -327,12 +392,12 @@ impl Encoding {
                 let mut pattern = 0u8;
                 for dy in 0..h {
                     for dx in 0..w {
-                        if px[(dy * w + dx) as usize].is_some() {
+                        if px[(dy * w + dx) as usize] != NONE_KEY {
                             pattern |= 1 << self.glyphs.bit(dx, dy);
                         }
                     }
                 }
-                let fg = mean(px.iter().flatten().copied()).map(|m| self.quantized(m));
+                let fg = mean(px.iter().filter_map(|&k| unkey(k))).map(|m| self.quantized(m));
                 Cell::glyph(GlyphSet::Braille, pattern, fg, None)
             }
             set => self.block_cell(set, px),
@@ -345,63 +410,114 @@ impl Encoding {
     }
 
     /// Half, quadrant, sextant: exact for up to two colours, least squared error beyond.
-    fn block_cell(&mut self, set: GlyphSet, px: &[Option<Rgb>]) -> Cell {
-        let w = set.cell_size().0;
-        let bit = |k: usize| set.bit(k as u32 % w, k as u32 / w);
+    /// In these sets sub-cell k = dy·w + dx is pattern bit k.
+    fn block_cell(&mut self, set: GlyphSet, px: &[u32]) -> Cell {
         let first = px[0];
-        let second = px.iter().copied().find(|&p| p != first);
-        let Some(second) = second else {
-            return Cell::glyph(set, 0, None, first);
+        let Some(&second) = px.iter().find(|&&p| p != first) else {
+            return Cell::glyph(set, 0, None, unkey(first));
         };
-        if px.iter().all(|&p| p == first || p == second) {
-            let pattern = px
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| **p == first)
-                .fold(0u8, |m, (k, _)| m | 1 << bit(k));
-            return Cell::glyph(set, pattern, first, second);
+        let mut pattern = 0u8;
+        let mut two = true;
+        for (k, &p) in px.iter().enumerate() {
+            pattern |= ((p == first) as u8) << k;
+            two &= p == first || p == second;
         }
-        // Three or more: try every split (with sub-cell 0 on the foreground side, the
-        // other half are the same splits inverted), each side shown in its mean colour.
-        // The terminal's background counts as black for the error.
-        let value = |p: Option<Rgb>| p.unwrap_or_default();
-        let full = set.full();
-        let mut best = (u64::MAX, 0u8, None, None);
-        for pattern in (1..=full).filter(|m| m & 1 == 1) {
-            let side = |inside: bool| -> Option<Rgb> {
-                let group = || {
-                    px.iter()
-                        .enumerate()
-                        .filter(move |(k, _)| (pattern >> bit(*k) & 1 == 1) == inside)
-                };
-                if group().all(|(_, p)| p.is_none()) {
-                    None
-                } else {
-                    mean(group().map(|(_, p)| value(*p)))
-                }
-            };
-            let (fg, bg) = (side(true), side(false));
-            let error: u64 = px
-                .iter()
-                .enumerate()
-                .map(|(k, &p)| {
-                    let shown = if pattern >> bit(k) & 1 == 1 { fg } else { bg };
-                    distance2(value(p), value(shown))
-                })
-                .sum();
-            if error < best.0 {
-                best = (error, pattern, fg, bg);
+        if two {
+            return Cell::glyph(set, pattern, unkey(first), unkey(second));
+        }
+        let px: [Option<Rgb>; 8] = std::array::from_fn(|k| px.get(k).and_then(|&p| unkey(p)));
+        let px = &px[..pattern_len(set)];
+        let bit = |k: usize| k;
+        // Three or more: the split of the sub-cells into two sides, each shown in its mean
+        // colour, with the least squared error (the terminal's background counts as black).
+        // For a side of n pixels summing to S, its error is Σ|p|² − |S|²/n, so the best
+        // split is the one with the largest |S₁|²/n₁ + |S₀|²/n₀. Walking the splits in Gray
+        // code order moves one pixel a step, so each split costs a few additions.
+        let value = |p: Option<Rgb>| p.map_or([0i64; 3], |c| [c.r as i64, c.g as i64, c.b as i64]);
+        let n = px.len();
+        let total = px.iter().fold([0i64; 3], |s, &p| {
+            let v = value(p);
+            [s[0] + v[0], s[1] + v[1], s[2] + v[2]]
+        });
+        let score = |s: [i64; 3], k: i64| -> f64 {
+            if k == 0 {
+                0.0
+            } else {
+                (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) as f64 / k as f64
+            }
+        };
+        // Sub-cell 0 stays on side 1 (the other half of the splits are these, inverted):
+        // Gray codes over the other n − 1 sub-cells.
+        let mut side1 = value(px[0]);
+        let mut count1 = 1i64;
+        let mut members = 1u32; // bit k: sub-cell k is on side 1
+        let side0 = [
+            total[0] - side1[0],
+            total[1] - side1[1],
+            total[2] - side1[2],
+        ];
+        let mut best = (score(side1, 1) + score(side0, n as i64 - 1), members);
+        for step in 1..(1u32 << (n - 1)) {
+            // The bit that flips between Gray codes step − 1 and step.
+            let k = step.trailing_zeros() as usize + 1;
+            let v = value(px[k]);
+            let sign = if members >> k & 1 == 1 { -1 } else { 1 };
+            members ^= 1 << k;
+            count1 += sign;
+            for c in 0..3 {
+                side1[c] += sign * v[c];
+            }
+            let side0 = [
+                total[0] - side1[0],
+                total[1] - side1[1],
+                total[2] - side1[2],
+            ];
+            let s = score(side1, count1) + score(side0, n as i64 - count1);
+            if s > best.0 {
+                best = (s, members);
             }
         }
-        let (_, pattern, fg, bg) = best;
+        // The first split, everything on side 1, is one colour: it can only win when all agree.
+        let s_all = score(total, n as i64);
+        if s_all > best.0 {
+            best = (s_all, (1u32 << n) - 1);
+        }
+        let members = best.1;
+        let side = |inside: bool| -> Option<Rgb> {
+            let group = || {
+                px.iter()
+                    .enumerate()
+                    .filter(move |(k, _)| (members >> k & 1 == 1) == inside)
+            };
+            if group().all(|(_, p)| p.is_none()) {
+                None
+            } else {
+                mean(group().map(|(_, p)| p.unwrap_or_default()))
+            }
+        };
+        let (fg, bg) = (side(true), side(false));
+        let pattern = (0..n)
+            .filter(|&k| members >> k & 1 == 1)
+            .fold(0u8, |m, k| m | 1 << bit(k));
         let (fg, bg) = (fg.map(|c| self.quantized(c)), bg.map(|c| self.quantized(c)));
         Cell::glyph(set, pattern, fg, bg)
     }
 }
 
-fn distance2(a: Rgb, b: Rgb) -> u64 {
-    let d = |x: u8, y: u8| (x as i64 - y as i64).pow(2) as u64;
-    d(a.r, b.r) + d(a.g, b.g) + d(a.b, b.b)
+/// The key of a background pixel.
+const NONE_KEY: u32 = u32::MAX;
+
+fn key(c: Rgb) -> u32 {
+    (c.r as u32) << 16 | (c.g as u32) << 8 | c.b as u32
+}
+
+fn unkey(k: u32) -> Option<Rgb> {
+    (k != NONE_KEY).then(|| Rgb::new((k >> 16) as u8, (k >> 8) as u8, k as u8))
+}
+
+fn pattern_len(set: GlyphSet) -> usize {
+    let (w, h) = set.cell_size();
+    (w * h) as usize
 }
 
 /// The mean of some colours, rounded; `None` for none. Allocates nothing.
@@ -479,8 +595,9 @@ impl CellGrid {
             .min(self.rows.saturating_sub(first_row) as u32);
         let cols = fb.width().div_ceil(w).min(self.cols as u32);
         for r in 0..rows {
+            let lines = encoding.lines(fb, r);
             for c in 0..cols {
-                let cell = encoding.cell(fb, c, r);
+                let cell = encoding.cell_in(&lines, c, r);
                 self.set(c as u16, first_row + r as u16, cell);
             }
         }
@@ -588,6 +705,54 @@ mod tests {
             e.cell(&fb, 0, 0),
             Cell::glyph(GlyphSet::Quadrant, 0b1001, Some(A), Some(C))
         );
+    }
+
+    /// The split the encoder picks has the least squared error of all splits, with each
+    /// side in its exact mean colour (background as black).
+    #[test]
+    fn the_split_search_finds_the_least_error() {
+        use proptest::prelude::*;
+        let sse = |px: &[Option<Rgb>], members: u32| -> f64 {
+            let v = |p: Option<Rgb>| p.map_or([0.0; 3], |c| [c.r as f64, c.g as f64, c.b as f64]);
+            let mut err = 0.0;
+            for inside in [true, false] {
+                let group: Vec<[f64; 3]> = px
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, _)| (members >> k & 1 == 1) == inside)
+                    .map(|(_, &p)| v(p))
+                    .collect();
+                if group.is_empty() {
+                    continue;
+                }
+                let m: Vec<f64> = (0..3)
+                    .map(|c| group.iter().map(|g| g[c]).sum::<f64>() / group.len() as f64)
+                    .collect();
+                err += group
+                    .iter()
+                    .map(|g| (0..3).map(|c| (g[c] - m[c]).powi(2)).sum::<f64>())
+                    .sum::<f64>();
+            }
+            err
+        };
+        let colour = prop::option::of(
+            (0u8..=255, 0u8..=255, 0u8..=255).prop_map(|(r, g, b)| Rgb::new(r, g, b)),
+        );
+        proptest!(|(px in prop::collection::vec(colour, 6))| {
+            let mut fb = Framebuffer::new(2, 3);
+            for (k, &p) in px.iter().enumerate() {
+                fb.set_pixel(k as u32 % 2, k as u32 / 2, p);
+            }
+            let cell = Encoding::new(GlyphSet::Sextant, ColorDepth::TrueColor, false).cell(&fb, 0, 0);
+            let best = (0..64u32).map(|m| sse(&px, m)).fold(f64::INFINITY, f64::min);
+            // The chosen cell's split: the sub-cells it shows in its foreground.
+            let members = match cell {
+                Cell::Glyph { pattern, .. } => pattern as u32,
+                Cell::Char { .. } => unreachable!(),
+            };
+            let chosen = sse(&px, members).min(sse(&px, !members & 63));
+            prop_assert!(chosen <= best + 1e-6, "chose {} with error {}, best is {}", members, chosen, best);
+        });
     }
 
     #[test]

@@ -1,0 +1,90 @@
+//! Encoding one 200x60 frame in every glyph set and colour depth (the rendered sphere,
+//! buffers reused), and the bytes each frame takes.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use tty3d::{
+    Camera, ColorDepth, Encoding, Framebuffer, GlyphSet, PixelAspect, RenderOptions, Renderer,
+};
+
+const COLS: u32 = 200;
+const ROWS: u32 = 60;
+
+fn frame_for(set: GlyphSet) -> Framebuffer {
+    let mesh = tty3d::uv_sphere(64, 32);
+    let (w, h) = set.cell_size();
+    let aspect = set.pixel_aspect(2.0);
+    let camera = Camera {
+        distance: Camera::framing_distance_for_aspect(
+            1.0,
+            Camera::DEFAULT_FOV,
+            COLS * w,
+            ROWS * h,
+            aspect,
+        ),
+        ..Camera::default()
+    };
+    let mut fb = Framebuffer::new(COLS * w, ROWS * h);
+    let options = RenderOptions {
+        pixel_aspect: PixelAspect(aspect),
+        ..RenderOptions::default()
+    };
+    Renderer::new().render(&mesh, &camera, &options, &mut fb);
+    fb
+}
+
+fn encode(c: &mut Criterion) {
+    let mut group = c.benchmark_group("encode-200x60");
+    let sets = [
+        GlyphSet::Half,
+        GlyphSet::Quadrant,
+        GlyphSet::Sextant,
+        GlyphSet::Braille,
+        GlyphSet::Ascii,
+    ];
+    let depths = [
+        ("truecolor", ColorDepth::TrueColor),
+        ("256", ColorDepth::Ansi256),
+        ("16", ColorDepth::Ansi16),
+        ("none", ColorDepth::None),
+    ];
+    for set in sets {
+        let fb = frame_for(set);
+        for (name, depth) in depths {
+            if depth == ColorDepth::None && set != GlyphSet::Ascii {
+                continue; // without colour every set is the ASCII ramp
+            }
+            let mut enc = Encoding::new(set, depth, false);
+            let mut out = Vec::new();
+            tty3d::write_frame(&fb, &mut enc, &mut out);
+            println!("bytes per frame, {set:?} {name}: {}", out.len());
+            group.bench_function(BenchmarkId::new(format!("{set:?}"), name), |b| {
+                b.iter(|| {
+                    out.clear();
+                    tty3d::write_frame(&fb, &mut enc, &mut out);
+                    black_box(out.len())
+                })
+            });
+        }
+    }
+    // The fixed half-block truecolor encoder of the one-frame contract, on the same frame.
+    let fb = frame_for(GlyphSet::Half);
+    let mut out = Vec::new();
+    group.bench_function("Half/truecolor (write_ansi)", |b| {
+        b.iter(|| {
+            out.clear();
+            tty3d::write_ansi(&fb, &mut out);
+            black_box(out.len())
+        })
+    });
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_millis(500));
+    targets = encode
+}
+criterion_main!(benches);
