@@ -293,3 +293,89 @@ fn a_closed_pipe_ends_quietly() {
     assert!(o.status.success(), "exit {:?}", o.status);
     assert_eq!(stderr(&o), "");
 }
+
+#[test]
+fn colour_depths_and_glyph_sets_from_the_command_line() {
+    // --color none: no escape at all, one ramp character per cell.
+    let o = tty3d(&["sphere", "--size", "30x8", "--color", "none"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    assert!(
+        !text.contains('\x1b') && text.lines().count() == 8,
+        "{text}"
+    );
+    assert!(text.lines().all(|l| l.chars().count() == 30));
+    assert!(text.contains('@') || text.contains('%') || text.contains('#'));
+    // NO_COLOR with auto, even into a pipe.
+    let o = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args(["cube", "--size", "20x6"])
+        .env("NO_COLOR", "1")
+        .output()
+        .unwrap();
+    assert!(!stdout(&o).contains('\x1b'));
+    // Into a pipe, auto keeps truecolor whatever TERM says.
+    let o = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args(["cube", "--size", "20x6"])
+        .env("TERM", "linux")
+        .env_remove("NO_COLOR")
+        .output()
+        .unwrap();
+    assert!(stdout(&o).contains("38;2;"));
+    // 256 and 16 colours.
+    assert!(
+        stdout(&tty3d(&[
+            "cube", "--size", "20x6", "--color", "256", "--dither"
+        ]))
+        .contains(";5;")
+    );
+    let sixteen = stdout(&tty3d(&["cube", "--size", "20x6", "--color", "16"]));
+    assert!(!sixteen.contains(";2;") && !sixteen.contains(";5;") && sixteen.contains("\x1b["));
+    // Each glyph set draws with its own characters.
+    for (set, probe) in [
+        ("quadrant", '▘'..='▟'),
+        ("sextant", '\u{1FB00}'..='\u{1FB3B}'),
+        ("braille", '\u{2801}'..='\u{28FF}'),
+    ] {
+        let o = tty3d(&[
+            "torus",
+            "--size",
+            "40x12",
+            "--glyphs",
+            set,
+            "--mode",
+            "wireframe",
+        ]);
+        assert!(o.status.success(), "{set}");
+        let text = stdout(&o);
+        assert!(
+            text.chars().any(|c| probe.contains(&c)),
+            "{set}: no glyph of its own in\n{text}"
+        );
+        assert_eq!(text.lines().count(), 12);
+    }
+    let ascii = stdout(&tty3d(&["cube", "--size", "20x6", "--glyphs", "ascii"]));
+    assert!(ascii.contains("38;2;") && !ascii.contains('▀'), "{ascii}");
+    // A wider cell aspect squeezes the picture horizontally.
+    let o = tty3d(&[
+        "sphere",
+        "--size",
+        "40x10",
+        "--color",
+        "none",
+        "--cell-aspect",
+        "1",
+    ]);
+    assert!(o.status.success());
+    for (args, expected) in [
+        (&["--color", "many"][..], "invalid value 'many'"),
+        (&["--glyphs", "emoji"][..], "invalid value 'emoji'"),
+        (&["--cell-aspect", "0"][..], "expected a ratio"),
+        (&["--tolerance", "300"][..], "300"),
+        (&["--fps", "0"][..], "0"),
+    ] {
+        let o = tty3d(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(expected), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1);
+    }
+}

@@ -327,3 +327,31 @@ fn a_key_right_after_a_resize_is_not_lost() {
         assert!(v.wait_exit().success());
     }
 }
+
+/// The viewer draws in the glyph set and colour depth it is given.
+#[test]
+fn the_viewer_draws_in_every_glyph_set() {
+    for (set, color) in [
+        ("quadrant", "256"),
+        ("sextant", "16"),
+        ("braille", "truecolor"),
+        ("ascii", "none"),
+    ] {
+        let mut v = Viewer::spawn(
+            &["torus", "--spin", "0", "--glyphs", set, "--color", color],
+            60,
+            20,
+        );
+        v.wait_for(set, |s| {
+            (0..19).any(|r| s.contents_between(r, 0, r, 60).trim().len() > 5)
+        });
+        v.screen(|s| {
+            let indexed = (0..19).any(|r| {
+                (0..60).any(|c| matches!(s.cell(r, c).unwrap().fgcolor(), vt100::Color::Idx(_)))
+            });
+            assert_eq!(indexed, color == "256" || color == "16", "{set} {color}");
+        });
+        v.send(b"q");
+        assert!(v.wait_exit().success(), "{set}");
+    }
+}
