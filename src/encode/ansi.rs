@@ -132,13 +132,13 @@ impl Pen {
                 fg,
                 bg,
             } => {
-                let full = ((1u16 << (set.cell_size().0 * set.cell_size().1)) - 1) as u8;
+                let full = set.full();
                 // The same look the other way round: the inverse glyph, colours swapped.
                 let (mut pattern, mut fg, mut bg) = (pattern, fg, bg);
                 if pattern != 0
                     && fg.is_some()
                     && bg.is_some()
-                    && set != super::cells::GlyphSet::Braille
+                    && set != GlyphSet::Braille
                 {
                     let changes = |f: Option<Rgb>, b: Option<Rgb>| {
                         (self.fg != f) as u8 + (self.bg != b) as u8

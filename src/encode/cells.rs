@@ -61,7 +61,7 @@ impl GlyphSet {
     }
 
     /// The pattern with every sub-cell set.
-    fn full(self) -> u8 {
+    pub(crate) fn full(self) -> u8 {
         let (w, h) = self.cell_size();
         ((1u16 << (w * h)) - 1) as u8
     }
