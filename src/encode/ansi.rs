@@ -135,11 +135,7 @@ impl Pen {
                 let full = set.full();
                 // The same look the other way round: the inverse glyph, colours swapped.
                 let (mut pattern, mut fg, mut bg) = (pattern, fg, bg);
-                if pattern != 0
-                    && fg.is_some()
-                    && bg.is_some()
-                    && set != GlyphSet::Braille
-                {
+                if pattern != 0 && fg.is_some() && bg.is_some() && set != GlyphSet::Braille {
                     let changes = |f: Option<Rgb>, b: Option<Rgb>| {
                         (self.fg != f) as u8 + (self.bg != b) as u8
                     };

@@ -8,10 +8,9 @@
 //! the same minimal SGR as the one-frame encoder. A frame that changes nothing is empty.
 
 use super::ansi::Pen;
-#[cfg(test)]
-use super::cells::Cell;
-use super::cells::CellGrid;
+use super::cells::{Cell, CellGrid};
 use super::palette::{ColorDepth, Quantizer};
+use crate::framebuffer::Rgb;
 
 /// What the terminal shows, cell by cell, so that each frame writes only what changed.
 #[derive(Clone, Debug)]
@@ -20,6 +19,12 @@ pub struct Screen {
     /// False until the first frame, and after [`Screen::invalidate`]: repaint everything.
     known: bool,
     scratch: Vec<u8>,
+    /// The other ordering of a frame, to keep the shorter.
+    scratch_frame: Vec<u8>,
+    /// This frame's changed cells: (colour group, row, column).
+    changed: Vec<(u64, u16, u16)>,
+    /// Unchanged cells rewritten because that was shorter than jumping: (row, column).
+    rewritten: Vec<(u16, u16)>,
     /// Palette indices for the colour depth the cells are written in.
     quantizer: Quantizer,
 }
@@ -45,6 +50,9 @@ impl Screen {
             shown: CellGrid::new(0, 0),
             known: false,
             scratch: Vec::new(),
+            scratch_frame: Vec::new(),
+            changed: Vec::new(),
+            rewritten: Vec::new(),
             quantizer: Quantizer::new(depth),
         }
     }
@@ -65,7 +73,10 @@ impl Screen {
     /// A cell within `tolerance` per channel of what is on screen is left alone; it is
     /// always compared with what is on screen, so the error never grows past `tolerance`.
     /// A full repaint (first frame, new size, after [`Screen::invalidate`]) writes every
-    /// cell and never clears the screen.
+    /// cell and never clears the screen. Otherwise the changed cells are written in
+    /// whichever order costs fewer bytes: row by row, or grouped by colours (each pair of
+    /// colours set once, the cursor moved from cell to cell), which wins when a moving
+    /// model repaints large faces whose colours change a little every frame.
     pub fn draw(&mut self, next: &CellGrid, tolerance: u8, out: &mut Vec<u8>) -> usize {
         let start = out.len();
         let full =
@@ -73,68 +84,130 @@ impl Screen {
         if full {
             self.shown.resize(next.cols(), next.rows());
         }
-        let mut pen = Pen::default();
-        let mut began = false;
+        self.changed.clear();
         for r in 0..next.rows() {
-            // Where the cursor is on this row, if known: just after the last cell written.
-            let mut cursor: Option<u16> = None;
             for c in 0..next.cols() {
                 let cell = next.get(c, r);
-                if !full && cell.within(self.shown.get(c, r), tolerance) {
-                    continue;
+                if full || !cell.within(self.shown.get(c, r), tolerance) {
+                    self.changed.push((group_key(cell), r, c));
                 }
-                if !began {
-                    began = true;
-                    // Synchronized update, cursor hidden; colours from a known state.
-                    out.extend_from_slice(b"\x1b[?2026h\x1b[?25l");
-                    if full {
-                        out.extend_from_slice(b"\x1b[0m");
-                    }
-                }
-                match cursor {
-                    Some(at) if at == c => {}
-                    Some(at) if at < c && c - at <= MAX_REWRITE => {
-                        // Rewrite the unchanged run if that is shorter than jumping over it.
-                        self.scratch.clear();
-                        let mut trial = pen;
-                        for k in at..c {
-                            trial.cell(&mut self.scratch, next.get(k, r), &mut self.quantizer);
-                        }
-                        let jump = 3 + if c - at > 1 {
-                            digits((c - at) as u32)
-                        } else {
-                            0
-                        };
-                        if self.scratch.len() < jump {
-                            out.extend_from_slice(&self.scratch);
-                            pen = trial;
-                            for k in at..c {
-                                self.shown.set(k, r, next.get(k, r));
-                            }
-                        } else {
-                            cursor_forward(out, c - at);
-                        }
-                    }
-                    Some(at) if at < c => cursor_forward(out, c - at),
-                    _ => cursor_to(out, c, r),
-                }
-                pen.cell(out, cell, &mut self.quantizer);
-                self.shown.set(c, r, cell);
-                // After the last column the cursor waits to wrap: its position is not to be trusted.
-                cursor = if c + 1 < next.cols() {
-                    Some(c + 1)
-                } else {
-                    None
-                };
             }
         }
-        if began {
-            pen.reset(out);
-            out.extend_from_slice(b"\x1b[?2026l");
-        }
         self.known = true;
+        if self.changed.is_empty() {
+            return 0;
+        }
+        // Synchronized update, cursor hidden; colours from a known state.
+        out.extend_from_slice(b"\x1b[?2026h\x1b[?25l");
+        if full {
+            out.extend_from_slice(b"\x1b[0m");
+        }
+        self.rewritten.clear();
+        let body = out.len();
+        self.write_rows(next, out);
+        if !full {
+            let rows_len = out.len() - body;
+            self.scratch_frame.clear();
+            let mut grouped = std::mem::take(&mut self.scratch_frame);
+            self.write_grouped(next, &mut grouped);
+            if grouped.len() < rows_len {
+                out.truncate(body);
+                out.extend_from_slice(&grouped);
+                self.rewritten.clear();
+            }
+            self.scratch_frame = grouped;
+        }
+        out.extend_from_slice(b"\x1b[?2026l");
+        for &(_, r, c) in &self.changed {
+            self.shown.set(c, r, next.get(c, r));
+        }
+        for &(r, c) in &self.rewritten {
+            self.shown.set(c, r, next.get(c, r));
+        }
         out.len() - start
     }
+
+    /// The changed cells row by row; short unchanged runs between them are rewritten
+    /// (and recorded in `rewritten`) when that is shorter than jumping over them.
+    fn write_rows(&mut self, next: &CellGrid, out: &mut Vec<u8>) {
+        let mut pen = Pen::default();
+        let mut cursor: Option<(u16, u16)> = None;
+        for i in 0..self.changed.len() {
+            let (_, r, c) = self.changed[i];
+            match cursor {
+                Some((row, at)) if row == r && at == c => {}
+                Some((row, at)) if row == r && at < c && c - at <= MAX_REWRITE => {
+                    self.scratch.clear();
+                    let mut trial = pen;
+                    for k in at..c {
+                        trial.cell(&mut self.scratch, next.get(k, r), &mut self.quantizer);
+                    }
+                    let jump = 3 + if c - at > 1 {
+                        digits((c - at) as u32)
+                    } else {
+                        0
+                    };
+                    if self.scratch.len() < jump {
+                        out.extend_from_slice(&self.scratch);
+                        pen = trial;
+                        self.rewritten.extend((at..c).map(|k| (r, k)));
+                    } else {
+                        cursor_forward(out, c - at);
+                    }
+                }
+                Some((row, at)) if row == r && at < c => cursor_forward(out, c - at),
+                _ => cursor_to(out, c, r),
+            }
+            pen.cell(out, next.get(c, r), &mut self.quantizer);
+            // After the last column the cursor waits to wrap: its position is not to be trusted.
+            cursor = (c + 1 < next.cols()).then_some((r, c + 1));
+        }
+        pen.reset(out);
+    }
+
+    /// The changed cells grouped by the colours they need, each group row by row.
+    fn write_grouped(&mut self, next: &CellGrid, out: &mut Vec<u8>) {
+        self.changed.sort_unstable();
+        let mut pen = Pen::default();
+        let mut cursor: Option<(u16, u16)> = None;
+        for &(_, r, c) in &self.changed {
+            match cursor {
+                Some((row, at)) if row == r && at == c => {}
+                Some((row, at)) if row == r && at < c => cursor_forward(out, c - at),
+                _ => cursor_to(out, c, r),
+            }
+            pen.cell(out, next.get(c, r), &mut self.quantizer);
+            cursor = (c + 1 < next.cols()).then_some((r, c + 1));
+        }
+        pen.reset(out);
+        // Back to screen order for the caller.
+        self.changed.sort_unstable_by_key(|&(_, r, c)| (r, c));
+    }
+}
+
+/// Cells that need the same colours set share a key: a pair of colours (in either
+/// order, since a glyph and its inverse trade them), or one colour as foreground or as
+/// background, or none.
+fn group_key(cell: Cell) -> u64 {
+    const NONE: u64 = 1 << 24;
+    let k = |c: Option<Rgb>| {
+        c.map_or(NONE, |c| {
+            (c.r as u64) << 16 | (c.g as u64) << 8 | c.b as u64
+        })
+    };
+    let (a, b) = match cell {
+        Cell::Glyph {
+            fg: Some(f),
+            bg: Some(b),
+            ..
+        } => {
+            let (f, b) = (k(Some(f)), k(Some(b)));
+            (f.min(b), f.max(b))
+        }
+        Cell::Glyph { fg, bg, .. } => (k(fg), k(bg)),
+        Cell::Char { fg, .. } => (k(fg), NONE),
+    };
+    a << 25 | b
 }
 
 /// `ESC[nC`: n columns right (`ESC[C` for one).
@@ -184,7 +257,6 @@ fn push_num(out: &mut Vec<u8>, n: u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::framebuffer::Rgb;
 
     const A: Rgb = Rgb::new(200, 10, 10);
     const B: Rgb = Rgb::new(10, 200, 10);
