@@ -155,8 +155,7 @@ impl Screen {
                         cursor_forward(out, c - at);
                     }
                 }
-                Some((row, at)) if row == r && at < c => cursor_forward(out, c - at),
-                _ => cursor_to(out, c, r),
+                _ => move_cursor(out, cursor, r, c),
             }
             pen.cell(out, next.get(c, r), &mut self.quantizer);
             // After the last column the cursor waits to wrap: its position is not to be trusted.
@@ -171,10 +170,8 @@ impl Screen {
         let mut pen = Pen::default();
         let mut cursor: Option<(u16, u16)> = None;
         for &(_, r, c) in &self.changed {
-            match cursor {
-                Some((row, at)) if row == r && at == c => {}
-                Some((row, at)) if row == r && at < c => cursor_forward(out, c - at),
-                _ => cursor_to(out, c, r),
+            if cursor != Some((r, c)) {
+                move_cursor(out, cursor, r, c);
             }
             pen.cell(out, next.get(c, r), &mut self.quantizer);
             cursor = (c + 1 < next.cols()).then_some((r, c + 1));
@@ -208,6 +205,76 @@ fn group_key(cell: Cell) -> u64 {
         Cell::Char { fg, .. } => (k(fg), NONE),
     };
     a << 25 | b
+}
+
+/// Moves the cursor from `from` (`None`: unknown) to (`row`, `col`) in the fewest bytes:
+/// an absolute `ESC[r;cH`, or relative steps: line feeds (`\n`, which in raw mode keeps
+/// the column, and never scrolls here since the target row is on screen) or `ESC[nB`
+/// down, `ESC[nA` up, then `ESC[nC` right, backspaces or `ESC[nD` left, or a carriage
+/// return and `ESC[nC`.
+fn move_cursor(out: &mut Vec<u8>, from: Option<(u16, u16)>, row: u16, col: u16) {
+    let param = |n: u16| if n > 1 { digits(n as u32) } else { 0 };
+    let absolute = 3
+        + digits(row as u32 + 1)
+        + if col > 0 {
+            1 + digits(col as u32 + 1)
+        } else {
+            0
+        };
+    let Some((r0, c0)) = from else {
+        return cursor_to(out, col, row);
+    };
+    let vertical = match row.cmp(&r0) {
+        std::cmp::Ordering::Equal => 0,
+        std::cmp::Ordering::Greater => ((row - r0) as usize).min(3 + param(row - r0)),
+        std::cmp::Ordering::Less => 3 + param(r0 - row),
+    };
+    let right = |from: u16| if col > from { 3 + param(col - from) } else { 0 };
+    let horizontal_keep = if col >= c0 {
+        right(c0)
+    } else {
+        ((c0 - col) as usize).min(3 + param(c0 - col))
+    };
+    let horizontal_cr = 1 + right(0);
+    if vertical + horizontal_keep.min(horizontal_cr) >= absolute {
+        return cursor_to(out, col, row);
+    }
+    match row.cmp(&r0) {
+        std::cmp::Ordering::Equal => {}
+        std::cmp::Ordering::Greater => {
+            let n = row - r0;
+            if (n as usize) <= 3 + param(n) {
+                out.extend(std::iter::repeat_n(b'\n', n as usize));
+            } else {
+                csi(out, n, b'B');
+            }
+        }
+        std::cmp::Ordering::Less => csi(out, r0 - row, b'A'),
+    }
+    if horizontal_cr < horizontal_keep {
+        out.push(b'\r');
+        if col > 0 {
+            csi(out, col, b'C');
+        }
+    } else if col > c0 {
+        csi(out, col - c0, b'C');
+    } else if col < c0 {
+        let n = c0 - col;
+        if (n as usize) <= 3 + param(n) {
+            out.extend(std::iter::repeat_n(0x08, n as usize));
+        } else {
+            csi(out, n, b'D');
+        }
+    }
+}
+
+/// `ESC[nX` with the count left out when it is one.
+fn csi(out: &mut Vec<u8>, n: u16, op: u8) {
+    out.extend_from_slice(b"\x1b[");
+    if n > 1 {
+        push_num(out, n as u32);
+    }
+    out.push(op);
 }
 
 /// `ESC[nC`: n columns right (`ESC[C` for one).
