@@ -14,6 +14,10 @@ pub struct Material {
     pub name: String,
     /// Diffuse colour (`Kd`), in sRGB bytes.
     pub diffuse: Rgb,
+    /// Specular strength (the luma of `Ks`, 0 to 1), when the material gives one.
+    pub specular: Option<f32>,
+    /// Specular exponent (`Ns`), when the material gives one.
+    pub shininess: Option<f32>,
 }
 
 impl Material {
@@ -22,6 +26,8 @@ impl Material {
         Material {
             name: name.into(),
             diffuse,
+            specular: None,
+            shininess: None,
         }
     }
 }
@@ -181,6 +187,80 @@ impl Mesh {
         }
         self.normal_indices.extend_from_slice(normals);
         Ok(())
+    }
+
+    /// Gives every face corner without a normal a smooth one: the average of the normals
+    /// of the faces around its vertex, each weighted by its angle at the vertex (which
+    /// accounts for how much of the surface around the vertex it covers), over the faces whose normal is within `crease_degrees` of this face's (so
+    /// a cube's edges stay sharp and a sphere turns smooth). Normals read from the file
+    /// are kept.
+    pub fn compute_smooth_normals(&mut self, crease_degrees: f32) {
+        let faces = self.face_count();
+        if faces == 0 {
+            return;
+        }
+        // Face normals (Newell: length twice the area) and each corner's angle.
+        let mut face_normal = Vec::with_capacity(faces);
+        let mut corner_angle = vec![0.0f32; self.indices.len()];
+        for i in 0..faces {
+            let (a, b) = (
+                self.face_starts[i] as usize,
+                self.face_starts[i + 1] as usize,
+            );
+            let pts: Vec<Vec3> = self.indices[a..b]
+                .iter()
+                .map(|&v| self.positions[v as usize])
+                .collect();
+            face_normal.push(crate::shade::newell_normal(&pts));
+            let n = pts.len();
+            for k in 0..n {
+                let (prev, cur, next) = (pts[(k + n - 1) % n], pts[k], pts[(k + 1) % n]);
+                corner_angle[a + k] = (prev - cur).angle_between(next - cur);
+                if !corner_angle[a + k].is_finite() {
+                    corner_angle[a + k] = 0.0;
+                }
+            }
+        }
+        // The corners around each vertex: (face, corner index into `indices`).
+        let mut start = vec![0u32; self.positions.len() + 1];
+        for &v in &self.indices {
+            start[v as usize + 1] += 1;
+        }
+        for k in 1..start.len() {
+            start[k] += start[k - 1];
+        }
+        let mut fill = start.clone();
+        let mut around = vec![(0u32, 0u32); self.indices.len()];
+        for i in 0..faces {
+            for c in self.face_starts[i]..self.face_starts[i + 1] {
+                let v = self.indices[c as usize] as usize;
+                around[fill[v] as usize] = (i as u32, c);
+                fill[v] += 1;
+            }
+        }
+        let cos_crease = crease_degrees.to_radians().cos();
+        if self.normal_indices.is_empty() {
+            self.normal_indices = vec![NO_NORMAL; self.indices.len()];
+        }
+        for i in 0..faces {
+            let own = face_normal[i].normalize_or_zero();
+            for c in self.face_starts[i]..self.face_starts[i + 1] {
+                if self.normal_indices[c as usize] != NO_NORMAL {
+                    continue;
+                }
+                let v = self.indices[c as usize] as usize;
+                let mut sum = Vec3::ZERO;
+                for &(g, gc) in &around[start[v] as usize..start[v + 1] as usize] {
+                    let ng = face_normal[g as usize].normalize_or_zero();
+                    if ng.dot(own) >= cos_crease {
+                        sum += ng * corner_angle[gc as usize];
+                    }
+                }
+                let n = if sum.length_squared() > 0.0 { sum } else { own };
+                self.normals.push(n.normalize_or_zero());
+                self.normal_indices[c as usize] = (self.normals.len() - 1) as u32;
+            }
+        }
     }
 
     /// The colour face `i` is drawn in: the average of its vertices' colours when the model
@@ -481,6 +561,37 @@ mod tests {
         assert!(m.add_face_with_normals(&[0, 1, 2], &[5, 5, 5], 0).is_err());
         assert!(m.add_normal(Vec3::NAN).is_err());
         assert_eq!(m.add_normal(Vec3::ZERO), Ok(1));
+    }
+
+    #[test]
+    fn smooth_normals_keep_a_cube_flat_and_follow_a_sphere() {
+        let mut cube = crate::shapes::cube();
+        cube.compute_smooth_normals(40.0);
+        for i in 0..cube.face_count() {
+            let pts: Vec<Vec3> = cube
+                .face(i)
+                .iter()
+                .map(|&v| cube.positions()[v as usize])
+                .collect();
+            let flat = crate::shade::newell_normal(&pts).normalize();
+            for &n in cube.face_normals(i).unwrap() {
+                assert!(
+                    (cube.normals()[n as usize] - flat).length() < 1e-5,
+                    "face {i}"
+                );
+            }
+        }
+        let mut sphere = crate::shapes::uv_sphere(48, 24);
+        sphere.compute_smooth_normals(40.0);
+        for i in 0..sphere.face_count() {
+            for (&v, &n) in sphere.face(i).iter().zip(sphere.face_normals(i).unwrap()) {
+                let analytic = sphere.positions()[v as usize].normalize();
+                let angle = sphere.normals()[n as usize]
+                    .angle_between(analytic)
+                    .to_degrees();
+                assert!(angle < 1.0, "vertex {v}: {angle}° from the analytic normal");
+            }
+        }
     }
 
     #[test]
