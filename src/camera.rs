@@ -192,6 +192,16 @@ impl Projection {
         Projection { aspect, ..self }
     }
 
+    /// The camera-space point at distance 1/`inv_depth` along the eye ray through pixel
+    /// position (px, py): the inverse of [`Projection::project`].
+    #[inline]
+    pub fn unproject(&self, px: f32, py: f32, inv_depth: f32) -> Vec3 {
+        let s = 1.0 / inv_depth;
+        let x = (px - self.width as f32 * 0.5) / (self.focal * self.aspect);
+        let y = -(py - self.height as f32 * 0.5) / self.focal;
+        Vec3::new(x * s, y * s, -s)
+    }
+
     /// Pixel coordinates of a camera-space point in front of the camera (z < 0):
     /// px = W/2 + f·a·x/(−z), py = H/2 − f·y/(−z), with a = 1 for square pixels.
     #[inline]

@@ -4,7 +4,10 @@ use std::fmt;
 use std::str::FromStr;
 
 use clap::{Parser, ValueEnum};
-use tty3d::{Camera, ColorDepth, GlyphSet, Mesh, Mode};
+use tty3d::{
+    Antialias, Camera, ColorDepth, GlyphSet, Light, Lighting, Mesh, Mode, PixelAspect,
+    RenderOptions, Rgb, Shading,
+};
 
 /// Largest accepted columns or rows: beyond this a frame is no longer a terminal picture.
 const MAX_CELLS: u32 = 4096;
@@ -69,6 +72,39 @@ pub struct Args {
     #[arg(long, default_value_t = 2.0, value_parser = positive_ratio, value_name = "R")]
     pub cell_aspect: f32,
 
+    /// Shading: flat (one colour a face) or smooth (vertex normals: from the file's `vn`,
+    /// else averaged over faces within --crease).
+    #[arg(long, value_enum, default_value_t = ShadingArg::Flat, value_name = "MODE")]
+    pub shading: ShadingArg,
+
+    /// Angle in degrees above which an edge stays sharp in smooth shading.
+    #[arg(long, default_value_t = 40.0, value_parser = angle, value_name = "DEG")]
+    pub crease: f32,
+
+    /// Light: headlight (from the eye), or a fixed world direction toward the light, x,y,z.
+    #[arg(long, default_value = "headlight", value_parser = parse_light, value_name = "LIGHT")]
+    pub light: Light,
+
+    /// Specular highlight strength, 0 to 1 [default: the material's Ks, else 0].
+    #[arg(long, value_parser = unit, value_name = "S")]
+    pub specular: Option<f32>,
+
+    /// Specular exponent: larger is a smaller, sharper highlight [default: the material's Ns, else 32].
+    #[arg(long, value_parser = positive, value_name = "N")]
+    pub shininess: Option<f32>,
+
+    /// Depth cue: darken with distance across the model (toward --background when given).
+    #[arg(long)]
+    pub fog: bool,
+
+    /// Anti-aliasing: 1, 2 or 4 samples per pixel along each axis.
+    #[arg(long, default_value_t = 1, value_parser = parse_aa, value_name = "N")]
+    pub aa: u32,
+
+    /// A background colour, #rrggbb: painted behind the model, blended into smoothed edges.
+    #[arg(long, value_parser = parse_colour, value_name = "#RRGGBB")]
+    pub background: Option<Rgb>,
+
     /// Viewer: auto-spin speed in degrees per second; 0 starts still.
     #[arg(long, default_value_t = crate::viewer::DEFAULT_SPIN, value_parser = finite, value_name = "DEG_PER_S")]
     pub spin: f32,
@@ -124,6 +160,88 @@ impl From<GlyphArg> for GlyphSet {
             GlyphArg::Braille => GlyphSet::Braille,
             GlyphArg::Ascii => GlyphSet::Ascii,
         }
+    }
+}
+
+/// `--shading` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ShadingArg {
+    /// One colour a face.
+    Flat,
+    /// Normals interpolated across faces.
+    Smooth,
+}
+
+fn angle(s: &str) -> Result<f32, String> {
+    let v = number(s)?;
+    if (0.0..=180.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("expected degrees from 0 to 180, found `{s}`"))
+    }
+}
+
+fn unit(s: &str) -> Result<f32, String> {
+    let v = number(s)?;
+    if (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("expected a number from 0 to 1, found `{s}`"))
+    }
+}
+
+fn parse_aa(s: &str) -> Result<u32, String> {
+    match s {
+        "1" | "2" | "4" => Ok(s.parse().unwrap_or(1)),
+        _ => Err(format!("expected 1, 2 or 4, found `{s}`")),
+    }
+}
+
+fn parse_light(s: &str) -> Result<Light, String> {
+    if s == "headlight" {
+        return Ok(Light::Headlight);
+    }
+    let bad = || format!("expected `headlight` or a direction x,y,z such as 1,2,1, found `{s}`");
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| number(p.trim()))
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    match v.as_slice() {
+        &[x, y, z] if (x, y, z) != (0.0, 0.0, 0.0) => {
+            Ok(Light::Direction(glam::Vec3::new(x, y, z).normalize()))
+        }
+        _ => Err(bad()),
+    }
+}
+
+fn parse_colour(s: &str) -> Result<Rgb, String> {
+    let hex = s.strip_prefix('#').unwrap_or(s);
+    let bad = || format!("expected a colour as #rrggbb, found `{s}`");
+    if hex.len() != 6 || !hex.chars().all(|c| c.is_ascii_hexdigit()) {
+        return Err(bad());
+    }
+    let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map_err(|_| bad());
+    Ok(Rgb::new(byte(0)?, byte(2)?, byte(4)?))
+}
+
+/// The render options the arguments ask for, for pixels `aspect` times as tall as wide.
+pub fn render_options(args: &Args, aspect: f32) -> RenderOptions {
+    RenderOptions {
+        mode: args.mode.into(),
+        pixel_aspect: PixelAspect(aspect),
+        lighting: Lighting {
+            shading: match args.shading {
+                ShadingArg::Flat => Shading::Flat,
+                ShadingArg::Smooth => Shading::Smooth,
+            },
+            light: args.light,
+            specular: args.specular.unwrap_or(0.0),
+            shininess: args.shininess.unwrap_or(32.0),
+            fog: if args.fog { 0.6 } else { 0.0 },
+        },
+        antialias: Antialias::new(args.aa).unwrap_or_default(),
+        background: args.background,
     }
 }
 
@@ -298,6 +416,20 @@ mod tests {
             let e = bad.parse::<Size>().unwrap_err();
             assert!(e.starts_with("expected COLSxROWS"), "{bad}: {e}");
         }
+    }
+
+    #[test]
+    fn lights_colours_and_sample_counts_parse() {
+        assert_eq!(parse_light("headlight"), Ok(Light::Headlight));
+        assert_eq!(parse_light("0,2,0"), Ok(Light::Direction(glam::Vec3::Y)));
+        assert!(parse_light("0,0,0").is_err());
+        assert!(parse_light("1,2").is_err());
+        assert_eq!(parse_colour("#10ff0a"), Ok(Rgb::new(16, 255, 10)));
+        assert!(parse_colour("#10ff0").is_err());
+        assert!(parse_colour("red").is_err());
+        assert_eq!(parse_aa("4"), Ok(4));
+        assert!(parse_aa("3").is_err());
+        assert!(unit("1.5").is_err());
     }
 
     #[test]

@@ -58,6 +58,13 @@ pub struct Framebuffer {
     depth: Vec<f32>,
 }
 
+impl Default for Framebuffer {
+    /// An empty 0 × 0 buffer.
+    fn default() -> Self {
+        Framebuffer::new(0, 0)
+    }
+}
+
 impl Framebuffer {
     /// A cleared buffer of `width × height` pixels.
     pub fn new(width: u32, height: u32) -> Self {
@@ -118,6 +125,15 @@ impl Framebuffer {
     pub fn row(&self, y: u32) -> &[Option<Rgb>] {
         let w = self.width as usize;
         &self.colour[y as usize * w..(y as usize + 1) * w]
+    }
+
+    /// Paints every background pixel `colour` (their depth stays "infinitely far").
+    pub fn fill_background(&mut self, colour: Rgb) {
+        for c in &mut self.colour {
+            if c.is_none() {
+                *c = Some(colour);
+            }
+        }
     }
 
     /// Sets pixel (x, y) to `colour` regardless of depth (for drawing overlays and tests).

@@ -59,6 +59,9 @@ pub use load::{
 };
 pub use mesh::{DEFAULT_COLOR, Material, Mesh, MeshError, NO_NORMAL};
 pub use raster::{Fixed, PolygonFiller, SUBPIXEL, SUBPIXEL_BITS, line_pixels};
-pub use render::{Mode, PixelAspect, RenderOptions, Renderer, render};
-pub use shade::{AMBIENT, DIFFUSE, flat_colour, headlight_brightness, newell_normal};
+pub use render::{Antialias, Mode, PixelAspect, RenderOptions, Renderer, render};
+pub use shade::{
+    AMBIENT, DIFFUSE, Light, Lighting, Shading, blinn_phong, flat_colour, headlight_brightness,
+    linear_to_srgb, newell_normal, srgb_to_linear,
+};
 pub use shapes::{BUILTIN_NAMES, builtin, cube, tetrahedron, to_obj, torus, uv_sphere};

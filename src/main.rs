@@ -79,6 +79,9 @@ fn run(args: &Args) -> anyhow::Result<()> {
     if !args.no_fit {
         mesh.fit_to_unit_sphere();
     }
+    if args.shading == cli::ShadingArg::Smooth {
+        mesh.compute_smooth_normals(args.crease);
+    }
     let stdout = io::stdout();
     let interactive = !args.frame && stdout.is_terminal() && io::stdin().is_terminal();
     let terminal = if stdout.is_terminal() {
@@ -106,6 +109,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
             encoding,
             cell_aspect,
             dither: args.dither,
+            options: cli::render_options(args, aspect),
         };
         let outcome = viewer::run(&mesh, &config)?;
         if let Some(command) = outcome.command {
@@ -120,10 +124,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let pixels = encoding.pixels_for(size.cols, size.rows);
     let aspect = encoding.glyphs().pixel_aspect(args.cell_aspect);
     let camera = cli::camera_for(args, &mesh, pixels, aspect);
-    let options = tty3d::RenderOptions {
-        mode: args.mode.into(),
-        pixel_aspect: tty3d::PixelAspect(aspect),
-    };
+    let options = cli::render_options(args, aspect);
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
     tty3d::Renderer::new().render(&mesh, &camera, &options, &mut fb);
     let mut out = Vec::new();

@@ -12,7 +12,10 @@ use crate::clip::{
 use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::raster::{Fixed, PolygonFiller, line_pixels};
-use crate::shade::{flat_colour, newell_normal};
+use crate::shade::{
+    Light, Lighting, Shading, blinn_phong, flat_colour, linear_to_srgb, newell_normal,
+    srgb_to_linear,
+};
 
 /// How faces are drawn.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -25,13 +28,42 @@ pub enum Mode {
 }
 
 /// What to draw, beyond where the camera is.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RenderOptions {
     /// Solid or wireframe.
     pub mode: Mode,
     /// Height over width of one pixel on screen (1 for half blocks on a 1:2 font; 2 for
     /// quadrants). The horizontal focal length is scaled by it, so a sphere stays round.
     pub pixel_aspect: PixelAspect,
+    /// Shading, light, specular highlights and depth cue.
+    pub lighting: Lighting,
+    /// Supersampling: each pixel is the average of aa × aa samples (1: none, exact).
+    pub antialias: Antialias,
+    /// A colour painted behind the model, and blended into its anti-aliased edges;
+    /// `None` leaves the terminal's own background (edges keep hard coverage).
+    pub background: Option<Rgb>,
+}
+
+/// Samples per pixel along each axis: 1 (off), 2 or 4.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Antialias(u32);
+
+impl Default for Antialias {
+    fn default() -> Self {
+        Antialias(1)
+    }
+}
+
+impl Antialias {
+    /// `n` × `n` samples per pixel; `None` unless n is 1, 2 or 4.
+    pub fn new(n: u32) -> Option<Antialias> {
+        matches!(n, 1 | 2 | 4).then_some(Antialias(n))
+    }
+
+    /// Samples along each axis.
+    pub fn get(self) -> u32 {
+        self.0
+    }
 }
 
 /// A pixel's height over its width on screen; 1 when pixels are square.
@@ -72,6 +104,10 @@ pub struct Renderer {
     screen_scratch: Vec<Vec2>,
     screen_clipped: Vec<Vec2>,
     poly_fixed: Vec<Fixed>,
+    /// The corner normals of the face being drawn, in camera space (smooth shading).
+    corner_normals: Vec<Vec3>,
+    /// The image rendered at a higher resolution when anti-aliasing.
+    supersampled: Framebuffer,
     /// The covered spans (row, first, end) of the face being drawn.
     spans: Vec<(u32, u32, u32)>,
     filler: PolygonFiller,
@@ -91,6 +127,10 @@ impl Renderer {
         options: &RenderOptions,
         fb: &mut Framebuffer,
     ) {
+        let k = options.antialias.get();
+        if k > 1 {
+            return self.render_supersampled(mesh, camera, options, fb, k);
+        }
         fb.clear();
         if fb.width() == 0 || fb.height() == 0 {
             return;
@@ -99,10 +139,16 @@ impl Renderer {
         let proj =
             Projection::new(camera, fb.width(), fb.height()).with_aspect(options.pixel_aspect.0);
         self.transform_vertices(mesh, &view, &proj);
+        let light = LightSetup::new(
+            &options.lighting,
+            &view,
+            &self.camera_space,
+            options.background,
+        );
         match options.mode {
             Mode::Solid => {
                 for i in 0..mesh.face_count() {
-                    self.fill_face(mesh, i, &view, &proj, fb);
+                    self.fill_face(mesh, i, &view, &proj, &light, fb);
                 }
             }
             Mode::Wireframe => {
@@ -121,6 +167,80 @@ impl Renderer {
         for &[a, b] in mesh.segments() {
             self.segment(a, b, segment_colour, &view, &proj, fb);
         }
+        if let Some(bg) = options.background {
+            fb.fill_background(bg);
+        }
+    }
+
+    /// Renders at aa × the resolution and averages each aa × aa block down (in linear light).
+    ///
+    /// With a background colour every pixel is the mean of its samples, background ones
+    /// included, so edges blend into it. Without one the terminal's background cannot be
+    /// blended with: a pixel is drawn when most of its samples are (any, for wireframe
+    /// lines), in the mean colour of those samples.
+    fn render_supersampled(
+        &mut self,
+        mesh: &Mesh,
+        camera: &Camera,
+        options: &RenderOptions,
+        fb: &mut Framebuffer,
+        k: u32,
+    ) {
+        let mut hi = std::mem::take(&mut self.supersampled);
+        let (w, h) = (fb.width() * k, fb.height() * k);
+        if hi.width() != w || hi.height() != h {
+            hi.resize(w, h);
+        }
+        let inner = RenderOptions {
+            antialias: Antialias(1),
+            background: None,
+            ..*options
+        };
+        self.render(mesh, camera, &inner, &mut hi);
+        fb.clear();
+        let n = k * k;
+        let need = if options.mode == Mode::Wireframe {
+            1
+        } else {
+            n.div_ceil(2)
+        };
+        let bg = options
+            .background
+            .map(|c| [c.r, c.g, c.b].map(srgb_to_linear));
+        for y in 0..fb.height() {
+            for x in 0..fb.width() {
+                let (mut drawn, mut sum, mut depth) = (0u32, [0.0f32; 3], 0.0f32);
+                for sy in 0..k {
+                    for sx in 0..k {
+                        let (px, py) = (x * k + sx, y * k + sy);
+                        if let Some(c) = hi.pixel(px, py) {
+                            drawn += 1;
+                            for (s, v) in sum.iter_mut().zip([c.r, c.g, c.b]) {
+                                *s += srgb_to_linear(v);
+                            }
+                            depth = depth.max(hi.depth(px, py));
+                        }
+                    }
+                }
+                let colour = match bg {
+                    Some(bg) => {
+                        let mix = |i: usize| (sum[i] + (n - drawn) as f32 * bg[i]) / n as f32;
+                        Some([mix(0), mix(1), mix(2)])
+                    }
+                    None if drawn >= need => Some(sum.map(|s| s / drawn as f32)),
+                    None => None,
+                };
+                if let Some(c) = colour {
+                    let rgb = Rgb::new(
+                        linear_to_srgb(c[0]),
+                        linear_to_srgb(c[1]),
+                        linear_to_srgb(c[2]),
+                    );
+                    fb.plot(x, y, depth.max(f32::MIN_POSITIVE), rgb);
+                }
+            }
+        }
+        self.supersampled = hi;
     }
 
     /// Camera space for every vertex, and fixed-point pixels for those that need no clipping.
@@ -162,6 +282,7 @@ impl Renderer {
         i: usize,
         view: &View,
         proj: &Projection,
+        light: &LightSetup,
         fb: &mut Framebuffer,
     ) {
         let f = mesh.face(i);
@@ -225,9 +346,37 @@ impl Renderer {
                 (hi.max(p.z), lo.min(p.z))
             });
         let plane = DepthPlane::new(normal, centroid, proj, (1.0 / -far_z, 1.0 / -near_z));
+        if light.classic {
+            for &(y, x0, x1) in &self.spans {
+                let (start, step) = plane.span(x0, x1, y);
+                fb.plot_span(y, x0, x1, start, step, colour);
+            }
+            return;
+        }
+        // Lit per pixel, in linear light: the point on the face under each pixel centre
+        // gives the view direction, the depth cue and (smooth) the interpolated normal.
+        let face = FaceShading::new(
+            mesh,
+            i,
+            &self.poly,
+            normal,
+            view,
+            light,
+            &mut self.corner_normals,
+        );
         for &(y, x0, x1) in &self.spans {
             let (start, step) = plane.span(x0, x1, y);
-            fb.plot_span(y, x0, x1, start, step, colour);
+            let mut inv = start;
+            for x in x0..x1 {
+                let p = proj.unproject(x as f32 + 0.5, y as f32 + 0.5, inv);
+                fb.plot(
+                    x,
+                    y,
+                    inv,
+                    face.colour_at(p, &self.poly, &self.corner_normals, light),
+                );
+                inv += step;
+            }
         }
     }
 
@@ -265,6 +414,180 @@ impl Renderer {
                 fb.plot(x as u32, y as u32, za + (zb - za) * t, colour);
             }
         });
+    }
+}
+
+/// What lighting needs for one frame.
+#[derive(Clone, Copy, Debug)]
+struct LightSetup {
+    /// The frame contract's shading: one sRGB colour a face, no per-pixel work.
+    classic: bool,
+    lighting: Lighting,
+    /// Toward the light in camera space; `None` for the headlight (toward the eye).
+    to_light: Option<Vec3>,
+    /// The nearest and farthest distance (s = −z) of the model's vertices in front.
+    depth_range: (f32, f32),
+    /// Linear colour the depth cue fades to (black when there is no background).
+    fog_to: [f32; 3],
+}
+
+impl LightSetup {
+    fn new(
+        lighting: &Lighting,
+        view: &View,
+        camera_space: &[Vec3],
+        background: Option<Rgb>,
+    ) -> Self {
+        let to_light = match lighting.light {
+            Light::Headlight => None,
+            Light::Direction(d) => Some(view.direction_to_camera(d).normalize_or(Vec3::Z)),
+        };
+        let near = view.near();
+        let depth_range = if lighting.fog > 0.0 {
+            camera_space
+                .iter()
+                .filter(|c| c.z <= -near)
+                .fold((f32::INFINITY, 0.0f32), |(lo, hi), c| {
+                    (lo.min(-c.z), hi.max(-c.z))
+                })
+        } else {
+            (0.0, 0.0)
+        };
+        LightSetup {
+            classic: lighting.is_classic(),
+            lighting: *lighting,
+            to_light,
+            depth_range,
+            fog_to: background.map_or([0.0; 3], |c| [c.r, c.g, c.b].map(srgb_to_linear)),
+        }
+    }
+}
+
+/// One face's constants for per-pixel lighting.
+struct FaceShading {
+    albedo: [f32; 3],
+    ks: f32,
+    ns: f32,
+    /// The face normal in camera space (unit).
+    normal: Vec3,
+    smooth: bool,
+    /// The two axes of the face's dominant plane, for barycentric coordinates.
+    axes: (usize, usize),
+}
+
+impl FaceShading {
+    /// Also fills `corner_normals` with the face's vertex normals in camera space (smooth).
+    fn new(
+        mesh: &Mesh,
+        i: usize,
+        poly: &[Vec3],
+        normal: Vec3,
+        view: &View,
+        light: &LightSetup,
+        corner_normals: &mut Vec<Vec3>,
+    ) -> Self {
+        let material = &mesh.materials()[mesh.face_material(i) as usize];
+        let c = mesh.face_colour(i);
+        let normal = normal.normalize_or(Vec3::Z);
+        let smooth = light.lighting.shading == Shading::Smooth && poly.len() >= 3;
+        corner_normals.clear();
+        if smooth {
+            let corners = mesh.face_normals(i);
+            for k in 0..poly.len() {
+                let n = corners
+                    .and_then(|c| c.get(k))
+                    .filter(|&&n| n != crate::mesh::NO_NORMAL)
+                    .map(|&n| {
+                        view.direction_to_camera(mesh.normals()[n as usize])
+                            .normalize_or(normal)
+                    })
+                    .unwrap_or(normal);
+                corner_normals.push(n);
+            }
+        }
+        // Barycentrics are taken in the plane of the two axes the face is least edge-on to.
+        let a = normal.abs();
+        let axes = if a.x >= a.y && a.x >= a.z {
+            (1, 2)
+        } else if a.y >= a.z {
+            (0, 2)
+        } else {
+            (0, 1)
+        };
+        FaceShading {
+            albedo: [c.r, c.g, c.b].map(srgb_to_linear),
+            ks: material.specular.unwrap_or(light.lighting.specular),
+            ns: material
+                .shininess
+                .unwrap_or(light.lighting.shininess)
+                .max(1.0),
+            normal,
+            smooth,
+            axes,
+        }
+    }
+
+    /// The normal at camera-space point `p` of the face: interpolated from the corners of
+    /// the fan triangle that holds it (perspective-correct, since `p` is on the face itself).
+    fn normal_at(&self, p: Vec3, poly: &[Vec3], corner_normals: &[Vec3]) -> Vec3 {
+        if !self.smooth {
+            return self.normal;
+        }
+        let (u, v) = self.axes;
+        let flat = |q: Vec3| glam::Vec2::new(q[u], q[v]);
+        let p2 = flat(p);
+        let mut best = (f32::NEG_INFINITY, Vec3::ZERO);
+        for k in 1..poly.len() - 1 {
+            let (a, b, c) = (flat(poly[0]), flat(poly[k]), flat(poly[k + 1]));
+            let area = (b - a).perp_dot(c - a);
+            if area == 0.0 {
+                continue;
+            }
+            let wb = (c - b).perp_dot(p2 - b) / area; // weight of a
+            let wc = (a - c).perp_dot(p2 - c) / area; // weight of b
+            let wa = 1.0 - wb - wc; // weight of c
+            let lowest = wb.min(wc).min(wa);
+            if lowest > best.0 {
+                let n =
+                    corner_normals[0] * wb + corner_normals[k] * wc + corner_normals[k + 1] * wa;
+                best = (lowest, n);
+                if lowest >= 0.0 {
+                    break;
+                }
+            }
+        }
+        best.1.normalize_or(self.normal)
+    }
+
+    fn colour_at(
+        &self,
+        p: Vec3,
+        poly: &[Vec3],
+        corner_normals: &[Vec3],
+        light: &LightSetup,
+    ) -> Rgb {
+        let to_eye = (-p).normalize_or(Vec3::Z);
+        let n = self.normal_at(p, poly, corner_normals);
+        let l = light.to_light.unwrap_or(to_eye);
+        let mut c = blinn_phong(self.albedo, n, l, to_eye, self.ks, self.ns);
+        let fog = light.lighting.fog;
+        if fog > 0.0 {
+            let (lo, hi) = light.depth_range;
+            let t = if hi > lo {
+                ((-p.z - lo) / (hi - lo)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let k = fog.min(1.0) * t;
+            for (ch, to) in c.iter_mut().zip(light.fog_to) {
+                *ch = *ch * (1.0 - k) + to * k;
+            }
+        }
+        Rgb::new(
+            linear_to_srgb(c[0]),
+            linear_to_srgb(c[1]),
+            linear_to_srgb(c[2]),
+        )
     }
 }
 

@@ -108,3 +108,133 @@ mod tests {
         );
     }
 }
+
+/// Flat (one colour a face) or smooth (normals interpolated across each face).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Shading {
+    /// One normal per face: the frame contract's shading.
+    #[default]
+    Flat,
+    /// Per-pixel normals, interpolated perspective-correctly from the vertex normals.
+    Smooth,
+}
+
+/// Where the light comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Light {
+    /// From the eye, along the view: what is faced is lit.
+    #[default]
+    Headlight,
+    /// From a fixed world-space direction (pointing toward the light), whatever the camera does.
+    Direction(Vec3),
+}
+
+/// How surfaces are lit: shading, light, the specular part of Blinn–Phong, depth cue.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lighting {
+    /// Flat or smooth.
+    pub shading: Shading,
+    /// The light.
+    pub light: Light,
+    /// Specular strength k_s (0: none), unless a material gives its own (`Ks`).
+    pub specular: f32,
+    /// Specular exponent n_s, unless a material gives its own (`Ns`).
+    pub shininess: f32,
+    /// Depth cue: how much the farthest point of the model is darkened (0: none, 1: to black).
+    pub fog: f32,
+}
+
+impl Default for Lighting {
+    /// The frame contract: flat headlight, no specular, no fog.
+    fn default() -> Self {
+        Lighting {
+            shading: Shading::Flat,
+            light: Light::Headlight,
+            specular: 0.0,
+            shininess: 32.0,
+            fog: 0.0,
+        }
+    }
+}
+
+impl Lighting {
+    /// Whether this is the frame contract's shading, 0.3 + 0.7·|cos α| on sRGB bytes,
+    /// which is kept exactly as it was; everything else is computed in linear light.
+    pub fn is_classic(&self) -> bool {
+        self.shading == Shading::Flat
+            && self.light == Light::Headlight
+            && self.specular == 0.0
+            && self.fog == 0.0
+    }
+}
+
+/// sRGB byte → linear light, 0..1.
+pub fn srgb_to_linear(v: u8) -> f32 {
+    let v = v as f32 / 255.0;
+    if v <= 0.040_45 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Linear light (clamped to 0..1) → sRGB byte, rounded.
+pub fn linear_to_srgb(v: f32) -> u8 {
+    let v = v.clamp(0.0, 1.0);
+    let s = if v <= 0.003_130_8 {
+        v * 12.92
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0 + 0.5) as u8
+}
+
+/// Blinn–Phong in linear light, both sides of a surface lit alike:
+/// c = albedo·(0.3 + 0.7·max(0, n·l)) + k_s·max(0, n·h)^n_s, with h = (l + v)/|l + v|.
+///
+/// `n`, `l` (toward the light) and `v` (toward the eye) are unit vectors; `albedo` is
+/// linear. The normal is turned to face the eye first.
+pub fn blinn_phong(albedo: [f32; 3], n: Vec3, l: Vec3, v: Vec3, ks: f32, ns: f32) -> [f32; 3] {
+    let n = if n.dot(v) < 0.0 { -n } else { n };
+    let diffuse = AMBIENT + DIFFUSE * n.dot(l).max(0.0);
+    let h = (l + v).normalize_or_zero();
+    let spec = if ks > 0.0 && n.dot(l) > 0.0 {
+        ks * n.dot(h).max(0.0).powf(ns)
+    } else {
+        0.0
+    };
+    albedo.map(|a| a * diffuse + spec)
+}
+
+#[cfg(test)]
+mod lighting_tests {
+    use super::*;
+
+    #[test]
+    fn transfer_functions_round_trip() {
+        for v in [0u8, 1, 10, 50, 128, 200, 255] {
+            assert_eq!(linear_to_srgb(srgb_to_linear(v)), v);
+        }
+        assert_eq!(linear_to_srgb(0.5), 188);
+    }
+
+    #[test]
+    fn blinn_phong_at_known_angles() {
+        let white = [1.0; 3];
+        // Straight toward the light (and the eye): ambient + diffuse = 1, plus the full highlight.
+        let c = blinn_phong(white, Vec3::Z, Vec3::Z, Vec3::Z, 0.5, 16.0);
+        assert!((c[0] - 1.5).abs() < 1e-6);
+        // At 60° to the light: 0.3 + 0.7·½ = 0.65, and no specular without it.
+        let at_60 = Vec3::new(60f32.to_radians().sin(), 0.0, 60f32.to_radians().cos());
+        let c = blinn_phong(white, at_60, Vec3::Z, Vec3::Z, 0.0, 16.0);
+        assert!((c[1] - 0.65).abs() < 1e-6);
+        // Facing away from the light (seen from the lit side's back): ambient only.
+        let c = blinn_phong(white, Vec3::Z, -Vec3::Z, Vec3::Z, 1.0, 16.0);
+        assert!((c[2] - 0.3).abs() < 1e-6);
+        // The back of a surface is lit like its front.
+        assert_eq!(
+            blinn_phong(white, -Vec3::Z, Vec3::Z, Vec3::Z, 0.2, 8.0),
+            blinn_phong(white, Vec3::Z, Vec3::Z, Vec3::Z, 0.2, 8.0)
+        );
+    }
+}

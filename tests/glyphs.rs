@@ -40,6 +40,7 @@ fn frame_in(name: &str, set: GlyphSet, cols: u32, rows: u32, mode: Mode) -> Fram
     let options = RenderOptions {
         mode,
         pixel_aspect: PixelAspect(aspect),
+        ..RenderOptions::default()
     };
     Renderer::new().render(&mesh, &camera, &options, &mut fb);
     fb

@@ -5,6 +5,7 @@ mod common;
 mod frames;
 mod fuzz;
 mod glyphs;
+mod lighting;
 mod loaders;
 mod models;
 mod properties;

@@ -54,6 +54,9 @@ pub struct Config {
     pub cell_aspect: f32,
     /// Whether `--dither` was given (repeated by `p`).
     pub dither: bool,
+    /// Lighting, anti-aliasing and background from the command line (the mode and pixel
+    /// aspect are the viewer's own).
+    pub options: RenderOptions,
 }
 
 /// How the viewer ended.
@@ -252,6 +255,7 @@ impl<'a> Viewer<'a> {
         let options = RenderOptions {
             mode: self.state.mode,
             pixel_aspect: PixelAspect(self.encoding.glyphs().pixel_aspect(self.config.cell_aspect)),
+            ..self.config.options
         };
         self.renderer
             .render(self.mesh, &self.state.camera, &options, &mut self.fb);
