@@ -73,9 +73,9 @@ pub struct Args {
     pub cell_aspect: f32,
 
     /// Shading: flat (one colour a face) or smooth (vertex normals: from the file's `vn`,
-    /// else averaged over faces within --crease).
-    #[arg(long, value_enum, default_value_t = ShadingArg::Flat, value_name = "MODE")]
-    pub shading: ShadingArg,
+    /// else averaged over faces within --crease) [default: flat for --frame, smooth in the viewer].
+    #[arg(long, value_enum, value_name = "MODE")]
+    pub shading: Option<ShadingArg>,
 
     /// Angle in degrees above which an edge stays sharp in smooth shading.
     #[arg(long, default_value_t = 40.0, value_parser = angle, value_name = "DEG")]
@@ -225,13 +225,14 @@ fn parse_colour(s: &str) -> Result<Rgb, String> {
     Ok(Rgb::new(byte(0)?, byte(2)?, byte(4)?))
 }
 
-/// The render options the arguments ask for, for pixels `aspect` times as tall as wide.
-pub fn render_options(args: &Args, aspect: f32) -> RenderOptions {
+/// The render options the arguments ask for, for pixels `aspect` times as tall as wide,
+/// with `shading` when `--shading` does not say.
+pub fn render_options(args: &Args, aspect: f32, shading: ShadingArg) -> RenderOptions {
     RenderOptions {
         mode: args.mode.into(),
         pixel_aspect: PixelAspect(aspect),
         lighting: Lighting {
-            shading: match args.shading {
+            shading: match args.shading.unwrap_or(shading) {
                 ShadingArg::Flat => Shading::Flat,
                 ShadingArg::Smooth => Shading::Smooth,
             },

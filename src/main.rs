@@ -79,9 +79,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     if !args.no_fit {
         mesh.fit_to_unit_sphere();
     }
-    if args.shading == cli::ShadingArg::Smooth {
-        mesh.compute_smooth_normals(args.crease);
-    }
+
     let stdout = io::stdout();
     let interactive = !args.frame && stdout.is_terminal() && io::stdin().is_terminal();
     let terminal = if stdout.is_terminal() {
@@ -91,6 +89,15 @@ fn run(args: &Args) -> anyhow::Result<()> {
     };
     let size = cli::resolve_size(args.size, terminal, |k| std::env::var(k).ok());
     let depth = cli::color_depth(args.color, |k| std::env::var(k).ok(), stdout.is_terminal());
+    // Flat is the one-frame contract; the viewer looks better smooth.
+    let shading = args.shading.unwrap_or(if interactive {
+        cli::ShadingArg::Smooth
+    } else {
+        cli::ShadingArg::Flat
+    });
+    if shading == cli::ShadingArg::Smooth {
+        mesh.compute_smooth_normals(args.crease);
+    }
     let mut encoding = tty3d::Encoding::new(args.glyphs.into(), depth, args.dither);
     if interactive {
         // The terminal's own cell shape, where it tells its size in pixels.
@@ -109,7 +116,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
             encoding,
             cell_aspect,
             dither: args.dither,
-            options: cli::render_options(args, aspect),
+            options: cli::render_options(args, aspect, shading),
         };
         let outcome = viewer::run(&mesh, &config)?;
         if let Some(command) = outcome.command {
@@ -124,7 +131,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let pixels = encoding.pixels_for(size.cols, size.rows);
     let aspect = encoding.glyphs().pixel_aspect(args.cell_aspect);
     let camera = cli::camera_for(args, &mesh, pixels, aspect);
-    let options = cli::render_options(args, aspect);
+    let options = cli::render_options(args, aspect, shading);
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
     tty3d::Renderer::new().render(&mesh, &camera, &options, &mut fb);
     let mut out = Vec::new();

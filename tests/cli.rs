@@ -379,3 +379,60 @@ fn colour_depths_and_glyph_sets_from_the_command_line() {
         assert_eq!(stderr(&o).lines().count(), 1);
     }
 }
+
+#[test]
+fn lighting_flags() {
+    let base = stdout(&tty3d(&["sphere", "--size", "30x10"]));
+    for args in [
+        &["--shading", "smooth"][..],
+        &[
+            "--shading",
+            "smooth",
+            "--specular",
+            "0.5",
+            "--shininess",
+            "12",
+        ],
+        &["--light", "0,1,0"],
+        &["--fog"],
+        &["--aa", "2"],
+        &["--crease", "10", "--shading", "smooth"],
+    ] {
+        let mut all = vec!["sphere", "--size", "30x10"];
+        all.extend_from_slice(args);
+        let o = tty3d(&all);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert_ne!(stdout(&o), base, "{args:?} changed nothing");
+        assert_eq!(stdout(&o).lines().count(), 10);
+    }
+    // A background colour is painted in every cell.
+    let text = stdout(&tty3d(&[
+        "cube",
+        "--size",
+        "20x6",
+        "--background",
+        "#102030",
+    ]));
+    assert!(
+        text.lines()
+            .all(|l| !without_sgr(l).starts_with(' ') || l.contains("48;2;16;32;48")),
+        "{text}"
+    );
+    for (args, expected) in [
+        (&["--aa", "3"][..], "expected 1, 2 or 4"),
+        (
+            &["--light", "up"][..],
+            "expected `headlight` or a direction",
+        ),
+        (
+            &["--background", "blue"][..],
+            "expected a colour as #rrggbb",
+        ),
+        (&["--specular", "2"][..], "from 0 to 1"),
+        (&["--shading", "gouraud"][..], "invalid value 'gouraud'"),
+    ] {
+        let o = tty3d(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(expected), "{args:?}: {}", stderr(&o));
+    }
+}

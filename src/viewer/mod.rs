@@ -359,6 +359,26 @@ impl<'a> Viewer<'a> {
             c.distance,
             c.fov,
         );
+        let l = &self.config.options.lighting;
+        line += match l.shading {
+            tty3d::Shading::Flat => " --shading flat",
+            tty3d::Shading::Smooth => " --shading smooth",
+        };
+        if let tty3d::Light::Direction(d) = l.light {
+            line += &format!(" --light {},{},{}", d.x, d.y, d.z);
+        }
+        if l.specular > 0.0 {
+            line += &format!(" --specular {} --shininess {}", l.specular, l.shininess);
+        }
+        if l.fog > 0.0 {
+            line += " --fog";
+        }
+        if self.config.options.antialias.get() > 1 {
+            line += &format!(" --aa {}", self.config.options.antialias.get());
+        }
+        if let Some(bg) = self.config.options.background {
+            line += &format!(" --background {bg}");
+        }
         if self.config.cell_aspect != 2.0 {
             line += &format!(" --cell-aspect {}", self.config.cell_aspect);
         }
