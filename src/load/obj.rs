@@ -323,11 +323,8 @@ impl ObjParser<'_> {
             .join(name.as_ref());
         match std::fs::read(&file) {
             Ok(bytes) => {
-                for (name, colour) in parse_mtl(&bytes, &file, &mut self.warnings) {
-                    let id = self.mesh.add_material(Material::new(
-                        String::from_utf8_lossy(&name).into_owned(),
-                        colour,
-                    ));
+                for (name, material) in parse_mtl(&bytes, &file, &mut self.warnings) {
+                    let id = self.mesh.add_material(material);
                     self.materials.insert(name, id);
                 }
             }
@@ -343,54 +340,63 @@ impl ObjParser<'_> {
     }
 }
 
-/// The materials of an MTL file as (name, diffuse colour); problems become warnings.
-fn parse_mtl(bytes: &[u8], file: &Path, warnings: &mut Vec<String>) -> Vec<(Vec<u8>, Rgb)> {
-    let mut out: Vec<(Vec<u8>, Rgb)> = Vec::new();
+/// The materials of an MTL file by name: `Kd` (diffuse colour), `Ks` (specular, its luma
+/// the strength) and `Ns` (specular exponent); problems become warnings.
+fn parse_mtl(bytes: &[u8], file: &Path, warnings: &mut Vec<String>) -> Vec<(Vec<u8>, Material)> {
+    let mut out: Vec<(Vec<u8>, Material)> = Vec::new();
     for (index, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line = strip_cr(raw);
         let line = line.split(|&b| b == b'#').next().unwrap_or_default();
         let mut tokens = line
             .split(|b| b.is_ascii_whitespace())
             .filter(|t| !t.is_empty());
-        match tokens.next() {
-            Some(b"newmtl") => {
-                let name = tokens.next().unwrap_or_default().to_vec();
-                out.push((name, crate::mesh::DEFAULT_COLOR));
+        let keyword = tokens.next();
+        if keyword == Some(b"newmtl") {
+            let name = tokens.next().unwrap_or_default().to_vec();
+            let shown_name = String::from_utf8_lossy(&name).into_owned();
+            out.push((name, Material::new(shown_name, crate::mesh::DEFAULT_COLOR)));
+            continue;
+        }
+        let Some(keyword @ (b"Kd" | b"Ks" | b"Ns")) = keyword else {
+            continue;
+        };
+        let parsed: Option<Vec<f32>> = tokens
+            .map(|t| {
+                std::str::from_utf8(t)
+                    .ok()?
+                    .parse::<f32>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+            })
+            .collect();
+        let warn = |what: &str| format!("{}:{}: {what}; ignored", file.display(), index + 1);
+        let Some((_, m)) = out.last_mut() else {
+            warnings.push(warn(&format!(
+                "`{}` before any `newmtl`",
+                String::from_utf8_lossy(keyword)
+            )));
+            continue;
+        };
+        let rgb = match parsed.as_deref() {
+            Some(&[r, g, b]) => Some((r, g, b)),
+            Some(&[k]) => Some((k, k, k)),
+            _ => None,
+        };
+        match (keyword, rgb) {
+            (b"Kd", Some((r, g, b))) => {
+                m.diffuse = Rgb::new(unit_to_byte(r), unit_to_byte(g), unit_to_byte(b))
             }
-            Some(b"Kd") => {
-                let values: Vec<&[u8]> = tokens.collect();
-                let parsed: Option<Vec<f32>> = values
-                    .iter()
-                    .map(|t| {
-                        std::str::from_utf8(t)
-                            .ok()?
-                            .parse::<f32>()
-                            .ok()
-                            .filter(|v| v.is_finite())
-                    })
-                    .collect();
-                let rgb = match parsed.as_deref() {
-                    Some(&[r, g, b]) => Some((r, g, b)),
-                    Some(&[k]) => Some((k, k, k)),
-                    _ => None,
-                };
-                match (rgb, out.last_mut()) {
-                    (Some((r, g, b)), Some(m)) => {
-                        m.1 = Rgb::new(unit_to_byte(r), unit_to_byte(g), unit_to_byte(b))
-                    }
-                    (None, _) => warnings.push(format!(
-                        "{}:{}: expected `Kd r g b` with numbers from 0 to 1; ignored",
-                        file.display(),
-                        index + 1
-                    )),
-                    (Some(_), None) => warnings.push(format!(
-                        "{}:{}: `Kd` before any `newmtl`; ignored",
-                        file.display(),
-                        index + 1
-                    )),
-                }
+            (b"Ks", Some((r, g, b))) => {
+                m.specular = Some((0.2126 * r + 0.7152 * g + 0.0722 * b).clamp(0.0, 1.0))
             }
-            _ => {}
+            (b"Ns", Some((n, _, _))) if parsed.as_deref().is_some_and(|v| v.len() == 1) => {
+                m.shininess = Some(n.clamp(1.0, 1000.0))
+            }
+            (b"Ns", _) => warnings.push(warn("expected `Ns n`, a number")),
+            (k, _) => warnings.push(warn(&format!(
+                "expected `{} r g b` with numbers from 0 to 1",
+                String::from_utf8_lossy(k)
+            ))),
         }
     }
     out
@@ -570,7 +576,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(
             dir.join("m.mtl"),
-            "newmtl red\nKd 1 0 0\nnewmtl grey\nKd 0.5\nnewmtl bad\nKd x\n",
+            "newmtl red\nKd 1 0 0\nKs 1 1 1\nNs 50\nnewmtl grey\nKd 0.5\nnewmtl bad\nKd x\n",
         )
         .unwrap();
         let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n\
@@ -583,7 +589,13 @@ mod tests {
         assert_eq!(colour(2), Rgb::new(128, 128, 128));
         assert_eq!(colour(3), crate::mesh::DEFAULT_COLOR);
         assert_eq!(loaded.warnings.len(), 2, "{:?}", loaded.warnings);
-        assert!(loaded.warnings[0].contains("m.mtl:6: expected `Kd r g b`"));
+        assert!(
+            loaded.warnings[0].contains("m.mtl:8: expected `Kd r g b`"),
+            "{:?}",
+            loaded.warnings
+        );
+        let red = &m.materials()[m.face_material(1) as usize];
+        assert_eq!((red.specular, red.shininess), (Some(1.0), Some(50.0)));
         assert!(loaded.warnings[1].contains("x.obj:10: unknown material `nope`"));
         // A library that cannot be read is one warning; its materials are not warned again.
         let obj =
