@@ -63,6 +63,16 @@ pub enum LoadError {
     },
 }
 
+impl LoadError {
+    /// The file could not be read.
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> LoadError {
+        LoadError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
 struct SupportedList;
 
 impl fmt::Display for SupportedList {
@@ -85,10 +95,7 @@ pub fn load_with_progress(
     path: &Path,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Loaded, LoadError> {
-    let io = |source| LoadError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
+    let io = |source| LoadError::io(path, source);
     let file = std::fs::File::open(path).map_err(io)?;
     let size = file.metadata().map_err(io)?.len();
     let mut reader = std::io::BufReader::with_capacity(1 << 16, file);

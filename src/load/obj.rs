@@ -82,17 +82,10 @@ pub(super) fn read_obj(
     };
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;
-    loop {
-        let (line_no, line) = match lines.next_line() {
-            Ok(Some(l)) => l,
-            Ok(None) => break,
-            Err(source) => {
-                return Err(LoadError::Io {
-                    path: path.to_path_buf(),
-                    source,
-                });
-            }
-        };
+    while let Some((line_no, line)) = lines
+        .next_line()
+        .map_err(|source| LoadError::io(path, source))?
+    {
         p.statement(line, line_no)
             .map_err(|message| LoadError::Syntax {
                 path: path.to_path_buf(),

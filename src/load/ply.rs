@@ -87,10 +87,7 @@ pub(super) fn read_ply(
         line,
         message,
     };
-    let io = |source| LoadError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
+    let io = |source| LoadError::io(path, source);
     // The header: text lines up to `end_header`.
     let mut lines = Lines::new(reader);
     let mut format = None;

@@ -72,10 +72,7 @@ pub(super) fn read_binary(
     path: &Path,
     progress: &mut dyn FnMut(u64),
 ) -> Result<Loaded, LoadError> {
-    let io = |source| LoadError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
+    let io = |source| LoadError::io(path, source);
     let mut header = [0u8; HEADER as usize];
     reader.read_exact(&mut header).map_err(io)?;
     let n = triangle_count(&header) as u64;
@@ -137,17 +134,10 @@ pub(super) fn read_ascii(
         line,
         message,
     };
-    loop {
-        let (no, line) = match lines.next_line() {
-            Ok(Some(l)) => l,
-            Ok(None) => break,
-            Err(source) => {
-                return Err(LoadError::Io {
-                    path: path.to_path_buf(),
-                    source,
-                });
-            }
-        };
+    while let Some((no, line)) = lines
+        .next_line()
+        .map_err(|source| LoadError::io(path, source))?
+    {
         let mut tokens = line
             .split(|b| b.is_ascii_whitespace())
             .filter(|t| !t.is_empty());
