@@ -425,80 +425,98 @@ impl Encoding {
         if two {
             return Cell::glyph(set, pattern, unkey(first), unkey(second));
         }
-        let px: [Option<Rgb>; 8] = std::array::from_fn(|k| px.get(k).and_then(|&p| unkey(p)));
-        let px = &px[..pattern_len(set)];
-        let bit = |k: usize| k;
         // Three or more: the split of the sub-cells into two sides, each shown in its mean
         // colour, with the least squared error (the terminal's background counts as black).
         // For a side of n pixels summing to S, its error is Σ|p|² − |S|²/n, so the best
-        // split is the one with the largest |S₁|²/n₁ + |S₀|²/n₀. Walking the splits in Gray
-        // code order moves one pixel a step, so each split costs a few additions.
-        let value = |p: Option<Rgb>| p.map_or([0i64; 3], |c| [c.r as i64, c.g as i64, c.b as i64]);
+        // split is the one with the largest |S₁|²/n₁ + |S₀|²/n₀. Equal pixels belong on one
+        // side (the best split is cut by a plane), so only the splits of the distinct
+        // values are tried, in Gray code order: one value moves a step.
         let n = px.len();
-        let total = px.iter().fold([0i64; 3], |s, &p| {
-            let v = value(p);
-            [s[0] + v[0], s[1] + v[1], s[2] + v[2]]
-        });
-        let score = |s: [i64; 3], k: i64| -> f64 {
-            if k == 0 {
-                0.0
+        let mut distinct: [(u32, i64, [i64; 3]); 8] = [(0, 0, [0; 3]); 8]; // key, count, sum
+        let mut d = 0;
+        let mut background = 0u32; // bit k: sub-cell k is the terminal's background
+        let mut total = [0i64; 3];
+        for (k, &p) in px.iter().enumerate() {
+            let v = if p == NONE_KEY {
+                background |= 1 << k;
+                [0; 3]
             } else {
-                (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) as f64 / k as f64
-            }
-        };
-        // Sub-cell 0 stays on side 1 (the other half of the splits are these, inverted):
-        // Gray codes over the other n − 1 sub-cells.
-        let mut side1 = value(px[0]);
-        let mut count1 = 1i64;
-        let mut members = 1u32; // bit k: sub-cell k is on side 1
-        let side0 = [
-            total[0] - side1[0],
-            total[1] - side1[1],
-            total[2] - side1[2],
-        ];
-        let mut best = (score(side1, 1) + score(side0, n as i64 - 1), members);
-        for step in 1..(1u32 << (n - 1)) {
-            // The bit that flips between Gray codes step − 1 and step.
-            let k = step.trailing_zeros() as usize + 1;
-            let v = value(px[k]);
-            let sign = if members >> k & 1 == 1 { -1 } else { 1 };
-            members ^= 1 << k;
-            count1 += sign;
-            for c in 0..3 {
-                side1[c] += sign * v[c];
-            }
-            let side0 = [
-                total[0] - side1[0],
-                total[1] - side1[1],
-                total[2] - side1[2],
-            ];
-            let s = score(side1, count1) + score(side0, n as i64 - count1);
-            if s > best.0 {
-                best = (s, members);
-            }
-        }
-        // The first split, everything on side 1, is one colour: it can only win when all agree.
-        let s_all = score(total, n as i64);
-        if s_all > best.0 {
-            best = (s_all, (1u32 << n) - 1);
-        }
-        let members = best.1;
-        let side = |inside: bool| -> Option<Rgb> {
-            let group = || {
-                px.iter()
-                    .enumerate()
-                    .filter(move |(k, _)| (members >> k & 1 == 1) == inside)
+                [
+                    (p >> 16 & 0xff) as i64,
+                    (p >> 8 & 0xff) as i64,
+                    (p & 0xff) as i64,
+                ]
             };
-            if group().all(|(_, p)| p.is_none()) {
-                None
-            } else {
-                mean(group().map(|(_, p)| p.unwrap_or_default()))
+            for c in 0..3 {
+                total[c] += v[c];
+            }
+            match distinct[..d].iter_mut().find(|e| e.0 == p) {
+                Some(e) => {
+                    e.1 += 1;
+                    for c in 0..3 {
+                        e.2[c] += v[c];
+                    }
+                }
+                None => {
+                    distinct[d] = (p, 1, v);
+                    d += 1;
+                }
+            }
+        }
+        // |S₁|²/n₁ + |S₀|²/n₀ as the exact fraction (|S₁|²·n₀ + |S₀|²·n₁) / (n₁·n₀), compared
+        // by cross-multiplying: integers only, so ties break the same way everywhere.
+        let sq = |s: [i64; 3]| s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+        let score = |s1: [i64; 3], k1: i64, s0: [i64; 3], k0: i64| -> (i64, i64) {
+            match (k1, k0) {
+                (0, k) => (sq(s0), k),
+                (k, 0) => (sq(s1), k),
+                _ => (sq(s1) * k0 + sq(s0) * k1, k1 * k0),
             }
         };
-        let (fg, bg) = (side(true), side(false));
-        let pattern = (0..n)
-            .filter(|&k| members >> k & 1 == 1)
-            .fold(0u8, |m, k| m | 1 << bit(k));
+        let better = |a: (i64, i64), b: (i64, i64)| a.0 * b.1 > b.0 * a.1;
+        // Value 0 stays on side 1; Gray codes over the other d − 1 values.
+        let mut side1 = distinct[0].2;
+        let mut count1 = distinct[0].1;
+        let mut chosen = 1u32; // bit i: distinct value i is on side 1
+        let rest = |s: [i64; 3]| [total[0] - s[0], total[1] - s[1], total[2] - s[2]];
+        let mut best = (
+            score(side1, count1, rest(side1), n as i64 - count1),
+            chosen,
+            side1,
+            count1,
+        );
+        for step in 1..(1u32 << (d - 1)) {
+            let i = step.trailing_zeros() as usize + 1;
+            let sign = if chosen >> i & 1 == 1 { -1 } else { 1 };
+            chosen ^= 1 << i;
+            count1 += sign * distinct[i].1;
+            for c in 0..3 {
+                side1[c] += sign * distinct[i].2[c];
+            }
+            let s = score(side1, count1, rest(side1), n as i64 - count1);
+            if better(s, best.0) {
+                best = (s, chosen, side1, count1);
+            }
+        }
+        let (_, chosen, sum1, count1) = best;
+        let members = px.iter().enumerate().fold(0u32, |m, (k, &p)| {
+            let i = distinct[..d].iter().position(|e| e.0 == p).unwrap_or(0);
+            m | (chosen >> i & 1) << k
+        });
+        let all = (1u32 << n) - 1;
+        let sum0 = [total[0] - sum1[0], total[1] - sum1[1], total[2] - sum1[2]];
+        // A side made only of the terminal's background stays the terminal's background.
+        let mean_of = |sum: [i64; 3], count: i64, side: u32| -> Option<Rgb> {
+            if count == 0 || side & !background == 0 {
+                return None;
+            }
+            let avg = |s: i64| ((s + count / 2) / count) as u8;
+            Some(Rgb::new(avg(sum[0]), avg(sum[1]), avg(sum[2])))
+        };
+        let fg = mean_of(sum1, count1, members);
+        let bg = mean_of(sum0, n as i64 - count1, all & !members);
+        // In these sets sub-cell k is pattern bit k.
+        let pattern = members as u8;
         let (fg, bg) = (fg.map(|c| self.quantized(c)), bg.map(|c| self.quantized(c)));
         Cell::glyph(set, pattern, fg, bg)
     }
@@ -513,11 +531,6 @@ fn key(c: Rgb) -> u32 {
 
 fn unkey(k: u32) -> Option<Rgb> {
     (k != NONE_KEY).then(|| Rgb::new((k >> 16) as u8, (k >> 8) as u8, k as u8))
-}
-
-fn pattern_len(set: GlyphSet) -> usize {
-    let (w, h) = set.cell_size();
-    (w * h) as usize
 }
 
 /// The mean of some colours, rounded; `None` for none. Allocates nothing.
