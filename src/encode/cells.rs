@@ -453,8 +453,8 @@ impl Encoding {
             match distinct[..d].iter_mut().find(|e| e.0 == p) {
                 Some(e) => {
                     e.1 += 1;
-                    for c in 0..3 {
-                        e.2[c] += v[c];
+                    for (sum, x) in e.2.iter_mut().zip(v) {
+                        *sum += x;
                     }
                 }
                 None => {
@@ -490,8 +490,8 @@ impl Encoding {
             let sign = if chosen >> i & 1 == 1 { -1 } else { 1 };
             chosen ^= 1 << i;
             count1 += sign * distinct[i].1;
-            for c in 0..3 {
-                side1[c] += sign * distinct[i].2[c];
+            for (sum, x) in side1.iter_mut().zip(distinct[i].2) {
+                *sum += sign * x;
             }
             let s = score(side1, count1, rest(side1), n as i64 - count1);
             if better(s, best.0) {
