@@ -343,7 +343,7 @@ impl Encoding {
     }
 
     /// The cell at column `col` of cell row `row`, whose pixel rows are `lines`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn cell_in(&mut self, lines: &[&[Option<Rgb>]; 4], col: u32, row: u32) -> Cell {
         let (w, h) = self.glyphs.cell_size();
         let truecolor = self.quantizer.depth() == ColorDepth::TrueColor;
@@ -411,6 +411,7 @@ impl Encoding {
 
     /// Half, quadrant, sextant: exact for up to two colours, least squared error beyond.
     /// In these sets sub-cell k = dy·w + dx is pattern bit k.
+    #[inline(always)]
     fn block_cell(&mut self, set: GlyphSet, px: &[u32]) -> Cell {
         let first = px[0];
         let Some(&second) = px.iter().find(|&&p| p != first) else {
