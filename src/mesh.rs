@@ -202,15 +202,18 @@ impl Mesh {
         // Face normals (Newell: length twice the area) and each corner's angle.
         let mut face_normal = Vec::with_capacity(faces);
         let mut corner_angle = vec![0.0f32; self.indices.len()];
+        let mut pts: Vec<Vec3> = Vec::new();
         for i in 0..faces {
             let (a, b) = (
                 self.face_starts[i] as usize,
                 self.face_starts[i + 1] as usize,
             );
-            let pts: Vec<Vec3> = self.indices[a..b]
-                .iter()
-                .map(|&v| self.positions[v as usize])
-                .collect();
+            pts.clear();
+            pts.extend(
+                self.indices[a..b]
+                    .iter()
+                    .map(|&v| self.positions[v as usize]),
+            );
             face_normal.push(crate::shade::newell_normal(&pts));
             let n = pts.len();
             for k in 0..n {
