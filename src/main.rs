@@ -51,9 +51,18 @@ fn load_showing_progress(spec: &str) -> Result<tty3d::Loaded, tty3d::LoadError> 
     let start = std::time::Instant::now();
     let show = io::stderr().is_terminal();
     let mut shown = false;
+    // The line must not wrap, or clearing it would leave its start behind.
+    let width = crossterm::terminal::size()
+        .map_or(80, |(c, _)| c as usize)
+        .max(20);
+    let name = std::path::Path::new(spec)
+        .file_name()
+        .map_or_else(|| spec.to_string(), |n| n.to_string_lossy().into_owned());
+    let room = width.saturating_sub("tty3d: loading : 100%".len() + 1);
+    let name: String = name.chars().take(room).collect();
     let result = tty3d::open_model_with_progress(spec, &mut |done, total| {
         if show && total > 0 && start.elapsed().as_millis() >= 500 {
-            eprint!("\rtty3d: loading {spec}: {:3}%", done * 100 / total);
+            eprint!("\rtty3d: loading {name}: {:3}%", done * 100 / total);
             shown = true;
         }
     });

@@ -18,6 +18,8 @@ struct Viewer {
     child: Box<dyn Child + Send + Sync>,
     parser: Arc<Mutex<vt100::Parser>>,
     bytes: Arc<AtomicUsize>,
+    /// Everything tty3d wrote, as written.
+    raw: Arc<Mutex<Vec<u8>>>,
 }
 
 fn size(cols: u16, rows: u16) -> PtySize {
@@ -42,8 +44,9 @@ impl Viewer {
         let nz = |n: u16| std::num::NonZeroU16::new(n).unwrap();
         let parser = Arc::new(Mutex::new(vt100::Parser::new(nz(rows), nz(cols), 0)));
         let bytes = Arc::new(AtomicUsize::new(0));
+        let raw = Arc::new(Mutex::new(Vec::new()));
         let mut reader = pair.master.try_clone_reader().unwrap();
-        let (p, b) = (parser.clone(), bytes.clone());
+        let (p, b, w) = (parser.clone(), bytes.clone(), raw.clone());
         std::thread::spawn(move || {
             let mut buf = [0u8; 8192];
             while let Ok(n) = reader.read(&mut buf) {
@@ -51,6 +54,7 @@ impl Viewer {
                     break;
                 }
                 b.fetch_add(n, Ordering::SeqCst);
+                w.lock().unwrap().extend_from_slice(&buf[..n]);
                 p.lock().unwrap().process(&buf[..n]);
             }
         });
@@ -61,6 +65,7 @@ impl Viewer {
             child,
             parser,
             bytes,
+            raw,
         }
     }
 
@@ -354,4 +359,64 @@ fn the_viewer_draws_in_every_glyph_set() {
         v.send(b"q");
         assert!(v.wait_exit().success(), "{set}");
     }
+}
+
+/// Loading that takes longer than half a second shows its progress on a terminal's
+/// stderr, and clears the line when done. Regression: a line longer than the terminal
+/// (a long path) wrapped, and clearing it left its start on the screen.
+#[test]
+fn a_slow_load_shows_progress_on_a_terminal() {
+    // A sphere of about 600,000 triangles as OBJ text: slow enough to load in a test build.
+    let dir = std::env::temp_dir().join(format!("tty3d-progress-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("big.obj");
+    let mut text = String::new();
+    let sphere = tty3d::uv_sphere(600, 501);
+    for p in sphere.positions() {
+        text += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    for f in sphere.faces() {
+        text += "f";
+        for i in f {
+            text += &format!(" {}", i + 1);
+        }
+        text.push('\n');
+    }
+    std::fs::write(&path, text).unwrap();
+    let started = std::time::Instant::now();
+    let mut v = Viewer::spawn(
+        &[
+            path.to_str().unwrap(),
+            "--frame",
+            "--size",
+            "20x6",
+            "--color",
+            "none",
+        ],
+        40,
+        10,
+    );
+    assert!(v.wait_exit().success());
+    assert!(
+        started.elapsed().as_millis() > 700,
+        "the load was too quick to test progress"
+    );
+    let raw = String::from_utf8_lossy(&v.raw.lock().unwrap()).into_owned();
+    let shown = raw
+        .find("tty3d: loading")
+        .unwrap_or_else(|| panic!("no progress in {raw:?}"));
+    assert!(raw[shown..].contains('%'));
+    assert!(raw.contains("\r\x1b[K"), "the progress line is cleared");
+    assert!(
+        !v.screen(|s| s.contents()).contains("loading"),
+        "and gone from the screen"
+    );
+    // When stderr is not a terminal, nothing is said.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .arg(&path)
+        .args(["--frame", "--size", "20x6"])
+        .output()
+        .unwrap();
+    assert!(out.status.success() && out.stderr.is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
 }
