@@ -20,6 +20,8 @@ struct Viewer {
     bytes: Arc<AtomicUsize>,
     /// Everything tty3d wrote, as written.
     raw: Arc<Mutex<Vec<u8>>>,
+    /// While set, nothing is read from the terminal: a link that has stalled.
+    stalled: Arc<std::sync::atomic::AtomicBool>,
 }
 
 fn size(cols: u16, rows: u16) -> PtySize {
@@ -45,11 +47,18 @@ impl Viewer {
         let parser = Arc::new(Mutex::new(vt100::Parser::new(nz(rows), nz(cols), 0)));
         let bytes = Arc::new(AtomicUsize::new(0));
         let raw = Arc::new(Mutex::new(Vec::new()));
+        let stalled = Arc::new(std::sync::atomic::AtomicBool::new(false));
         let mut reader = pair.master.try_clone_reader().unwrap();
-        let (p, b, w) = (parser.clone(), bytes.clone(), raw.clone());
+        let (p, b, w, st) = (parser.clone(), bytes.clone(), raw.clone(), stalled.clone());
         std::thread::spawn(move || {
             let mut buf = [0u8; 8192];
-            while let Ok(n) = reader.read(&mut buf) {
+            loop {
+                while st.load(Ordering::SeqCst) {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                let Ok(n) = reader.read(&mut buf) else {
+                    break;
+                };
                 if n == 0 {
                     break;
                 }
@@ -66,6 +75,7 @@ impl Viewer {
             parser,
             bytes,
             raw,
+            stalled,
         }
     }
 
@@ -419,4 +429,32 @@ fn a_slow_load_shows_progress_on_a_terminal() {
         .unwrap();
     assert!(out.status.success() && out.stderr.is_empty());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A link that stops taking output: tty3d's writes wait instead of piling frames up, so
+/// when the link comes back there is at most a buffer's worth to catch up, and a key is
+/// still answered at once.
+#[test]
+fn a_stalled_link_does_not_pile_up_frames() {
+    let mut v = Viewer::spawn(&["torus", "--spin", "180", "--fps", "60"], 120, 40);
+    v.wait_for("the torus", shows_a_model);
+    v.stalled.store(true, Ordering::SeqCst);
+    std::thread::sleep(Duration::from_millis(1500));
+    let before = v.bytes.load(Ordering::SeqCst);
+    v.stalled.store(false, Ordering::SeqCst);
+    std::thread::sleep(Duration::from_millis(150));
+    let caught_up = v.bytes.load(Ordering::SeqCst) - before;
+    // 1.5 s at 60 fps would be about 90 frames of this size (roughly 1.5 MB) if they queued.
+    assert!(
+        caught_up < 256 * 1024,
+        "{caught_up} bytes came at once after the stall"
+    );
+    v.send(b"q");
+    let asked = Instant::now();
+    assert!(v.wait_exit().success());
+    assert!(
+        asked.elapsed() < Duration::from_secs(3),
+        "q took {:?}",
+        asked.elapsed()
+    );
 }
