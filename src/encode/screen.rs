@@ -241,14 +241,7 @@ fn move_cursor(out: &mut Vec<u8>, from: Option<(u16, u16)>, row: u16, col: u16) 
     }
     match row.cmp(&r0) {
         std::cmp::Ordering::Equal => {}
-        std::cmp::Ordering::Greater => {
-            let n = row - r0;
-            if (n as usize) <= 3 + param(n) {
-                out.extend(std::iter::repeat_n(b'\n', n as usize));
-            } else {
-                csi(out, n, b'B');
-            }
-        }
+        std::cmp::Ordering::Greater => steps_or_csi(out, row - r0, b'\n', b'B'),
         std::cmp::Ordering::Less => csi(out, r0 - row, b'A'),
     }
     if horizontal_cr < horizontal_keep {
@@ -259,12 +252,17 @@ fn move_cursor(out: &mut Vec<u8>, from: Option<(u16, u16)>, row: u16, col: u16) 
     } else if col > c0 {
         csi(out, col - c0, b'C');
     } else if col < c0 {
-        let n = c0 - col;
-        if (n as usize) <= 3 + param(n) {
-            out.extend(std::iter::repeat_n(0x08, n as usize));
-        } else {
-            csi(out, n, b'D');
-        }
+        steps_or_csi(out, c0 - col, 0x08, b'D');
+    }
+}
+
+/// n single-byte steps (line feeds, backspaces), or `ESC[n<op>` when that is shorter.
+fn steps_or_csi(out: &mut Vec<u8>, n: u16, step: u8, op: u8) {
+    let csi_len = 3 + if n > 1 { digits(n as u32) } else { 0 };
+    if n as usize <= csi_len {
+        out.extend(std::iter::repeat_n(step, n as usize));
+    } else {
+        csi(out, n, op);
     }
 }
 

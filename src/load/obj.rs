@@ -147,15 +147,7 @@ impl ObjParser<'_> {
         };
         match keyword {
             b"v" => {
-                let mut xyz = [0.0f32; 3];
-                for (axis, slot) in ["x", "y", "z"].iter().zip(&mut xyz) {
-                    let tok = tokens.next().ok_or_else(|| {
-                        format!(
-                            "expected 3 coordinates after `v`, the {axis} coordinate is missing"
-                        )
-                    })?;
-                    *slot = parse_finite(tok, axis)?;
-                }
+                let xyz = parse_xyz(&mut tokens, "v")?;
                 let v = self
                     .mesh
                     .add_vertex(Vec3::from(xyz))
@@ -182,15 +174,7 @@ impl ObjParser<'_> {
                 }
             }
             b"vn" => {
-                let mut xyz = [0.0f32; 3];
-                for (axis, slot) in ["x", "y", "z"].iter().zip(&mut xyz) {
-                    let tok = tokens.next().ok_or_else(|| {
-                        format!(
-                            "expected 3 coordinates after `vn`, the {axis} coordinate is missing"
-                        )
-                    })?;
-                    *slot = parse_finite(tok, axis)?;
-                }
+                let xyz = parse_xyz(&mut tokens, "vn")?;
                 self.mesh
                     .add_normal(Vec3::from(xyz))
                     .map_err(|e| e.to_string())?;
@@ -414,6 +398,21 @@ fn resolve(i: i64, count: usize, what: &str) -> Result<u32, String> {
         ));
     }
     Ok(zero_based as u32)
+}
+
+/// The three finite coordinates after `keyword`, or a message naming the one missing or bad.
+fn parse_xyz<'t>(
+    tokens: &mut impl Iterator<Item = &'t [u8]>,
+    keyword: &str,
+) -> Result<[f32; 3], String> {
+    let mut xyz = [0.0f32; 3];
+    for (axis, slot) in ["x", "y", "z"].iter().zip(&mut xyz) {
+        let tok = tokens.next().ok_or_else(|| {
+            format!("expected 3 coordinates after `{keyword}`, the {axis} coordinate is missing")
+        })?;
+        *slot = parse_finite(tok, axis)?;
+    }
+    Ok(xyz)
 }
 
 /// A finite float, or a message naming what the token should have been.
