@@ -69,16 +69,6 @@ fn encode(c: &mut Criterion) {
             });
         }
     }
-    // The fixed half-block truecolor encoder of the one-frame contract, on the same frame.
-    let fb = frame_for(GlyphSet::Half);
-    let mut out = Vec::new();
-    group.bench_function("Half/truecolor (write_ansi)", |b| {
-        b.iter(|| {
-            out.clear();
-            tty3d::write_ansi(&fb, &mut out);
-            black_box(out.len())
-        })
-    });
     group.finish();
 }
 

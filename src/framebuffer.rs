@@ -33,8 +33,37 @@ impl Rgb {
         ((2126 * self.r as u32 + 7152 * self.g as u32 + 722 * self.b as u32 + 5000) / 10000) as u8
     }
 
-    fn key(self) -> u32 {
+    /// The colour packed as 0x00rrggbb: its [`Key`].
+    #[inline]
+    pub(crate) const fn key(self) -> Key {
         (self.r as u32) << 16 | (self.g as u32) << 8 | self.b as u32
+    }
+}
+
+/// A pixel packed in one integer: 0x00rrggbb for a colour, [`NONE_KEY`] for the
+/// terminal's background. Comparing and copying plain integers is what keeps the
+/// per-pixel and per-cell loops fast; the order of colour keys breaks depth ties.
+pub(crate) type Key = u32;
+
+/// The key of a background pixel (no colour fits in 24 bits this large).
+pub(crate) const NONE_KEY: Key = u32::MAX;
+
+/// The key of an optional colour.
+#[inline]
+pub(crate) const fn key_of(c: Option<Rgb>) -> Key {
+    match c {
+        Some(c) => c.key(),
+        None => NONE_KEY,
+    }
+}
+
+/// The optional colour of a key.
+#[inline]
+pub(crate) const fn unkey(k: Key) -> Option<Rgb> {
+    if k == NONE_KEY {
+        None
+    } else {
+        Some(Rgb::new((k >> 16) as u8, (k >> 8) as u8, k as u8))
     }
 }
 
@@ -54,7 +83,8 @@ impl fmt::Display for Rgb {
 pub struct Framebuffer {
     width: u32,
     height: u32,
-    colour: Vec<Option<Rgb>>,
+    /// Pixels as [`Key`]s.
+    colour: Vec<Key>,
     depth: Vec<f32>,
 }
 
@@ -72,7 +102,7 @@ impl Framebuffer {
         Framebuffer {
             width,
             height,
-            colour: vec![None; n],
+            colour: vec![NONE_KEY; n],
             depth: vec![0.0; n],
         }
     }
@@ -82,14 +112,14 @@ impl Framebuffer {
         self.width = width;
         self.height = height;
         let n = width as usize * height as usize;
-        self.colour.resize(n, None);
+        self.colour.resize(n, NONE_KEY);
         self.depth.resize(n, 0.0);
         self.clear();
     }
 
     /// Sets every pixel to background and every depth to "infinitely far".
     pub fn clear(&mut self) {
-        self.colour.fill(None);
+        self.colour.fill(NONE_KEY);
         self.depth.fill(0.0);
     }
 
@@ -106,7 +136,7 @@ impl Framebuffer {
     /// The colour of pixel (x, y), `None` for background or outside the image.
     pub fn pixel(&self, x: u32, y: u32) -> Option<Rgb> {
         if x < self.width && y < self.height {
-            self.colour[(y * self.width + x) as usize]
+            unkey(self.colour[(y * self.width + x) as usize])
         } else {
             None
         }
@@ -121,8 +151,9 @@ impl Framebuffer {
         }
     }
 
-    /// One row of pixels.
-    pub fn row(&self, y: u32) -> &[Option<Rgb>] {
+    /// One row of pixels as keys.
+    #[inline]
+    pub(crate) fn row(&self, y: u32) -> &[Key] {
         let w = self.width as usize;
         &self.colour[y as usize * w..(y as usize + 1) * w]
     }
@@ -130,8 +161,8 @@ impl Framebuffer {
     /// Paints every background pixel `colour` (their depth stays "infinitely far").
     pub fn fill_background(&mut self, colour: Rgb) {
         for c in &mut self.colour {
-            if c.is_none() {
-                *c = Some(colour);
+            if *c == NONE_KEY {
+                *c = colour.key();
             }
         }
     }
@@ -139,7 +170,7 @@ impl Framebuffer {
     /// Sets pixel (x, y) to `colour` regardless of depth (for drawing overlays and tests).
     pub fn set_pixel(&mut self, x: u32, y: u32, colour: Option<Rgb>) {
         if x < self.width && y < self.height {
-            self.colour[(y * self.width + x) as usize] = colour;
+            self.colour[(y * self.width + x) as usize] = key_of(colour);
         }
     }
 
@@ -180,10 +211,11 @@ impl Framebuffer {
         let wins = inv_depth > old
             || (inv_depth == old
                 && old > 0.0
-                && self.colour[i].is_some_and(|c| colour.key() > c.key()));
+                && self.colour[i] != NONE_KEY
+                && colour.key() > self.colour[i]);
         if wins {
             self.depth[i] = inv_depth;
-            self.colour[i] = Some(colour);
+            self.colour[i] = colour.key();
         }
     }
 }
@@ -217,7 +249,7 @@ mod tests {
         fb.plot(2, 0, 1.0, Rgb::new(1, 2, 3));
         fb.plot(0, 2, 1.0, Rgb::new(1, 2, 3));
         assert_eq!(fb.pixel(5, 5), None);
-        assert!(fb.colour.iter().all(Option::is_none));
+        assert!(fb.colour.iter().all(|&k| k == NONE_KEY));
     }
 
     #[test]

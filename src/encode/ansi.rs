@@ -19,9 +19,9 @@
 //! sequence, in the form of the colour depth (`38;2;r;g;b`, `38;5;n`, or `30`–`37` /
 //! `90`–`97`), and every line ends with `ESC[0m`; without colour there is no escape at all.
 
-use super::cells::{Cell, Encoding, GlyphSet};
+use super::cells::{Block, Cell, Encoding, GlyphSet};
 use super::palette::{ColorDepth, Quantizer};
-use crate::framebuffer::{Framebuffer, Rgb};
+use crate::framebuffer::{Framebuffer, Key, NONE_KEY, Rgb, key_of, unkey};
 
 /// The glyphs of the half-block set: (upper half, lower half).
 pub const HALF_BLOCKS: (char, char) = ('▀', '▄');
@@ -44,41 +44,38 @@ pub fn encode_frame(fb: &Framebuffer, encoding: &mut Encoding) -> String {
 /// Appends the one-frame text of `fb` in half blocks and truecolor (see [`to_ansi`]);
 /// allocates only if `out` must grow.
 pub fn write_ansi(fb: &Framebuffer, out: &mut Vec<u8>) {
-    let mut pen = Pen::default();
-    let mut q = Quantizer::new(ColorDepth::TrueColor);
-    let h = fb.height();
-    for r in 0..h.div_ceil(2) {
-        let top = fb.row(2 * r);
-        let bottom = if 2 * r + 1 < h {
-            Some(fb.row(2 * r + 1))
-        } else {
-            None
-        };
-        for c in 0..fb.width() as usize {
-            pen.cell(out, Cell::pixels(top[c], bottom.and_then(|b| b[c])), &mut q);
-        }
-        out.extend_from_slice(RESET);
-        pen = Pen::default();
-        out.push(b'\n');
-    }
+    write_frame(fb, &mut Encoding::default(), out);
 }
 
 /// Appends the one-frame text of `fb` as `encoding` makes it: one line per cell row,
 /// each of `W / cell width` cells, ending in `ESC[0m\n` (just `\n` without colour).
 pub fn write_frame(fb: &Framebuffer, encoding: &mut Encoding, out: &mut Vec<u8>) {
-    if encoding.glyphs() == GlyphSet::Half && encoding.depth() == ColorDepth::TrueColor {
-        // The one-frame contract's own encoder: the same bytes, in fewer steps.
-        return write_ansi(fb, out);
-    }
-    let (w, h) = encoding.glyphs().cell_size();
+    let set = encoding.glyphs();
+    let (w, h) = set.cell_size();
     let (cols, rows) = (fb.width().div_ceil(w), fb.height().div_ceil(h));
     let colour = encoding.depth() != ColorDepth::None;
+    let quantize = encoding.quantizes();
     for r in 0..rows {
-        let mut pen = Pen::default();
         let lines = encoding.lines(fb, r);
-        for c in 0..cols {
-            let cell = encoding.cell_in(&lines, c, r);
-            pen.cell(out, cell, encoding.quantizer());
+        // Glyph cells stay in packed form from pixels to bytes, in a loop made for
+        // each set and depth (the arguments are constants where `block_row` is inlined).
+        use GlyphSet::{Braille, Half, Quadrant, Sextant};
+        match (set, quantize) {
+            (Half, false) => block_row(Half, false, encoding, &lines, r, cols, out),
+            (Half, true) => block_row(Half, true, encoding, &lines, r, cols, out),
+            (Quadrant, false) => block_row(Quadrant, false, encoding, &lines, r, cols, out),
+            (Quadrant, true) => block_row(Quadrant, true, encoding, &lines, r, cols, out),
+            (Sextant, false) => block_row(Sextant, false, encoding, &lines, r, cols, out),
+            (Sextant, true) => block_row(Sextant, true, encoding, &lines, r, cols, out),
+            (Braille, false) => block_row(Braille, false, encoding, &lines, r, cols, out),
+            (Braille, true) => block_row(Braille, true, encoding, &lines, r, cols, out),
+            _ => {
+                let mut pen = Pen::default();
+                for c in 0..cols {
+                    let cell = encoding.cell_in(&lines, c, r);
+                    pen.cell(out, cell, encoding.quantizer());
+                }
+            }
         }
         if colour {
             out.extend_from_slice(RESET);
@@ -87,11 +84,43 @@ pub fn write_frame(fb: &Framebuffer, encoding: &mut Encoding, out: &mut Vec<u8>)
     }
 }
 
-/// The colours currently set on the terminal: `None` is the default colour.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// The cells of one row of a glyph set (not ASCII), from a default pen, without the
+/// line's end.
+#[inline(always)]
+fn block_row(
+    set: GlyphSet,
+    quantize: bool,
+    encoding: &mut Encoding,
+    lines: &[&[Key]; 4],
+    row: u32,
+    cols: u32,
+    out: &mut Vec<u8>,
+) {
+    let mut pen = Pen::default();
+    for c in 0..cols {
+        let block = encoding.block_in(set, quantize, lines, c, row);
+        pen.block(out, block, encoding.quantizer());
+    }
+}
+
+/// "Any colour will do" for [`Pen::set`]: leave that layer as it is.
+const ANY: Key = NONE_KEY - 1;
+
+/// The colours currently set on the terminal as [`Key`]s: [`NONE_KEY`] is the default colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Pen {
-    fg: Option<Rgb>,
-    bg: Option<Rgb>,
+    fg: Key,
+    bg: Key,
+}
+
+impl Default for Pen {
+    /// The terminal's default colours, as after `ESC[0m`.
+    fn default() -> Self {
+        Pen {
+            fg: NONE_KEY,
+            bg: NONE_KEY,
+        }
+    }
 }
 
 impl Pen {
@@ -108,86 +137,94 @@ impl Pen {
     pub(crate) fn cell(&mut self, out: &mut Vec<u8>, cell: Cell, q: &mut Quantizer) {
         match cell {
             Cell::Char { ch, fg } => {
-                if self.bg.is_some() || (fg.is_none() && self.fg.is_some()) {
-                    self.reset_then(out, fg, q);
-                } else if fg.is_some() && self.fg != fg {
-                    self.set(out, fg, None, q);
-                }
-                push_char(out, ch);
-            }
-            Cell::Glyph {
-                pattern: 0,
-                bg: None,
-                ..
-            } => {
-                if self.bg.is_some() {
+                let fg = key_of(fg);
+                if self.bg != NONE_KEY || (fg == NONE_KEY && self.fg != NONE_KEY) {
                     out.extend_from_slice(RESET);
                     *self = Pen::default();
                 }
-                out.push(b' ');
+                if fg != NONE_KEY {
+                    self.set(out, fg, ANY, q);
+                }
+                push_char(out, ch);
             }
             Cell::Glyph {
                 set,
                 pattern,
                 fg,
                 bg,
-            } => {
-                let full = set.full();
-                // The same look the other way round: the inverse glyph, colours swapped.
-                let (mut pattern, mut fg, mut bg) = (pattern, fg, bg);
-                if pattern != 0 && fg.is_some() && bg.is_some() && set != GlyphSet::Braille {
-                    let changes = |f: Option<Rgb>, b: Option<Rgb>| {
-                        (self.fg != f) as u8 + (self.bg != b) as u8
-                    };
-                    if changes(bg, fg) < changes(fg, bg) {
-                        pattern = !pattern & full;
-                        std::mem::swap(&mut fg, &mut bg);
-                    }
-                }
-                let fg = if pattern == 0 { None } else { fg };
-                self.set(out, fg, Some(bg), q);
-                push_char(out, set.glyph(pattern));
+            } => self.block(
+                out,
+                Block {
+                    set,
+                    pattern,
+                    fg: key_of(fg),
+                    bg: key_of(bg),
+                },
+                q,
+            ),
+        }
+    }
+
+    /// Writes one glyph cell: the glyph or its inverse with the colours swapped, whichever
+    /// needs fewer colour changes (the glyph itself on a tie).
+    #[inline(always)]
+    pub(crate) fn block(&mut self, out: &mut Vec<u8>, block: Block, q: &mut Quantizer) {
+        let Block {
+            set,
+            mut pattern,
+            mut fg,
+            mut bg,
+        } = block;
+        if pattern == 0 && bg == NONE_KEY {
+            if self.bg != NONE_KEY {
+                out.extend_from_slice(RESET);
+                *self = Pen::default();
+            }
+            out.push(b' ');
+            return;
+        }
+        if pattern != 0 && fg != NONE_KEY && bg != NONE_KEY && set != GlyphSet::Braille {
+            let changes = |f: Key, b: Key| (self.fg != f) as u8 + (self.bg != b) as u8;
+            if changes(bg, fg) < changes(fg, bg) {
+                pattern = !pattern & set.full();
+                std::mem::swap(&mut fg, &mut bg);
             }
         }
+        // A space does not care about the foreground.
+        let fg = if pattern == 0 || fg == NONE_KEY {
+            ANY
+        } else {
+            fg
+        };
+        self.set(out, fg, bg, q);
+        push_glyph(out, set, pattern);
     }
 
-    /// `ESC[0m`, then the foreground if any.
-    fn reset_then(&mut self, out: &mut Vec<u8>, fg: Option<Rgb>, q: &mut Quantizer) {
-        out.extend_from_slice(RESET);
-        *self = Pen::default();
-        if fg.is_some() {
-            self.set(out, fg, None, q);
-        }
-    }
-
-    /// Sets the background to `bg` when given (`Some(None)`: default) and, when `fg` is
-    /// `Some`, the foreground, in one SGR sequence; a space does not care about the foreground.
+    /// Sets the foreground to `fg` and the background to `bg` ([`ANY`]: leave it;
+    /// [`NONE_KEY`]: the default), in one SGR sequence, when they differ from the pen's.
     #[inline(always)]
-    fn set(
-        &mut self,
-        out: &mut Vec<u8>,
-        fg: Option<Rgb>,
-        bg: Option<Option<Rgb>>,
-        q: &mut Quantizer,
-    ) {
-        let set_bg = bg.is_some_and(|b| self.bg != b);
-        let set_fg = fg.is_some() && self.fg != fg;
+    fn set(&mut self, out: &mut Vec<u8>, fg: Key, bg: Key, q: &mut Quantizer) {
+        let set_bg = bg != ANY && self.bg != bg;
+        let set_fg = fg != ANY && self.fg != fg;
         if !(set_bg || set_fg) {
             return;
         }
         out.extend_from_slice(b"\x1b[");
-        if let (true, Some(b)) = (set_bg, bg) {
-            match b {
+        if set_bg {
+            match unkey(bg) {
                 Some(c) => push_colour(out, Layer::Background, c, q),
                 None => out.extend_from_slice(b"49"),
             }
             if set_fg {
                 out.push(b';');
             }
-            self.bg = b;
+            self.bg = bg;
         }
-        if let (true, Some(c)) = (set_fg, fg) {
-            push_colour(out, Layer::Foreground, c, q);
+        if set_fg {
+            match unkey(fg) {
+                Some(c) => push_colour(out, Layer::Foreground, c, q),
+                None => out.extend_from_slice(b"39"),
+            }
             self.fg = fg;
         }
         out.push(b'm');
@@ -231,12 +268,21 @@ fn push_colour(out: &mut Vec<u8>, layer: Layer, c: Rgb, q: &mut Quantizer) {
     }
 }
 
+/// Appends the character of `pattern` in `set`.
+#[inline(always)]
+fn push_glyph(out: &mut Vec<u8>, set: GlyphSet, pattern: u8) {
+    push_char(out, set.glyph(pattern));
+}
+
+/// Appends `ch` in UTF-8; each length is a copy of known size (no call to `memcpy`).
+#[inline(always)]
 fn push_char(out: &mut Vec<u8>, ch: char) {
-    if ch.is_ascii() {
-        out.push(ch as u8);
-    } else {
-        let mut buf = [0u8; 4];
-        out.extend_from_slice(ch.encode_utf8(&mut buf).as_bytes());
+    let mut buf = [0u8; 4];
+    match ch.encode_utf8(&mut buf).len() {
+        1 => out.push(buf[0]),
+        2 => out.extend_from_slice(&buf[..2]),
+        3 => out.extend_from_slice(&buf[..3]),
+        _ => out.extend_from_slice(&buf),
     }
 }
 
@@ -355,8 +401,10 @@ mod tests {
         assert_eq!(none, ":@\n");
     }
 
+    /// Cells made one at a time and written by `Pen::cell` (as the viewer's screen does)
+    /// give the same bytes as the frame encoder's packed loop.
     #[test]
-    fn the_general_encoder_gives_the_contract_bytes_for_half_blocks() {
+    fn cell_by_cell_gives_the_contract_bytes_for_half_blocks() {
         let mut mesh = crate::shapes::builtin("torus").unwrap();
         mesh.fit_to_unit_sphere();
         let fb = crate::render::render(

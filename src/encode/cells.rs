@@ -16,7 +16,7 @@
 //! colours (each the mean of the pixels it stands for) with the least squared error win.
 
 use super::palette::{ColorDepth, Quantizer, dither};
-use crate::framebuffer::{Framebuffer, Rgb};
+use crate::framebuffer::{Framebuffer, Key, NONE_KEY, Rgb, key_of, unkey};
 
 /// Which characters draw the pixels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -150,11 +150,7 @@ impl Cell {
 
     /// A half-block cell showing `top` over `bottom`.
     pub fn pixels(top: Option<Rgb>, bottom: Option<Rgb>) -> Cell {
-        match (top, bottom) {
-            (t, b) if t == b => Cell::glyph(GlyphSet::Half, 0, None, t),
-            (Some(t), b) => Cell::glyph(GlyphSet::Half, 1, Some(t), b),
-            (None, b) => Cell::glyph(GlyphSet::Half, 2, b, None),
-        }
+        Block::half(key_of(top), key_of(bottom)).cell()
     }
 
     /// A character of text in the default colours.
@@ -168,39 +164,7 @@ impl Cell {
     /// background is always the background; and where glyphs have inverses, bit 0 is in
     /// the pattern.
     pub fn glyph(set: GlyphSet, pattern: u8, fg: Option<Rgb>, bg: Option<Rgb>) -> Cell {
-        let full = set.full();
-        let (mut pattern, mut fg, mut bg) = (pattern & full, fg, bg);
-        if fg == bg {
-            pattern = 0;
-        }
-        if pattern == full && set != GlyphSet::Braille {
-            pattern = 0;
-            bg = fg;
-        }
-        if pattern != 0 && fg.is_none() {
-            // The pattern shows the terminal's background: draw the other sub-cells instead.
-            pattern = !pattern & full;
-            fg = bg;
-            bg = None;
-        }
-        if pattern != 0 && bg.is_some() && set.has_inverse() && pattern & 1 == 0 {
-            pattern = !pattern & full;
-            std::mem::swap(&mut fg, &mut bg);
-        }
-        if pattern == 0 {
-            return Cell::Glyph {
-                set: GlyphSet::Half,
-                pattern: 0,
-                fg: None,
-                bg,
-            };
-        }
-        Cell::Glyph {
-            set,
-            pattern,
-            fg,
-            bg,
-        }
+        Block::new(set, pattern, key_of(fg), key_of(bg)).cell()
     }
 
     /// The colour this cell shows at sub-cell (dx, dy) (`None`: the terminal's
@@ -256,6 +220,92 @@ impl Cell {
     }
 }
 
+/// A glyph cell with its colours as [`Key`]s: the form of [`Cell::Glyph`] that the
+/// encoder's loops work in (plain integers compare and copy in one instruction).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Block {
+    pub(crate) set: GlyphSet,
+    pub(crate) pattern: u8,
+    /// [`NONE_KEY`] only when the pattern is empty.
+    pub(crate) fg: Key,
+    pub(crate) bg: Key,
+}
+
+impl Block {
+    /// A plain cell of colour `bg`: a space.
+    #[inline]
+    const fn plain(bg: Key) -> Block {
+        Block {
+            set: GlyphSet::Half,
+            pattern: 0,
+            fg: NONE_KEY,
+            bg,
+        }
+    }
+
+    /// The canonical form described at [`Cell::glyph`].
+    #[inline]
+    pub(crate) fn new(set: GlyphSet, pattern: u8, fg: Key, bg: Key) -> Block {
+        let full = set.full();
+        let (mut pattern, mut fg, mut bg) = (pattern & full, fg, bg);
+        if fg == bg {
+            pattern = 0;
+        }
+        if pattern == full && set != GlyphSet::Braille {
+            pattern = 0;
+            bg = fg;
+        }
+        if pattern != 0 && fg == NONE_KEY {
+            // The pattern shows the terminal's background: draw the other sub-cells instead.
+            pattern = !pattern & full;
+            fg = bg;
+            bg = NONE_KEY;
+        }
+        if pattern != 0 && bg != NONE_KEY && set.has_inverse() && pattern & 1 == 0 {
+            pattern = !pattern & full;
+            std::mem::swap(&mut fg, &mut bg);
+        }
+        if pattern == 0 {
+            return Block::plain(bg);
+        }
+        Block {
+            set,
+            pattern,
+            fg,
+            bg,
+        }
+    }
+
+    /// The half-block cell of `top` over `bottom`, canonical ([`Block::new`] in three cases).
+    #[inline(always)]
+    pub(crate) fn half(top: Key, bottom: Key) -> Block {
+        let (pattern, fg, bg) = if top == bottom {
+            (0, NONE_KEY, top)
+        } else if top != NONE_KEY {
+            (1, top, bottom) // ▀: bit 0 set, the bottom (maybe the terminal's) behind
+        } else {
+            (2, bottom, NONE_KEY) // ▄ on the terminal's background
+        };
+        Block {
+            set: GlyphSet::Half,
+            pattern,
+            fg,
+            bg,
+        }
+    }
+
+    /// The public form.
+    #[inline]
+    pub(crate) fn cell(self) -> Cell {
+        Cell::Glyph {
+            set: self.set,
+            pattern: self.pattern,
+            fg: unkey(self.fg),
+            bg: unkey(self.bg),
+        }
+    }
+}
+
 /// How cells are made from pixels: the glyph set, the colour depth, dithering.
 #[derive(Clone, Debug)]
 pub struct Encoding {
@@ -307,18 +357,28 @@ impl Encoding {
         (cols * w, rows * h)
     }
 
-    /// The colour the terminal will show for pixel (x, y) of colour `c`.
-    fn shown(&mut self, c: Rgb, x: u32, y: u32) -> Rgb {
-        match self.quantizer.depth() {
-            ColorDepth::TrueColor | ColorDepth::None => c,
-            depth => {
-                let c = if self.dither {
-                    dither(c, x, y, depth)
-                } else {
-                    c
-                };
-                self.quantizer.nearest(c)
+    /// Whether colours must be mapped to a palette (256 or 16 colours).
+    #[inline(always)]
+    pub(crate) fn quantizes(&self) -> bool {
+        matches!(
+            self.quantizer.depth(),
+            ColorDepth::Ansi256 | ColorDepth::Ansi16
+        )
+    }
+
+    /// The key of the colour the terminal will show for pixel (x, y) of key `k`;
+    /// `quantize` is [`Encoding::quantizes`], passed in so that loops can be specialised.
+    #[inline(always)]
+    fn shown(&mut self, quantize: bool, k: Key, x: u32, y: u32) -> Key {
+        if !quantize {
+            return k;
+        }
+        match unkey(k) {
+            Some(c) if self.dither => {
+                let depth = self.quantizer.depth();
+                self.quantizer.nearest_key(dither(c, x, y, depth).key())
             }
+            _ => self.quantizer.nearest_key(k),
         }
     }
 
@@ -330,7 +390,7 @@ impl Encoding {
 
     /// The pixel rows of cell row `row` (empty past the bottom of the image).
     #[inline]
-    pub(crate) fn lines<'f>(&self, fb: &'f Framebuffer, row: u32) -> [&'f [Option<Rgb>]; 4] {
+    pub(crate) fn lines<'f>(&self, fb: &'f Framebuffer, row: u32) -> [&'f [Key]; 4] {
         let h = self.glyphs.cell_size().1;
         std::array::from_fn(|dy| {
             let y = row * h + dy as u32;
@@ -344,78 +404,111 @@ impl Encoding {
 
     /// The cell at column `col` of cell row `row`, whose pixel rows are `lines`.
     #[inline(always)]
-    pub(crate) fn cell_in(&mut self, lines: &[&[Option<Rgb>]; 4], col: u32, row: u32) -> Cell {
-        let (w, h) = self.glyphs.cell_size();
-        let truecolor = self.quantizer.depth() == ColorDepth::TrueColor;
-        if self.glyphs == GlyphSet::Half {
-            // The common case, without the general block's buffer.
-            let at = |dy: usize| lines[dy].get(col as usize).copied().flatten();
-            let (top, bottom) = (at(0), at(1));
-            if truecolor {
-                return Cell::pixels(top, bottom);
-            }
-            let y = 2 * row;
-            let top = top.map(|c| self.shown(c, col, y));
-            let bottom = bottom.map(|c| self.shown(c, col, y + 1));
-            return Cell::pixels(top, bottom);
-        }
-        // Sub-pixels as packed keys (0x00rrggbb, or NONE_KEY for background): comparing and
-        // copying plain integers is what keeps this loop fast.
-        let mut px = [NONE_KEY; 8];
-        for dy in 0..h {
-            let line = lines[dy as usize];
-            for dx in 0..w {
-                let x = col * w + dx;
-                if let Some(&Some(c)) = line.get(x as usize) {
-                    let c = if truecolor {
-                        c
-                    } else {
-                        self.shown(c, x, row * h + dy)
-                    };
-                    px[(dy * w + dx) as usize] = key(c);
-                }
-            }
-        }
-        let n = (w * h) as usize;
-        let px = &px[..n];
+    pub(crate) fn cell_in(&mut self, lines: &[&[Key]; 4], col: u32, row: u32) -> Cell {
         match self.glyphs {
-            GlyphSet::Ascii => {
-                let Some(mean) = mean(px.iter().filter_map(|&k| unkey(k))) else {
-                    return Cell::BLANK;
-                };
-                // Luma 0..=255 → ramp index 1..=9: a drawn cell is never a space.
-                let ch = ASCII_RAMP[1 + mean.luma() as usize * 9 / 256] as char;
-                let fg = (self.depth() != ColorDepth::None).then(|| self.quantized(mean));
-                Cell::Char { ch, fg }
+            GlyphSet::Ascii => self.ascii_in(lines, col, row),
+            set => {
+                let quantize = self.quantizes();
+                self.block_in(set, quantize, lines, col, row).cell()
             }
-            GlyphSet::Braille => {
-                let mut pattern = 0u8;
-                for dy in 0..h {
-                    for dx in 0..w {
-                        if px[(dy * w + dx) as usize] != NONE_KEY {
-                            pattern |= 1 << self.glyphs.bit(dx, dy);
-                        }
-                    }
-                }
-                let fg = mean(px.iter().filter_map(|&k| unkey(k))).map(|m| self.quantized(m));
-                Cell::glyph(GlyphSet::Braille, pattern, fg, None)
-            }
-            set => self.block_cell(set, px),
         }
     }
 
-    /// A palette colour for a mean of palette colours (itself in truecolor).
-    fn quantized(&mut self, c: Rgb) -> Rgb {
-        self.quantizer.nearest(c)
+    /// The sub-pixels of a cell of `set` as shown, row by row (sub-cell k = dy·w + dx);
+    /// the terminal's background past the image's edges.
+    #[inline(always)]
+    fn gather(
+        &mut self,
+        set: GlyphSet,
+        quantize: bool,
+        lines: &[&[Key]; 4],
+        col: u32,
+        row: u32,
+    ) -> [Key; 8] {
+        let mut px = gather_raw(set, lines, col);
+        if quantize {
+            self.quantize_cell(set, &mut px, col, row);
+        }
+        px
     }
 
-    /// Half, quadrant, sextant: exact for up to two colours, least squared error beyond.
-    /// In these sets sub-cell k = dy·w + dx is pattern bit k.
+    /// The pixels of a cell as the palette shows them.
     #[inline(always)]
-    fn block_cell(&mut self, set: GlyphSet, px: &[u32]) -> Cell {
+    fn quantize_cell(&mut self, set: GlyphSet, px: &mut [Key; 8], col: u32, row: u32) {
+        let (w, h) = set.cell_size();
+        let n = (w * h) as usize;
+        if !self.dither && px[1..n].iter().all(|&p| p == px[0]) {
+            // One colour (most cells): one lookup.
+            let shown = self.quantizer.nearest_key(px[0]);
+            px[..n].fill(shown);
+            return;
+        }
+        for (k, p) in px[..n].iter_mut().enumerate() {
+            let (dx, dy) = (k as u32 % w, k as u32 / w);
+            *p = self.shown(true, *p, col * w + dx, row * h + dy);
+        }
+    }
+
+    /// A cell of [`GlyphSet::Ascii`]: the ramp character of its pixels' mean luma.
+    fn ascii_in(&mut self, lines: &[&[Key]; 4], col: u32, row: u32) -> Cell {
+        let quantize = self.quantizes();
+        let px = self.gather(GlyphSet::Ascii, quantize, lines, col, row);
+        let Some(mean) = mean(px[..2].iter().filter_map(|&k| unkey(k))) else {
+            return Cell::BLANK;
+        };
+        // Luma 0..=255 → ramp index 1..=9: a drawn cell is never a space.
+        let ch = ASCII_RAMP[1 + mean.luma() as usize * 9 / 256] as char;
+        let fg = (self.depth() != ColorDepth::None).then(|| self.quantizer.nearest(mean));
+        Cell::Char { ch, fg }
+    }
+
+    /// A cell of [`GlyphSet::Braille`]: a dot for each drawn pixel, in their mean colour.
+    #[inline(always)]
+    fn braille_in(&mut self, quantize: bool, lines: &[&[Key]; 4], col: u32, row: u32) -> Block {
+        let px = self.gather(GlyphSet::Braille, quantize, lines, col, row);
+        let mut pattern = 0u8;
+        for dy in 0..4 {
+            for dx in 0..2 {
+                if px[(dy * 2 + dx) as usize] != NONE_KEY {
+                    pattern |= 1 << GlyphSet::Braille.bit(dx, dy);
+                }
+            }
+        }
+        let fg = mean(px.iter().filter_map(|&k| unkey(k))).map(|m| self.quantizer.nearest(m));
+        Block::new(GlyphSet::Braille, pattern, key_of(fg), NONE_KEY)
+    }
+
+    /// A cell of any set but ASCII (`set`, which is this encoding's, and `quantize`, its
+    /// [`Encoding::quantizes`], are passed in so that callers can specialise their loops).
+    /// Half blocks, quadrants and sextants are exact for up to two colours and take the
+    /// least squared error beyond.
+    #[inline(always)]
+    pub(crate) fn block_in(
+        &mut self,
+        set: GlyphSet,
+        quantize: bool,
+        lines: &[&[Key]; 4],
+        col: u32,
+        row: u32,
+    ) -> Block {
+        debug_assert!(set == self.glyphs && quantize == self.quantizes());
+        if set == GlyphSet::Half {
+            // The common case, without the general block's array.
+            let at = |dy: usize| lines[dy].get(col as usize).copied().unwrap_or(NONE_KEY);
+            let top = self.shown(quantize, at(0), col, 2 * row);
+            let bottom = self.shown(quantize, at(1), col, 2 * row + 1);
+            return Block::half(top, bottom);
+        }
+        if set == GlyphSet::Braille {
+            return self.braille_in(quantize, lines, col, row);
+        }
+        let (w, h) = set.cell_size();
+        let px = self.gather(set, quantize, lines, col, row);
+        let px = &px[..(w * h) as usize];
+        // One colour (most cells) and two (most of the rest) are exact.
         let first = px[0];
         let Some(&second) = px.iter().find(|&&p| p != first) else {
-            return Cell::glyph(set, 0, None, unkey(first));
+            return Block::plain(first);
         };
         let mut pattern = 0u8;
         let mut two = true;
@@ -424,16 +517,22 @@ impl Encoding {
             two &= p == first || p == second;
         }
         if two {
-            return Cell::glyph(set, pattern, unkey(first), unkey(second));
+            return Block::new(set, pattern, first, second);
         }
-        // Three or more: the split of the sub-cells into two sides, each shown in its mean
-        // colour, with the least squared error (the terminal's background counts as black).
+        self.least_error(px)
+    }
+
+    /// The cell of three or more colours: the split of the sub-cells into two sides, each
+    /// shown in its mean colour, with the least squared error (the terminal's background
+    /// counts as black). In these sets sub-cell k is pattern bit k.
+    #[inline(never)]
+    fn least_error(&mut self, px: &[Key]) -> Block {
         // For a side of n pixels summing to S, its error is Σ|p|² − |S|²/n, so the best
         // split is the one with the largest |S₁|²/n₁ + |S₀|²/n₀. Equal pixels belong on one
         // side (the best split is cut by a plane), so only the splits of the distinct
         // values are tried, in Gray code order: one value moves a step.
         let n = px.len();
-        let mut distinct: [(u32, i64, [i64; 3]); 8] = [(0, 0, [0; 3]); 8]; // key, count, sum
+        let mut distinct: [(Key, i64, [i64; 3]); 8] = [(0, 0, [0; 3]); 8]; // key, count, sum
         let mut d = 0;
         let mut background = 0u32; // bit k: sub-cell k is the terminal's background
         let mut total = [0i64; 3];
@@ -505,33 +604,46 @@ impl Encoding {
             m | (chosen >> i & 1) << k
         });
         let all = (1u32 << n) - 1;
-        let sum0 = [total[0] - sum1[0], total[1] - sum1[1], total[2] - sum1[2]];
+        let sum0 = rest(sum1);
         // A side made only of the terminal's background stays the terminal's background.
-        let mean_of = |sum: [i64; 3], count: i64, side: u32| -> Option<Rgb> {
+        let mean_of = |sum: [i64; 3], count: i64, side: u32| -> Key {
             if count == 0 || side & !background == 0 {
-                return None;
+                return NONE_KEY;
             }
             let avg = |s: i64| ((s + count / 2) / count) as u8;
-            Some(Rgb::new(avg(sum[0]), avg(sum[1]), avg(sum[2])))
+            Rgb::new(avg(sum[0]), avg(sum[1]), avg(sum[2])).key()
         };
         let fg = mean_of(sum1, count1, members);
         let bg = mean_of(sum0, n as i64 - count1, all & !members);
-        // In these sets sub-cell k is pattern bit k.
-        let pattern = members as u8;
-        let (fg, bg) = (fg.map(|c| self.quantized(c)), bg.map(|c| self.quantized(c)));
-        Cell::glyph(set, pattern, fg, bg)
+        // The means of palette colours are not palette colours: quantize them again.
+        let q = &mut self.quantizer;
+        let fg = key_of(unkey(fg).map(|c| q.nearest(c)));
+        let bg = key_of(unkey(bg).map(|c| q.nearest(c)));
+        Block::new(self.glyphs, members as u8, fg, bg)
     }
 }
 
-/// The key of a background pixel.
-const NONE_KEY: u32 = u32::MAX;
-
-fn key(c: Rgb) -> u32 {
-    (c.r as u32) << 16 | (c.g as u32) << 8 | c.b as u32
-}
-
-fn unkey(k: u32) -> Option<Rgb> {
-    (k != NONE_KEY).then(|| Rgb::new((k >> 16) as u8, (k >> 8) as u8, k as u8))
+/// The pixels of the cell of `set` at column `col`, whose pixel rows are `lines`, row by
+/// row (sub-cell k = dy·w + dx); the terminal's background past the image's edges.
+#[inline(always)]
+fn gather_raw(set: GlyphSet, lines: &[&[Key]; 4], col: u32) -> [Key; 8] {
+    let (w, h) = set.cell_size();
+    let mut px = [NONE_KEY; 8];
+    let x = (col * w) as usize;
+    for dy in 0..h as usize {
+        let line = lines[dy];
+        let row = &mut px[dy * w as usize..(dy + 1) * w as usize];
+        match line.get(x..x + w as usize) {
+            // The whole cell is inside the image (all but a ragged edge): one copy.
+            Some(keys) => row.copy_from_slice(keys),
+            None => {
+                for (dx, p) in row.iter_mut().enumerate() {
+                    *p = line.get(x + dx).copied().unwrap_or(NONE_KEY);
+                }
+            }
+        }
+    }
+    px
 }
 
 /// The mean of some colours, rounded; `None` for none. Allocates nothing.

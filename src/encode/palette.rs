@@ -1,7 +1,7 @@
 //! Colour depths: truecolor, the xterm 256-colour palette, the 16 standard colours, or
 //! none; nearest colours by perceptual (Oklab) distance; ordered dithering.
 
-use crate::framebuffer::Rgb;
+use crate::framebuffer::{Key, NONE_KEY, Rgb, unkey};
 
 /// How many colours the terminal shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -125,12 +125,19 @@ fn distance2(a: [f32; 3], b: [f32; 3]) -> f32 {
 #[derive(Clone, Debug)]
 pub struct Quantizer {
     depth: ColorDepth,
-    /// (index, Oklab) of each candidate entry.
+    /// (index, Oklab) of each candidate entry; empty for truecolor and none.
     entries: Vec<(u8, [f32; 3])>,
-    cache: Vec<Option<(Rgb, u8)>>,
+    /// Each palette index's colour as a key.
+    palette: Vec<Key>,
+    /// Recent answers by hash of the colour's key: (key, index); a slot whose key is
+    /// [`NONE_KEY`] is empty. Allocated only when there is a palette.
+    cache: Vec<(Key, u8)>,
+    /// The last (colour, shown colour) of [`Quantizer::nearest_key`]: runs of one colour
+    /// are the rule in a frame.
+    last: (Key, Key),
 }
 
-const CACHE: usize = 4096;
+const CACHE_BITS: u32 = 12;
 
 impl Quantizer {
     /// A quantizer for `depth`; for truecolor and none it passes colours through.
@@ -141,10 +148,18 @@ impl Quantizer {
             ColorDepth::Ansi16 => (0..16u8).map(|i| (i, oklab(ANSI16[i as usize]))).collect(),
             _ => Vec::new(),
         };
+        let (palette, cache) = if entries.is_empty() {
+            (Vec::new(), Vec::new())
+        } else {
+            let palette = (0..=255u8).map(|i| xterm256(i).key()).collect();
+            (palette, vec![(NONE_KEY, 0); 1 << CACHE_BITS])
+        };
         Quantizer {
             depth,
             entries,
-            cache: vec![None; CACHE],
+            palette,
+            cache,
+            last: (NONE_KEY, NONE_KEY),
         }
     }
 
@@ -154,16 +169,29 @@ impl Quantizer {
     }
 
     /// The palette index nearest to `c` (for truecolor and none: 0).
+    #[inline]
     pub fn index(&mut self, c: Rgb) -> u8 {
         if self.entries.is_empty() {
             return 0;
         }
-        let slot = (c.r as usize * 31 + c.g as usize * 17 + c.b as usize * 7) % CACHE;
-        if let Some((k, i)) = self.cache[slot]
-            && k == c
-        {
-            return i;
+        let k = c.key();
+        // Fibonacci hashing: the top bits of k·⌊2³²/φ⌋ spread nearby colours apart.
+        let slot = (k.wrapping_mul(0x9E37_79B9) >> (32 - CACHE_BITS)) as usize;
+        match self.cache.get(slot) {
+            Some(&(key, i)) if key == k => i,
+            _ => {
+                let i = self.search(c);
+                if let Some(e) = self.cache.get_mut(slot) {
+                    *e = (k, i);
+                }
+                i
+            }
         }
+    }
+
+    /// The nearest entry by Oklab distance, searching every one.
+    #[cold]
+    fn search(&self, c: Rgb) -> u8 {
         let lab = oklab(c);
         let mut best = (f32::INFINITY, 0u8);
         for &(i, e) in &self.entries {
@@ -173,17 +201,28 @@ impl Quantizer {
                 best = (d, i);
             }
         }
-        self.cache[slot] = Some((c, best.1));
         best.1
     }
 
     /// The colour the terminal shows for `c`: the nearest palette entry's, or `c` itself.
     pub fn nearest(&mut self, c: Rgb) -> Rgb {
-        match self.depth {
-            ColorDepth::Ansi256 => xterm256(self.index(c)),
-            ColorDepth::Ansi16 => ANSI16[self.index(c) as usize],
-            _ => c,
+        unkey(self.nearest_key(c.key())).unwrap_or(c)
+    }
+
+    /// [`Quantizer::nearest`] on keys; the background key passes through.
+    #[inline]
+    pub(crate) fn nearest_key(&mut self, k: Key) -> Key {
+        if self.entries.is_empty() || k == NONE_KEY {
+            return k;
         }
+        if self.last.0 == k {
+            return self.last.1;
+        }
+        let Some(c) = unkey(k) else { return k };
+        let i = self.index(c);
+        let shown = self.palette.get(i as usize).copied().unwrap_or(k);
+        self.last = (k, shown);
+        shown
     }
 }
 

@@ -2,7 +2,7 @@
 
 use std::fmt;
 
-use crate::framebuffer::Framebuffer;
+use crate::framebuffer::{Framebuffer, unkey};
 
 /// Characters from dark to bright; a background pixel is a space, a drawn one never is.
 pub const LUMA_RAMP: &[u8; 10] = b" .:-=+*#%@";
@@ -15,7 +15,7 @@ pub const LUMA_RAMP: &[u8; 10] = b" .:-=+*#%@";
 pub fn to_text(fb: &Framebuffer) -> String {
     let mut s = String::with_capacity((fb.width() as usize + 1) * fb.height() as usize);
     for y in 0..fb.height() {
-        s.extend(fb.row(y).iter().map(|p| match p {
+        s.extend(fb.row(y).iter().map(|&k| match unkey(k) {
             None => ' ',
             // luma 0..=255 → ramp index 1..=9
             Some(c) => LUMA_RAMP[1 + c.luma() as usize * 9 / 256] as char,
