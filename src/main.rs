@@ -51,17 +51,22 @@ fn load_showing_progress(spec: &str) -> Result<tty3d::Loaded, tty3d::LoadError> 
     let start = std::time::Instant::now();
     let show = io::stderr().is_terminal();
     let mut shown = false;
-    // The line must not wrap, or clearing it would leave its start behind.
-    let width = crossterm::terminal::size()
-        .map_or(80, |(c, _)| c as usize)
-        .max(20);
-    let name = std::path::Path::new(spec)
-        .file_name()
-        .map_or_else(|| spec.to_string(), |n| n.to_string_lossy().into_owned());
-    let room = width.saturating_sub("tty3d: loading : 100%".len() + 1);
-    let name: String = name.chars().take(room).collect();
+    // What the line calls the file, cut so that the line does not wrap (clearing it would
+    // leave its start behind); found when first shown, since asking a terminal's width
+    // costs a system call, and off a terminal crossterm would run `tput` twice.
+    let mut label: Option<String> = None;
     let result = tty3d::open_model_with_progress(spec, &mut |done, total| {
         if show && total > 0 && start.elapsed().as_millis() >= 500 {
+            let name = label.get_or_insert_with(|| {
+                let width = crossterm::terminal::size()
+                    .map_or(80, |(c, _)| c as usize)
+                    .max(20);
+                let name = std::path::Path::new(spec)
+                    .file_name()
+                    .map_or_else(|| spec.to_string(), |n| n.to_string_lossy().into_owned());
+                let room = width.saturating_sub("tty3d: loading : 100%".len() + 1);
+                name.chars().take(room).collect()
+            });
             eprint!("\rtty3d: loading {name}: {:3}%", done * 100 / total);
             shown = true;
         }

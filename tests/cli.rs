@@ -436,3 +436,53 @@ fn lighting_flags() {
         assert!(stderr(&o).contains(expected), "{args:?}: {}", stderr(&o));
     }
 }
+
+/// One frame to a pipe runs no other program. Regression: asking for the terminal's
+/// width for a progress line that was never shown made crossterm run `tput` twice,
+/// which took the binary from 1.3 ms to 3.4 ms.
+#[test]
+fn one_frame_runs_no_other_program() {
+    use std::os::unix::fs::PermissionsExt;
+    let marker = std::env::temp_dir().join(format!("tty3d-cli-tput-ran-{}", std::process::id()));
+    let _ = std::fs::remove_file(&marker);
+    let fake = temp_file(
+        "tput",
+        "tput",
+        &format!(
+            "#!/bin/sh\necho \"$@\" >> '{}'\necho 80\n",
+            marker.display()
+        ),
+    );
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let dir = fake.parent().unwrap();
+    let path = format!(
+        "{}:{}",
+        dir.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    // The fake is found first on PATH and leaves a mark when it runs.
+    let probe = Command::new("sh")
+        .args(["-c", "tput cols"])
+        .env("PATH", &path)
+        .output()
+        .unwrap();
+    assert_eq!(String::from_utf8_lossy(&probe.stdout).trim(), "80");
+    assert!(marker.exists(), "the fake tput works");
+    std::fs::remove_file(&marker).unwrap();
+    for args in [
+        &["cube", "--frame", "--size", "20x6"][..],
+        &["cube", "--frame"][..],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+            .args(args)
+            .env("PATH", &path)
+            .env_remove("COLUMNS")
+            .env_remove("LINES")
+            .stdin(Stdio::null())
+            .stderr(Stdio::null())
+            .output()
+            .expect("run tty3d");
+        assert!(out.status.success());
+        assert!(!marker.exists(), "{args:?} ran tput");
+    }
+}
