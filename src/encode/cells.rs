@@ -502,10 +502,17 @@ impl Encoding {
         if set == GlyphSet::Braille {
             return self.braille_in(quantize, lines, col, row);
         }
+        // One colour (most cells), straight from the rows; undithered, all its pixels show
+        // the same palette colour.
+        if !(quantize && self.dither)
+            && let Some(k) = uniform(set, lines, col)
+        {
+            return Block::plain(self.shown(quantize, k, 0, 0));
+        }
         let (w, h) = set.cell_size();
         let px = self.gather(set, quantize, lines, col, row);
         let px = &px[..(w * h) as usize];
-        // One colour (most cells) and two (most of the rest) are exact.
+        // One colour and two (most of the rest) are exact.
         let first = px[0];
         let Some(&second) = px.iter().find(|&&p| p != first) else {
             return Block::plain(first);
@@ -532,13 +539,8 @@ impl Encoding {
         // side (the best split is cut by a plane), so only the splits of the distinct
         // values are tried, in Gray code order: one value moves a step.
         let n = px.len();
-        let mut distinct: [(Key, i64, [i64; 3]); 8] = [(0, 0, [0; 3]); 8]; // key, count, sum
-        let mut d = 0;
-        let mut background = 0u32; // bit k: sub-cell k is the terminal's background
-        let mut total = [0i64; 3];
-        for (k, &p) in px.iter().enumerate() {
-            let v = if p == NONE_KEY {
-                background |= 1 << k;
+        let rgb = |p: Key| -> [i64; 3] {
+            if p == NONE_KEY {
                 [0; 3]
             } else {
                 [
@@ -546,63 +548,60 @@ impl Encoding {
                     (p >> 8 & 0xff) as i64,
                     (p & 0xff) as i64,
                 ]
-            };
+            }
+        };
+        // The distinct values: key, count and sum of each; and which one each sub-cell is.
+        let (mut keys, mut counts, mut sums) = ([0 as Key; 8], [0i64; 8], [[0i64; 3]; 8]);
+        let mut which = [0u8; 8];
+        let mut d = 0;
+        let mut background = 0u32; // bit k: sub-cell k is the terminal's background
+        let mut total = [0i64; 3];
+        for (k, &p) in px.iter().enumerate() {
+            let i = keys[..d].iter().position(|&e| e == p).unwrap_or_else(|| {
+                keys[d] = p;
+                d += 1;
+                d - 1
+            });
+            which[k] = i as u8;
+            counts[i] += 1;
+            let v = rgb(p);
             for c in 0..3 {
+                sums[i][c] += v[c];
                 total[c] += v[c];
             }
-            match distinct[..d].iter_mut().find(|e| e.0 == p) {
-                Some(e) => {
-                    e.1 += 1;
-                    for (sum, x) in e.2.iter_mut().zip(v) {
-                        *sum += x;
-                    }
-                }
-                None => {
-                    distinct[d] = (p, 1, v);
-                    d += 1;
-                }
-            }
+            background |= ((p == NONE_KEY) as u32) << k;
         }
         // |S₁|²/n₁ + |S₀|²/n₀ as the exact fraction (|S₁|²·n₀ + |S₀|²·n₁) / (n₁·n₀), compared
-        // by cross-multiplying: integers only, so ties break the same way everywhere.
+        // by cross-multiplying: integers only, so ties break the same way everywhere. The
+        // split with every value on one side scores 0/0, which is never better: some
+        // proper split is always at least as good.
         let sq = |s: [i64; 3]| s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
-        let score = |s1: [i64; 3], k1: i64, s0: [i64; 3], k0: i64| -> (i64, i64) {
-            match (k1, k0) {
-                (0, k) => (sq(s0), k),
-                (k, 0) => (sq(s1), k),
-                _ => (sq(s1) * k0 + sq(s0) * k1, k1 * k0),
-            }
+        let rest = |s: [i64; 3]| [total[0] - s[0], total[1] - s[1], total[2] - s[2]];
+        let score = |s1: [i64; 3], k1: i64| -> (i64, i64) {
+            let k0 = n as i64 - k1;
+            (sq(s1) * k0 + sq(rest(s1)) * k1, k1 * k0)
         };
         let better = |a: (i64, i64), b: (i64, i64)| a.0 * b.1 > b.0 * a.1;
         // Value 0 stays on side 1; Gray codes over the other d − 1 values.
-        let mut side1 = distinct[0].2;
-        let mut count1 = distinct[0].1;
+        let mut side1 = sums[0];
+        let mut count1 = counts[0];
         let mut chosen = 1u32; // bit i: distinct value i is on side 1
-        let rest = |s: [i64; 3]| [total[0] - s[0], total[1] - s[1], total[2] - s[2]];
-        let mut best = (
-            score(side1, count1, rest(side1), n as i64 - count1),
-            chosen,
-            side1,
-            count1,
-        );
+        let mut best = (score(side1, count1), chosen, side1, count1);
         for step in 1..(1u32 << (d - 1)) {
             let i = step.trailing_zeros() as usize + 1;
             let sign = if chosen >> i & 1 == 1 { -1 } else { 1 };
             chosen ^= 1 << i;
-            count1 += sign * distinct[i].1;
-            for (sum, x) in side1.iter_mut().zip(distinct[i].2) {
+            count1 += sign * counts[i];
+            for (sum, x) in side1.iter_mut().zip(sums[i]) {
                 *sum += sign * x;
             }
-            let s = score(side1, count1, rest(side1), n as i64 - count1);
+            let s = score(side1, count1);
             if better(s, best.0) {
                 best = (s, chosen, side1, count1);
             }
         }
         let (_, chosen, sum1, count1) = best;
-        let members = px.iter().enumerate().fold(0u32, |m, (k, &p)| {
-            let i = distinct[..d].iter().position(|e| e.0 == p).unwrap_or(0);
-            m | (chosen >> i & 1) << k
-        });
+        let members = (0..n).fold(0u32, |m, k| m | (chosen >> which[k] & 1) << k);
         let all = (1u32 << n) - 1;
         let sum0 = rest(sum1);
         // A side made only of the terminal's background stays the terminal's background.
@@ -616,9 +615,10 @@ impl Encoding {
         let fg = mean_of(sum1, count1, members);
         let bg = mean_of(sum0, n as i64 - count1, all & !members);
         // The means of palette colours are not palette colours: quantize them again.
-        let q = &mut self.quantizer;
-        let fg = key_of(unkey(fg).map(|c| q.nearest(c)));
-        let bg = key_of(unkey(bg).map(|c| q.nearest(c)));
+        let (fg, bg) = (
+            self.quantizer.nearest_key(fg),
+            self.quantizer.nearest_key(bg),
+        );
         Block::new(self.glyphs, members as u8, fg, bg)
     }
 }
@@ -644,6 +644,21 @@ fn gather_raw(set: GlyphSet, lines: &[&[Key]; 4], col: u32) -> [Key; 8] {
         }
     }
     px
+}
+
+/// The one colour of every pixel of the cell of `set` at column `col`, if they have one
+/// and the cell is inside the image.
+#[inline(always)]
+fn uniform(set: GlyphSet, lines: &[&[Key]; 4], col: u32) -> Option<Key> {
+    let (w, h) = set.cell_size();
+    let x = (col * w) as usize;
+    let first = *lines[0].get(x)?;
+    for line in &lines[..h as usize] {
+        if line.get(x..x + w as usize)?.iter().any(|&p| p != first) {
+            return None;
+        }
+    }
+    Some(first)
 }
 
 /// The mean of some colours, rounded; `None` for none. Allocates nothing.
