@@ -376,6 +376,12 @@ fn the_viewer_draws_in_every_glyph_set() {
 /// (a long path) wrapped, and clearing it left its start on the screen.
 #[test]
 fn a_slow_load_shows_progress_on_a_terminal() {
+    if !cfg!(debug_assertions) {
+        // An optimised build loads any file a test can afford to write in under half a
+        // second, so no progress would be shown: this test runs in `cargo test`'s build.
+        eprintln!("a_slow_load_shows_progress_on_a_terminal: needs a debug build, skipped");
+        return;
+    }
     // A sphere of about 600,000 triangles as OBJ text: slow enough to load in a test build.
     let dir = std::env::temp_dir().join(format!("tty3d-progress-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
