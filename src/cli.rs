@@ -9,6 +9,10 @@ use tty3d::{
     RenderOptions, Rgb, Shading,
 };
 
+/// A character cell's height over its width when neither `--cell-aspect` nor the
+/// terminal says otherwise: the common 1:2 font.
+pub const DEFAULT_CELL_ASPECT: f32 = 2.0;
+
 /// Largest accepted columns or rows: beyond this a frame is no longer a terminal picture.
 const MAX_CELLS: u32 = 4096;
 
@@ -68,9 +72,10 @@ pub struct Args {
     #[arg(long)]
     pub dither: bool,
 
-    /// How many times taller than wide a character cell is.
-    #[arg(long, default_value_t = 2.0, value_parser = positive_ratio, value_name = "R")]
-    pub cell_aspect: f32,
+    /// How many times taller than wide a character cell is [default: 2; the viewer asks
+    /// the terminal when this is not given].
+    #[arg(long, value_parser = positive_ratio, value_name = "R")]
+    pub cell_aspect: Option<f32>,
 
     /// Shading: flat (one colour a face) or smooth (vertex normals: from the file's `vn`,
     /// else averaged over faces within --crease) [default: flat for --frame, smooth in the viewer].

@@ -114,8 +114,11 @@ fn run(args: &Args) -> anyhow::Result<()> {
     }
     let mut encoding = tty3d::Encoding::new(args.glyphs.into(), depth, args.dither);
     if interactive {
-        // The terminal's own cell shape, where it tells its size in pixels.
-        let cell_aspect = terminal_cell_aspect().unwrap_or(args.cell_aspect);
+        // The shape given, else the terminal's own, where it tells its size in pixels.
+        let cell_aspect = args
+            .cell_aspect
+            .or_else(terminal_cell_aspect)
+            .unwrap_or(cli::DEFAULT_CELL_ASPECT);
         let aspect = encoding.glyphs().pixel_aspect(cell_aspect);
         // The first frame keeps one row for the status line.
         let picture = encoding.pixels_for(size.cols, size.rows.saturating_sub(1).max(1));
@@ -143,7 +146,9 @@ fn run(args: &Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let pixels = encoding.pixels_for(size.cols, size.rows);
-    let aspect = encoding.glyphs().pixel_aspect(args.cell_aspect);
+    let aspect = encoding
+        .glyphs()
+        .pixel_aspect(args.cell_aspect.unwrap_or(cli::DEFAULT_CELL_ASPECT));
     let camera = cli::camera_for(args, &mesh, pixels, aspect);
     let options = cli::render_options(args, aspect, shading);
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);

@@ -35,9 +35,13 @@ fn size(cols: u16, rows: u16) -> PtySize {
 
 impl Viewer {
     fn spawn(args: &[&str], cols: u16, rows: u16) -> Viewer {
-        let pair = native_pty_system()
-            .openpty(size(cols, rows))
-            .expect("a pty");
+        Viewer::spawn_sized(args, size(cols, rows))
+    }
+
+    /// [`Viewer::spawn`] in a terminal that may also tell its size in pixels.
+    fn spawn_sized(args: &[&str], size: PtySize) -> Viewer {
+        let (cols, rows) = (size.cols, size.rows);
+        let pair = native_pty_system().openpty(size).expect("a pty");
         let mut cmd = CommandBuilder::new(env!("CARGO_BIN_EXE_tty3d"));
         cmd.args(args);
         cmd.env("TERM", "xterm-256color");
@@ -310,6 +314,43 @@ fn p_prints_the_command_of_the_view_on_exit() {
         frame == shown,
         "the printed command draws another picture: {line}"
     );
+}
+
+/// The viewer takes the shape of a cell from the terminal's size in pixels, and
+/// `--cell-aspect` when given wins over it (the `p` command shows which was used).
+#[test]
+fn the_cell_shape_comes_from_the_terminal_unless_given() {
+    // 60x20 cells in 600x200 pixels: square cells.
+    let square = PtySize {
+        rows: 20,
+        cols: 60,
+        pixel_width: 600,
+        pixel_height: 200,
+    };
+    let cases: [(&[&str], Option<&str>); 4] = [
+        (&[], Some("--cell-aspect 1 ")),
+        (&["--cell-aspect", "2.5"], Some("--cell-aspect 2.5 ")),
+        (&["--cell-aspect", "2"], None),
+        (&["--cell-aspect", "1"], Some("--cell-aspect 1 ")),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["cube", "--spin", "0"];
+        args.extend_from_slice(extra);
+        let mut v = Viewer::spawn_sized(&args, square);
+        v.wait_for("the cube", shows_a_model);
+        v.send(b"pq");
+        assert!(v.wait_exit().success());
+        let printed = v.screen(|s| s.contents());
+        let line = printed
+            .lines()
+            .find(|l| l.starts_with("tty3d "))
+            .unwrap_or_else(|| panic!("no command in\n{printed}"));
+        let line = format!("{line} ");
+        match expected {
+            Some(flag) => assert!(line.contains(flag), "{extra:?}: {line}"),
+            None => assert!(!line.contains("--cell-aspect"), "{extra:?}: {line}"),
+        }
+    }
 }
 
 /// Ctrl-Z gives the terminal back and stops; SIGCONT (what `fg` sends) takes it up again.

@@ -379,7 +379,7 @@ impl<'a> Viewer<'a> {
         if let Some(bg) = self.config.options.background {
             line += &format!(" --background {bg}");
         }
-        if self.config.cell_aspect != 2.0 {
+        if self.config.cell_aspect != crate::cli::DEFAULT_CELL_ASPECT {
             line += &format!(" --cell-aspect {}", self.config.cell_aspect);
         }
         if self.config.dither {
