@@ -129,6 +129,18 @@ impl Viewer {
         }
     }
 
+    /// Presses `p` then `q`, waits for a clean exit and returns the command printed.
+    fn print_command_and_quit(&mut self) -> String {
+        self.send(b"pq");
+        assert!(self.wait_exit().success());
+        let printed = self.screen(|s| s.contents());
+        printed
+            .lines()
+            .find(|l| l.starts_with("tty3d "))
+            .unwrap_or_else(|| panic!("no command in\n{printed}"))
+            .to_string()
+    }
+
     fn resize(&mut self, cols: u16, rows: u16) {
         self.parser.lock().unwrap().screen_mut().set_size(
             std::num::NonZeroU16::new(rows).unwrap(),
@@ -292,13 +304,7 @@ fn p_prints_the_command_of_the_view_on_exit() {
     });
     std::thread::sleep(Duration::from_millis(200));
     let shown = v.screen(|s| decode_screen(s, cols, rows - 1, 0));
-    v.send(b"pq");
-    assert!(v.wait_exit().success());
-    let printed = v.screen(|s| s.contents());
-    let line = printed
-        .lines()
-        .find(|l| l.starts_with("tty3d "))
-        .unwrap_or_else(|| panic!("no command in\n{printed}"));
+    let line = v.print_command_and_quit();
     assert!(
         line.contains(&format!("--size {cols}x{}", rows - 1)),
         "{line}"
@@ -338,14 +344,7 @@ fn the_cell_shape_comes_from_the_terminal_unless_given() {
         args.extend_from_slice(extra);
         let mut v = Viewer::spawn_sized(&args, square);
         v.wait_for("the cube", shows_a_model);
-        v.send(b"pq");
-        assert!(v.wait_exit().success());
-        let printed = v.screen(|s| s.contents());
-        let line = printed
-            .lines()
-            .find(|l| l.starts_with("tty3d "))
-            .unwrap_or_else(|| panic!("no command in\n{printed}"));
-        let line = format!("{line} ");
+        let line = format!("{} ", v.print_command_and_quit());
         match expected {
             Some(flag) => assert!(line.contains(flag), "{extra:?}: {line}"),
             None => assert!(!line.contains("--cell-aspect"), "{extra:?}: {line}"),
