@@ -16,11 +16,12 @@ pub const DEFAULT_CELL_ASPECT: f32 = 2.0;
 /// Largest accepted columns or rows: beyond this a frame is no longer a terminal picture.
 const MAX_CELLS: u32 = 4096;
 
-/// Render a 3D model in the terminal as half-block characters with truecolor escapes.
+/// Render a 3D model in the terminal: half blocks or finer glyphs, in truecolor, 256, 16 or
+/// no colours; interactive on a terminal, one frame to a pipe.
 #[derive(Debug, Parser)]
 #[command(name = "tty3d", version, allow_negative_numbers = true)]
 pub struct Args {
-    /// A model file (.obj), or a built-in: cube, tetrahedron, sphere, torus.
+    /// A model file (.obj, .stl, .ply), or a built-in: cube, tetrahedron, sphere, torus.
     #[arg(default_value = "cube")]
     pub model: String,
 
@@ -254,7 +255,7 @@ pub fn render_options(args: &Args, aspect: f32, shading: ShadingArg) -> RenderOp
 /// `--mode` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ModeArg {
-    /// Filled, flat-shaded faces.
+    /// Filled faces, hidden surfaces removed.
     Solid,
     /// Edges only.
     Wireframe,

@@ -20,7 +20,7 @@ use crate::shade::{
 /// How faces are drawn.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Mode {
-    /// Filled, flat-shaded polygons with hidden surfaces removed.
+    /// Filled polygons with hidden surfaces removed, shaded as [`Shading`] says.
     #[default]
     Solid,
     /// The edges of every face, depth-tested against each other.
