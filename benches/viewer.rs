@@ -1,11 +1,15 @@
 //! The viewer's frames: a cube spinning at 90°/s drawn at 30 fps on 160x48 cells.
-//! Prints the bytes per frame of full repaints and of diffs, then times render + diff.
+//! Prints the bytes per frame of full repaints and of diffs, then times render + diff,
+//! in half blocks and in sextants (three times the pixels, more colours per cell).
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use tty3d::{Camera, CellGrid, Encoding, Framebuffer, Mesh, RenderOptions, Renderer, Screen};
+use tty3d::{
+    Camera, CellGrid, ColorDepth, Encoding, Framebuffer, GlyphSet, Mesh, PixelAspect,
+    RenderOptions, Renderer, Screen,
+};
 
 const COLS: u16 = 160;
 const ROWS: u16 = 48;
@@ -20,29 +24,42 @@ struct Spinner {
     grid: CellGrid,
     screen: Screen,
     encoding: Encoding,
+    options: RenderOptions,
     out: Vec<u8>,
 }
 
 impl Spinner {
     fn new() -> Self {
+        Spinner::in_set(GlyphSet::Half)
+    }
+
+    fn in_set(set: GlyphSet) -> Self {
         let mut mesh = tty3d::cube();
         mesh.fit_to_unit_sphere();
+        let encoding = Encoding::new(set, ColorDepth::TrueColor, false);
+        let (w, h) = encoding.pixels_for(COLS as u32, ROWS as u32);
+        let aspect = set.pixel_aspect(2.0);
         Spinner {
             mesh,
             camera: Camera {
-                distance: Camera::framing_distance(
+                distance: Camera::framing_distance_for_aspect(
                     1.0,
                     Camera::DEFAULT_FOV,
-                    COLS as u32,
-                    2 * ROWS as u32,
+                    w,
+                    h,
+                    aspect,
                 ),
                 ..Camera::default()
             },
             renderer: Renderer::new(),
-            fb: Framebuffer::new(COLS as u32, 2 * ROWS as u32),
+            fb: Framebuffer::new(w, h),
             grid: CellGrid::new(COLS, ROWS),
             screen: Screen::new(),
-            encoding: Encoding::default(),
+            encoding,
+            options: RenderOptions {
+                pixel_aspect: PixelAspect(aspect),
+                ..RenderOptions::default()
+            },
             out: Vec::new(),
         }
     }
@@ -54,12 +71,8 @@ impl Spinner {
 
     fn frame_within(&mut self, full: bool, tolerance: u8) -> usize {
         self.camera.yaw += DEG_PER_FRAME;
-        self.renderer.render(
-            &self.mesh,
-            &self.camera,
-            &RenderOptions::default(),
-            &mut self.fb,
-        );
+        self.renderer
+            .render(&self.mesh, &self.camera, &self.options, &mut self.fb);
         self.grid.put_frame(&self.fb, 0, &mut self.encoding);
         if full {
             self.screen.invalidate();
@@ -109,6 +122,13 @@ fn render_and_diff(c: &mut Criterion) {
     let mut s = Spinner::new();
     c.bench_function("viewer/cube-spin-160x48/render+full", |b| {
         b.iter(|| black_box(s.frame(true)))
+    });
+    let mut s = Spinner::in_set(GlyphSet::Sextant);
+    let full = s.frame(true);
+    let diff: usize = (0..30).map(|_| s.frame(false)).sum::<usize>() / 30;
+    println!("viewer bytes/frame in sextants: full repaint {full} B, diff {diff} B");
+    c.bench_function("viewer/cube-spin-160x48/sextant render+diff", |b| {
+        b.iter(|| black_box(s.frame(false)))
     });
 }
 
