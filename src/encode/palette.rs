@@ -94,30 +94,68 @@ pub fn xterm256(i: u8) -> Rgb {
 }
 
 /// A colour in Oklab (L, a, b): distances there follow how different colours look.
+///
+/// Computed with IEEE-754 arithmetic only (the roots are Newton iterations, not the
+/// platform's `powf` and `cbrt`, whose last bits differ between libms), so that the
+/// palette entry chosen for a colour is the same on every machine.
 fn oklab(c: Rgb) -> [f32; 3] {
-    // sRGB bytes → linear light.
+    // sRGB bytes → linear light: v/12.92 near black, ((v + 0.055)/1.055)^2.4 above.
     let lin = |v: u8| {
-        let v = v as f32 / 255.0;
+        let v = v as f64 / 255.0;
         if v <= 0.04045 {
             v / 12.92
         } else {
-            ((v + 0.055) / 1.055).powf(2.4)
+            let x = (v + 0.055) / 1.055;
+            x * x * root(x * x, 5) // x^2.4 = x² · (x²)^(1/5)
         }
     };
     let (r, g, b) = (lin(c.r), lin(c.g), lin(c.b));
     // Björn Ottosson's matrices: linear sRGB → LMS, cube root, → Lab.
-    let l = (0.412_221_46 * r + 0.536_332_55 * g + 0.051_445_995 * b).cbrt();
-    let m = (0.211_903_5 * r + 0.680_699_5 * g + 0.107_396_96 * b).cbrt();
-    let s = (0.088_302_46 * r + 0.281_718_85 * g + 0.629_978_7 * b).cbrt();
+    let l = root(
+        0.412_221_470_8 * r + 0.536_332_536_3 * g + 0.051_445_992_9 * b,
+        3,
+    );
+    let m = root(
+        0.211_903_498_2 * r + 0.680_699_545_1 * g + 0.107_396_956_6 * b,
+        3,
+    );
+    let s = root(
+        0.088_302_461_9 * r + 0.281_718_837_6 * g + 0.629_978_700_5 * b,
+        3,
+    );
     [
-        0.210_454_26 * l + 0.793_617_8 * m - 0.004_072_047 * s,
-        1.977_998_5 * l - 2.428_592_2 * m + 0.450_593_7 * s,
-        0.025_904_037 * l + 0.782_771_77 * m - 0.808_675_77 * s,
+        (0.210_454_255_3 * l + 0.793_617_785_0 * m - 0.004_072_046_8 * s) as f32,
+        (1.977_998_495_1 * l - 2.428_592_205_0 * m + 0.450_593_709_9 * s) as f32,
+        (0.025_904_037_1 * l + 0.782_771_766_2 * m - 0.808_675_766_0 * s) as f32,
     ]
 }
 
+/// The `n`th root of `x` in [0, 1] by Newton's method from above,
+/// y ← ((n − 1)·y + x / yⁿ⁻¹) / n, which falls monotonically to the root; it stops when a
+/// step no longer falls (the last bits are rounding). Only +, −, ×, ÷: the same bits on
+/// every IEEE-754 machine.
+fn root(x: f64, n: u32) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    let mut y = 1.0f64.max(x);
+    for _ in 0..200 {
+        let mut p = 1.0; // y^(n−1)
+        for _ in 1..n {
+            p *= y;
+        }
+        let next = ((n - 1) as f64 * y + x / p) / n as f64;
+        if next >= y {
+            break;
+        }
+        y = next;
+    }
+    y
+}
+
 fn distance2(a: [f32; 3], b: [f32; 3]) -> f32 {
-    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 }
 
 /// Nearest palette entries, with the palette in Oklab and a cache of recent answers
@@ -253,6 +291,22 @@ mod tests {
                 .find(|(n, _)| *n == k)
                 .map(|(_, v)| v.to_string())
         }
+    }
+
+    #[test]
+    fn roots_agree_with_the_platforms() {
+        for i in 0..=1000 {
+            let x = i as f64 / 1000.0;
+            assert!((root(x, 3) - x.cbrt()).abs() <= 1e-15, "cbrt {x}");
+            assert!((root(x, 5) - x.powf(0.2)).abs() <= 1e-15, "fifth root {x}");
+        }
+        // Oklab of white is (1, 0, 0), of black (0, 0, 0).
+        let w = oklab(Rgb::new(255, 255, 255));
+        assert!(
+            (w[0] - 1.0).abs() < 1e-4 && w[1].abs() < 1e-4 && w[2].abs() < 1e-4,
+            "{w:?}"
+        );
+        assert_eq!(oklab(Rgb::new(0, 0, 0)), [0.0; 3]);
     }
 
     #[test]
