@@ -37,6 +37,7 @@
 mod camera;
 mod clip;
 mod encode;
+mod fmath;
 mod framebuffer;
 mod load;
 mod mesh;

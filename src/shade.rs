@@ -2,6 +2,7 @@
 
 use glam::Vec3;
 
+use crate::fmath::{pow01, root};
 use crate::framebuffer::Rgb;
 
 /// Ambient share of the brightness: a face seen edge-on keeps 30% of its colour.
@@ -168,25 +169,49 @@ impl Lighting {
     }
 }
 
-/// sRGB byte → linear light, 0..1.
-pub fn srgb_to_linear(v: u8) -> f32 {
-    let v = v as f32 / 255.0;
+/// The sRGB transfer function inverted: encoded value v in 0..1 → linear light,
+/// v/12.92 up to 0.04045, ((v + 0.055)/1.055)^2.4 above (x^2.4 = x²·(x²)^(1/5)).
+const fn decode_srgb(v: f64) -> f64 {
     if v <= 0.040_45 {
         v / 12.92
     } else {
-        ((v + 0.055) / 1.055).powf(2.4)
+        let x = (v + 0.055) / 1.055;
+        x * x * root(x * x, 5)
     }
 }
 
-/// Linear light (clamped to 0..1) → sRGB byte, rounded.
+/// Linear light of each sRGB byte, worked out when the program is compiled.
+const SRGB_TO_LINEAR: [f32; 256] = {
+    let mut t = [0.0; 256];
+    let mut i = 0;
+    while i < 256 {
+        t[i] = decode_srgb(i as f64 / 255.0) as f32;
+        i += 1;
+    }
+    t
+};
+
+/// `SRGB_STEPS[i]`: the linear light where the rounded sRGB byte goes from i to i + 1,
+/// the light of the encoded value (i + ½)/255.
+const SRGB_STEPS: [f32; 255] = {
+    let mut t = [0.0; 255];
+    let mut i = 0;
+    while i < 255 {
+        t[i] = decode_srgb((i as f64 + 0.5) / 255.0) as f32;
+        i += 1;
+    }
+    t
+};
+
+/// sRGB byte → linear light, 0..1.
+pub fn srgb_to_linear(v: u8) -> f32 {
+    SRGB_TO_LINEAR[v as usize]
+}
+
+/// Linear light (clamped to 0..1) → sRGB byte, rounded: the number of steps at or below
+/// `v` (a binary search of a table, the same on every machine; NaN gives 0).
 pub fn linear_to_srgb(v: f32) -> u8 {
-    let v = v.clamp(0.0, 1.0);
-    let s = if v <= 0.003_130_8 {
-        v * 12.92
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0 + 0.5) as u8
+    SRGB_STEPS.partition_point(|&step| step <= v) as u8
 }
 
 /// Blinn–Phong in linear light, both sides of a surface lit alike:
@@ -199,7 +224,7 @@ pub fn blinn_phong(albedo: [f32; 3], n: Vec3, l: Vec3, v: Vec3, ks: f32, ns: f32
     let diffuse = AMBIENT + DIFFUSE * n.dot(l).max(0.0);
     let h = (l + v).normalize_or_zero();
     let spec = if ks > 0.0 && n.dot(l) > 0.0 {
-        ks * n.dot(h).max(0.0).powf(ns)
+        ks * pow01(n.dot(h) as f64, ns as f64) as f32
     } else {
         0.0
     };
@@ -216,6 +241,36 @@ mod lighting_tests {
             assert_eq!(linear_to_srgb(srgb_to_linear(v)), v);
         }
         assert_eq!(linear_to_srgb(0.5), 188);
+        assert_eq!(linear_to_srgb(-1.0), 0);
+        assert_eq!(linear_to_srgb(2.0), 255);
+        assert_eq!(linear_to_srgb(f32::NAN), 0);
+    }
+
+    /// The table gives the correctly rounded byte of the transfer function wherever the
+    /// value is not within rounding of a step.
+    #[test]
+    fn encoding_by_table_is_the_rounded_transfer_function() {
+        for i in 0..=100_000 {
+            let v = i as f32 / 100_000.0;
+            let x = v as f64;
+            let s = if x <= 0.003_130_8 {
+                x * 12.92
+            } else {
+                1.055 * x.powf(1.0 / 2.4) - 0.055
+            } * 255.0;
+            if (s - s.floor() - 0.5).abs() > 1e-4 {
+                assert_eq!(linear_to_srgb(v), (s + 0.5) as u8, "{v}");
+            }
+        }
+        for b in 0..=255u8 {
+            let v = b as f64 / 255.0;
+            let exact = if v <= 0.040_45 {
+                v / 12.92
+            } else {
+                ((v + 0.055) / 1.055).powf(2.4)
+            };
+            assert!((srgb_to_linear(b) as f64 - exact).abs() < 1e-7, "{b}");
+        }
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Colour depths: truecolor, the xterm 256-colour palette, the 16 standard colours, or
 //! none; nearest colours by perceptual (Oklab) distance; ordered dithering.
 
+use crate::fmath::root;
 use crate::framebuffer::{Key, NONE_KEY, Rgb, unkey};
 
 /// How many colours the terminal shows.
@@ -128,29 +129,6 @@ fn oklab(c: Rgb) -> [f32; 3] {
         (1.977_998_495_1 * l - 2.428_592_205_0 * m + 0.450_593_709_9 * s) as f32,
         (0.025_904_037_1 * l + 0.782_771_766_2 * m - 0.808_675_766_0 * s) as f32,
     ]
-}
-
-/// The `n`th root of `x` in [0, 1] by Newton's method from above,
-/// y ← ((n − 1)·y + x / yⁿ⁻¹) / n, which falls monotonically to the root; it stops when a
-/// step no longer falls (the last bits are rounding). Only +, −, ×, ÷: the same bits on
-/// every IEEE-754 machine.
-fn root(x: f64, n: u32) -> f64 {
-    if x <= 0.0 {
-        return 0.0;
-    }
-    let mut y = 1.0f64.max(x);
-    for _ in 0..200 {
-        let mut p = 1.0; // y^(n−1)
-        for _ in 1..n {
-            p *= y;
-        }
-        let next = ((n - 1) as f64 * y + x / p) / n as f64;
-        if next >= y {
-            break;
-        }
-        y = next;
-    }
-    y
 }
 
 fn distance2(a: [f32; 3], b: [f32; 3]) -> f32 {
@@ -294,13 +272,7 @@ mod tests {
     }
 
     #[test]
-    fn roots_agree_with_the_platforms() {
-        for i in 0..=1000 {
-            let x = i as f64 / 1000.0;
-            assert!((root(x, 3) - x.cbrt()).abs() <= 1e-15, "cbrt {x}");
-            assert!((root(x, 5) - x.powf(0.2)).abs() <= 1e-15, "fifth root {x}");
-        }
-        // Oklab of white is (1, 0, 0), of black (0, 0, 0).
+    fn oklab_of_white_and_black() {
         let w = oklab(Rgb::new(255, 255, 255));
         assert!(
             (w[0] - 1.0).abs() < 1e-4 && w[1].abs() < 1e-4 && w[2].abs() < 1e-4,

@@ -1,0 +1,183 @@
+//! Elementary functions from IEEE-754 +, −, ×, ÷ only, so that they give the same bits
+//! on every machine: the platform's `powf`, `cbrt` and `log` differ between libms in
+//! their last bit, and a last bit can decide a rounded colour byte, and so the bytes of
+//! a frame.
+
+/// The `n`th root of `x ≥ 0` (`n ≥ 1`) by Newton's method from above,
+/// y ← ((n − 1)·y + x / yⁿ⁻¹) / n, which falls monotonically to the root; it stops when a
+/// step no longer falls (what is left is rounding).
+pub(crate) const fn root(x: f64, n: u32) -> f64 {
+    if x <= 0.0 || n == 0 {
+        return 0.0;
+    }
+    let mut y = if x > 1.0 { x } else { 1.0 };
+    let mut steps = 0;
+    while steps < 2000 {
+        let mut p = 1.0; // y^(n−1)
+        let mut k = 1;
+        while k < n {
+            p *= y;
+            k += 1;
+        }
+        let next = ((n - 1) as f64 * y + x / p) / n as f64;
+        if next >= y {
+            break;
+        }
+        y = next;
+        steps += 1;
+    }
+    y
+}
+
+/// log₂ x for finite x > 0: x = m·2ᵉ with m in [√½, √2], and
+/// ln m = 2·atanh z = 2·(z + z³/3 + z⁵/5 + …), z = (m − 1)/(m + 1), |z| < 0.172.
+pub(crate) fn log2(x: f64) -> f64 {
+    if x.is_nan() || x <= 0.0 {
+        return f64::NAN;
+    }
+    // Subnormals: scale into the normal range first.
+    let (x, bias) = if x < f64::MIN_POSITIVE {
+        (x * (1u64 << 54) as f64, -54)
+    } else {
+        (x, 0)
+    };
+    let bits = x.to_bits();
+    let mut e = ((bits >> 52) & 0x7ff) as i64 - 1023 + bias;
+    let mut m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52)); // in [1, 2)
+    if m > std::f64::consts::SQRT_2 {
+        m /= 2.0;
+        e += 1;
+    }
+    let z = (m - 1.0) / (m + 1.0);
+    let z2 = z * z;
+    // Σ z²ᵏ/(2k + 1) by Horner's rule; z¹⁷/17 < 6·10⁻¹⁵, so nine terms do.
+    let mut sum = 0.0;
+    let mut k = INV_ODD.len();
+    while k > 0 {
+        k -= 1;
+        sum = sum * z2 + INV_ODD[k];
+    }
+    e as f64 + 2.0 * z * sum * std::f64::consts::LOG2_E
+}
+
+/// 1/(2k + 1) for k = 0, 1, …, worked out when the program is compiled.
+const INV_ODD: [f64; 9] = {
+    let mut t = [0.0; 9];
+    let mut k = 0;
+    while k < 9 {
+        t[k] = 1.0 / (2 * k + 1) as f64;
+        k += 1;
+    }
+    t
+};
+
+/// 1/n! for n = 0, 1, …, worked out when the program is compiled.
+const INV_FACTORIAL: [f64; 17] = {
+    let mut t = [1.0; 17];
+    let mut n = 1;
+    while n < 17 {
+        t[n] = t[n - 1] / n as f64;
+        n += 1;
+    }
+    t
+};
+
+/// 2ʸ: y = k + f with f in [0, 1), 2ᶠ = eᵗ = Σ tⁿ/n! for t = f·ln 2 < 0.7, scaled by 2ᵏ.
+pub(crate) fn exp2(y: f64) -> f64 {
+    if y.is_nan() {
+        return f64::NAN;
+    }
+    if y < -1075.0 {
+        return 0.0;
+    }
+    if y > 1024.0 {
+        return f64::INFINITY;
+    }
+    let k = y.floor();
+    let t = (y - k) * std::f64::consts::LN_2;
+    // Σ tⁿ/n! by Horner's rule; t¹⁷/17! < 10⁻¹⁶, so seventeen terms do.
+    let mut sum = 0.0;
+    let mut n = INV_FACTORIAL.len();
+    while n > 0 {
+        n -= 1;
+        sum = sum * t + INV_FACTORIAL[n];
+    }
+    sum * pow2(k as i32)
+}
+
+/// 2ᵏ exactly (as far as f64 holds it), from the bits.
+fn pow2(k: i32) -> f64 {
+    if k < -1022 {
+        // Below the normal range: two steps, the second one rounding into a subnormal.
+        return pow2(k + 1022) * f64::from_bits(1u64 << 52);
+    }
+    f64::from_bits(((k + 1023) as u64) << 52)
+}
+
+/// xʸ for x in [0, 1] and y > 0 (a specular power): by repeated squaring when y is a
+/// whole number up to 2¹⁶ (the usual shininess, and quick), else as 2^(y·log₂ x).
+pub(crate) fn pow01(x: f64, y: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    if y == y.floor() && (1.0..=65536.0).contains(&y) {
+        // x^y = Π x^(2^i) over the bits i of y.
+        let (mut n, mut base, mut acc) = (y as u32, x, 1.0);
+        while n > 0 {
+            if n & 1 == 1 {
+                acc *= base;
+            }
+            base *= base;
+            n >>= 1;
+        }
+        return acc;
+    }
+    exp2(y * log2(x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * b.abs().max(f64::MIN_POSITIVE)
+    }
+
+    #[test]
+    fn roots_agree_with_the_platforms() {
+        for i in 0..=2000 {
+            let x = i as f64 / 1000.0;
+            assert!(close(root(x, 3), x.cbrt(), 1e-15), "cbrt {x}");
+            assert!(close(root(x, 5), x.powf(0.2), 1e-15), "fifth root {x}");
+        }
+        assert_eq!(root(0.0, 3), 0.0);
+        assert_eq!(root(8.0, 3), 2.0);
+    }
+
+    #[test]
+    fn logs_and_powers_agree_with_the_platforms() {
+        for i in 1..=5000 {
+            let x = i as f64 / 5000.0;
+            assert!(
+                close(log2(x), x.log2(), 1e-14) || (log2(x) - x.log2()).abs() < 1e-15,
+                "log2 {x}"
+            );
+            for y in [0.5, 1.0, 2.4, 8.0, 32.0, 96.078_431, 100.0, 1000.0, 1000.5] {
+                assert!(close(pow01(x, y), x.powf(y), 1e-10), "{x}^{y}");
+            }
+        }
+        for y in [
+            -1074.0, -1030.5, -100.25, -1.0, 0.0, 0.5, 1.0, 10.75, 1000.0,
+        ] {
+            assert!(close(exp2(y), f64::exp2(y), 1e-14), "2^{y}");
+        }
+        assert_eq!(log2(1.0), 0.0);
+        assert_eq!(log2(0.25), -2.0);
+        assert!(close(log2(1e-310), 1e-310f64.log2(), 1e-14));
+        assert_eq!(pow01(0.0, 2.0), 0.0);
+        assert_eq!(pow01(1.0, 2.0), 1.0);
+    }
+}
