@@ -241,7 +241,9 @@ impl Mesh {
                 fill[v] += 1;
             }
         }
-        let cos_crease = crease_degrees.to_radians().cos();
+        // In f64, rounded once to f32: a libm's last-bit difference in f64 all but never
+        // survives the rounding, as it might in f32.
+        let cos_crease = (crease_degrees as f64).to_radians().cos() as f32;
         if self.normal_indices.is_empty() {
             self.normal_indices = vec![NO_NORMAL; self.indices.len()];
         }
