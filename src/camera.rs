@@ -17,6 +17,8 @@
 
 use glam::{DVec3, Vec2, Vec3};
 
+use crate::fmath::sin_cos_deg;
+
 /// The pitch is kept within ±`PITCH_LIMIT` degrees, just under straight up or down.
 pub const PITCH_LIMIT: f32 = 89.9;
 
@@ -72,29 +74,30 @@ impl Camera {
         height: u32,
         aspect: f32,
     ) -> f32 {
-        let half_v = (fov as f64).to_radians() / 2.0;
-        let f = (height.max(1) as f64 / 2.0) / half_v.tan();
+        // Half angles v (vertical) and h (horizontal, tan h = (W/2)/(f·aspect)); the
+        // narrower one α frames the sphere: d = 1.05·r / sin α, and since both are in
+        // [0°, 90°), sin α = min(sin v, sin h) with sin h = tan h/√(1 + tan² h).
+        let (sin_v, cos_v) = sin_cos_deg(fov as f64 / 2.0);
+        let f = (height.max(1) as f64 / 2.0) * cos_v / sin_v;
         let aspect = if aspect.is_finite() && aspect > 0.0 {
             aspect as f64
         } else {
             1.0
         };
-        let half_h = (width.max(1) as f64 / 2.0 / (f * aspect)).atan();
-        let alpha = half_v.min(half_h);
+        let tan_h = width.max(1) as f64 / 2.0 / (f * aspect);
+        let sin_h = tan_h / (1.0 + tan_h * tan_h).sqrt();
         let r = if radius > 0.0 { radius as f64 } else { 1.0 };
-        (1.05 * r / alpha.sin()) as f32
+        (1.05 * r / sin_v.min(sin_h)) as f32
     }
 
     /// The camera's basis and position, fixed for one frame.
     pub fn view(&self) -> View {
-        // Trigonometry in f64: the frame must not move when only the last bit of a sine would.
-        let yaw = (self.yaw as f64).to_radians();
-        let pitch = (self.pitch.clamp(-PITCH_LIMIT, PITCH_LIMIT) as f64).to_radians();
-        let dir = DVec3::new(
-            pitch.cos() * yaw.sin(),
-            pitch.sin(),
-            pitch.cos() * yaw.cos(),
-        );
+        // Trigonometry in f64, and our own (the same bits on every machine): the frame must
+        // not move when only the last bit of a sine would.
+        let (sin_yaw, cos_yaw) = sin_cos_deg(self.yaw as f64);
+        let (sin_pitch, cos_pitch) =
+            sin_cos_deg(self.pitch.clamp(-PITCH_LIMIT, PITCH_LIMIT) as f64);
+        let dir = DVec3::new(cos_pitch * sin_yaw, sin_pitch, cos_pitch * cos_yaw);
         let target = self.target.as_dvec3();
         let eye = target + dir * self.distance as f64;
         // back = −forward = dir; right = forward × up; up' = right × forward (= back × right).
@@ -119,7 +122,8 @@ impl Camera {
 
     /// The focal length in pixels for an image `height` pixels tall: f = (H/2)/tan(fov/2).
     pub fn focal_length(&self, height: u32) -> f32 {
-        ((height as f64 / 2.0) / ((self.fov as f64).to_radians() / 2.0).tan()) as f32
+        let (sin, cos) = sin_cos_deg(self.fov as f64 / 2.0);
+        ((height as f64 / 2.0) * cos / sin) as f32
     }
 }
 

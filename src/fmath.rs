@@ -1,7 +1,8 @@
-//! Elementary functions from IEEE-754 +, −, ×, ÷ only, so that they give the same bits
-//! on every machine: the platform's `powf`, `cbrt` and `log` differ between libms in
-//! their last bit, and a last bit can decide a rounded colour byte, and so the bytes of
-//! a frame.
+//! Elementary functions from IEEE-754 +, −, ×, ÷ (and √, which IEEE-754 also rounds
+//! exactly) only, so that they give the same bits on every machine: the platform's
+//! `sin`, `powf`, `cbrt` and `log` differ between libms in their last bit, and a last
+//! bit can move a vertex across a pixel's sampling point or decide a rounded colour
+//! byte, and so change the bytes of a frame.
 
 /// The `n`th root of `x ≥ 0` (`n ≥ 1`) by Newton's method from above,
 /// y ← ((n − 1)·y + x / yⁿ⁻¹) / n, which falls monotonically to the root; it stops when a
@@ -72,10 +73,10 @@ const INV_ODD: [f64; 9] = {
 };
 
 /// 1/n! for n = 0, 1, …, worked out when the program is compiled.
-const INV_FACTORIAL: [f64; 17] = {
-    let mut t = [1.0; 17];
+const INV_FACTORIAL: [f64; 21] = {
+    let mut t = [1.0; 21];
     let mut n = 1;
-    while n < 17 {
+    while n < 21 {
         t[n] = t[n - 1] / n as f64;
         n += 1;
     }
@@ -95,14 +96,50 @@ pub(crate) fn exp2(y: f64) -> f64 {
     }
     let k = y.floor();
     let t = (y - k) * std::f64::consts::LN_2;
-    // Σ tⁿ/n! by Horner's rule; t¹⁷/17! < 10⁻¹⁶, so seventeen terms do.
+    // Σ tⁿ/n! by Horner's rule; t¹⁷/17! < 10⁻¹⁷, so seventeen terms do.
     let mut sum = 0.0;
-    let mut n = INV_FACTORIAL.len();
+    let mut n = 17;
     while n > 0 {
         n -= 1;
         sum = sum * t + INV_FACTORIAL[n];
     }
     sum * pow2(k as i32)
+}
+
+/// (sin, cos) of an angle of `degrees`. The angle is brought into [−45°, 45°] in degrees,
+/// where whole multiples of 90° come off exactly, and only then turned into radians t
+/// (|t| ≤ π/4), where sin t = Σ (−1)ᵏ t²ᵏ⁺¹/(2k + 1)! and cos t = Σ (−1)ᵏ t²ᵏ/(2k)!
+/// reach f64's precision within ten terms each. Exact at multiples of 90°.
+pub(crate) fn sin_cos_deg(degrees: f64) -> (f64, f64) {
+    if !degrees.is_finite() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mut x = degrees % 360.0; // exact
+    if x < 0.0 {
+        x += 360.0;
+    }
+    let quarter = (x / 90.0).round(); // 0 to 4
+    let r = x - 90.0 * quarter; // exact (x is within a factor of two of 90·quarter)
+    let t = r * (std::f64::consts::PI / 180.0);
+    let t2 = t * t;
+    // Horner's rule over the odd and the even terms, up to t¹⁹/19! and t²⁰/20!.
+    let (mut sin, mut cos) = (0.0, 0.0);
+    let mut k = 10;
+    while k > 0 {
+        k -= 1;
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        sin = sin * t2 + sign * INV_FACTORIAL[2 * k + 1];
+        cos = cos * t2 + sign * INV_FACTORIAL[2 * k];
+    }
+    let (s, c) = (sin * t, cos);
+    let (s, c) = match quarter as u32 % 4 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    };
+    // + 0 turns a −0 into 0: cos 90° is 0, not −0.
+    (s + 0.0, c + 0.0)
 }
 
 /// 2ᵏ exactly (as far as f64 holds it), from the bits.
@@ -144,6 +181,36 @@ mod tests {
 
     fn close(a: f64, b: f64, rel: f64) -> bool {
         (a - b).abs() <= rel * b.abs().max(f64::MIN_POSITIVE)
+    }
+
+    #[test]
+    fn sines_and_cosines_agree_with_the_platforms() {
+        for i in -7200..=7200 {
+            let d = i as f64 * 0.37;
+            let (s, c) = sin_cos_deg(d);
+            // The reference reduced to [−180°, 180°] in degrees first (exactly): radians of
+            // a large angle have already lost more than the last bit.
+            let mut x = d % 360.0;
+            if x > 180.0 {
+                x -= 360.0;
+            } else if x < -180.0 {
+                x += 360.0;
+            }
+            let r = x.to_radians();
+            assert!((s - r.sin()).abs() < 1e-15, "sin {d}: {s} vs {}", r.sin());
+            assert!((c - r.cos()).abs() < 1e-15, "cos {d}: {c} vs {}", r.cos());
+        }
+        for (d, s, c) in [
+            (0.0, 0.0, 1.0),
+            (90.0, 1.0, 0.0),
+            (180.0, 0.0, -1.0),
+            (-90.0, -1.0, 0.0),
+        ] {
+            let (s2, c2) = sin_cos_deg(d);
+            assert_eq!((s2, c2), (s, c), "{d}");
+            assert!(s2.is_sign_positive() || s2 != 0.0, "no −0");
+        }
+        assert!(sin_cos_deg(f64::INFINITY).0.is_nan());
     }
 
     #[test]

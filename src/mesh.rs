@@ -241,9 +241,7 @@ impl Mesh {
                 fill[v] += 1;
             }
         }
-        // In f64, rounded once to f32: a libm's last-bit difference in f64 all but never
-        // survives the rounding, as it might in f32.
-        let cos_crease = (crease_degrees as f64).to_radians().cos() as f32;
+        let cos_crease = crate::fmath::sin_cos_deg(crease_degrees as f64).1 as f32;
         if self.normal_indices.is_empty() {
             self.normal_indices = vec![NO_NORMAL; self.indices.len()];
         }

@@ -1,10 +1,10 @@
 //! Built-in models, usable by name in place of a file, and their OBJ form for `models/`.
 
-use std::f64::consts::{PI, TAU};
 use std::fmt::Write as _;
 
 use glam::Vec3;
 
+use crate::fmath::sin_cos_deg;
 use crate::mesh::Mesh;
 
 /// The names of the built-in models.
@@ -74,10 +74,10 @@ pub fn uv_sphere(slices: u32, stacks: u32) -> Mesh {
     let mut m = Mesh::new();
     let _ = m.add_vertex(Vec3::Y); // north pole: 0
     for j in 1..stacks {
-        let polar = PI * j as f64 / stacks as f64;
+        let (sin_polar, cos_polar) = sin_cos_deg(180.0 * j as f64 / stacks as f64);
         for i in 0..slices {
-            let az = TAU * i as f64 / slices as f64;
-            let p = glam::DVec3::new(polar.sin() * az.sin(), polar.cos(), polar.sin() * az.cos());
+            let (sin_az, cos_az) = sin_cos_deg(360.0 * i as f64 / slices as f64);
+            let p = glam::DVec3::new(sin_polar * sin_az, cos_polar, sin_polar * cos_az);
             let _ = m.add_vertex(p.as_vec3());
         }
     }
@@ -109,11 +109,11 @@ pub fn torus(major: f32, minor: f32, segments: u32, sides: u32) -> Mesh {
     let (segments, sides) = (segments.max(3), sides.max(3));
     let mut m = Mesh::new();
     for i in 0..segments {
-        let u = TAU * i as f64 / segments as f64;
+        let (sin_u, cos_u) = sin_cos_deg(360.0 * i as f64 / segments as f64);
         for j in 0..sides {
-            let v = TAU * j as f64 / sides as f64;
-            let r = major as f64 + minor as f64 * v.cos();
-            let p = glam::DVec3::new(r * u.sin(), minor as f64 * v.sin(), r * u.cos());
+            let (sin_v, cos_v) = sin_cos_deg(360.0 * j as f64 / sides as f64);
+            let r = major as f64 + minor as f64 * cos_v;
+            let p = glam::DVec3::new(r * sin_u, minor as f64 * sin_v, r * cos_u);
             let _ = m.add_vertex(p.as_vec3());
         }
     }

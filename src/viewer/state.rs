@@ -83,8 +83,15 @@ impl ViewState {
     }
 
     fn zoom(&mut self, steps: i32) {
-        // Positive steps move closer. The distance stays positive and finite.
-        let d = self.camera.distance / ZOOM_STEP.powi(steps);
+        // Positive steps move closer. The distance stays positive and finite. The factor
+        // is multiplied out here rather than left to `powi`, whose expansion is the
+        // compiler's and its runtime's to choose.
+        let factor = (0..steps.unsigned_abs().min(1000)).fold(1.0f32, |f, _| f * ZOOM_STEP);
+        let d = if steps >= 0 {
+            self.camera.distance / factor
+        } else {
+            self.camera.distance * factor
+        };
         if d.is_finite() && d > 1e-4 && d < 1e7 {
             self.camera.distance = d;
         }
