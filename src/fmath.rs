@@ -51,7 +51,8 @@ pub(crate) fn log2(x: f64) -> f64 {
     }
     let z = (m - 1.0) / (m + 1.0);
     let z2 = z * z;
-    // Σ z²ᵏ/(2k + 1) by Horner's rule; z¹⁷/17 < 6·10⁻¹⁵, so nine terms do.
+    // Σ z²ᵏ/(2k + 1) by Horner's rule over nine terms: the first left out, z¹⁸/19, is
+    // below 2·10⁻¹⁵ (and is multiplied by z again).
     let mut sum = 0.0;
     let mut k = INV_ODD.len();
     while k > 0 {
