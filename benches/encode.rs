@@ -35,6 +35,28 @@ fn frame_for(set: GlyphSet) -> Framebuffer {
     fb
 }
 
+/// How many cells of `fb` hold one, two, and three or more distinct pixel colours.
+fn colours_per_cell(fb: &Framebuffer, set: GlyphSet) -> [usize; 3] {
+    let (w, h) = set.cell_size();
+    let mut counts = [0; 3];
+    let mut seen = Vec::with_capacity(8);
+    for row in 0..fb.height().div_ceil(h) {
+        for col in 0..fb.width().div_ceil(w) {
+            seen.clear();
+            for dy in 0..h {
+                for dx in 0..w {
+                    let p = fb.pixel(col * w + dx, row * h + dy);
+                    if !seen.contains(&p) {
+                        seen.push(p);
+                    }
+                }
+            }
+            counts[seen.len().min(3) - 1] += 1;
+        }
+    }
+    counts
+}
+
 fn encode(c: &mut Criterion) {
     let mut group = c.benchmark_group("encode-200x60");
     let sets = [
@@ -52,6 +74,16 @@ fn encode(c: &mut Criterion) {
     ];
     for set in sets {
         let fb = frame_for(set);
+        if matches!(set, GlyphSet::Quadrant | GlyphSet::Sextant) {
+            let [one, two, more] = colours_per_cell(&fb, set);
+            let all = (one + two + more) as f64 / 100.0;
+            println!(
+                "{set:?} cells of one / two / three or more colours: {:.1}% / {:.1}% / {:.1}%",
+                one as f64 / all,
+                two as f64 / all,
+                more as f64 / all
+            );
+        }
         for (name, depth) in depths {
             if depth == ColorDepth::None && set != GlyphSet::Ascii {
                 continue; // without colour every set is the ASCII ramp
