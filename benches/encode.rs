@@ -1,5 +1,6 @@
 //! Encoding one 200x60 frame in every glyph set and colour depth (the rendered sphere,
-//! buffers reused), and the bytes each frame takes.
+//! buffers reused), and the bytes each frame takes; then the smooth-shaded sphere,
+//! dithered, in 256 colours: the frame with the most distinct colours to map.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -13,7 +14,14 @@ const COLS: u32 = 200;
 const ROWS: u32 = 60;
 
 fn frame_for(set: GlyphSet) -> Framebuffer {
-    let mesh = tty3d::uv_sphere(64, 32);
+    frame_shaded(set, tty3d::Shading::Flat)
+}
+
+fn frame_shaded(set: GlyphSet, shading: tty3d::Shading) -> Framebuffer {
+    let mut mesh = tty3d::uv_sphere(64, 32);
+    if shading == tty3d::Shading::Smooth {
+        mesh.compute_smooth_normals(40.0);
+    }
     let (w, h) = set.cell_size();
     let aspect = set.pixel_aspect(2.0);
     let camera = Camera {
@@ -29,6 +37,10 @@ fn frame_for(set: GlyphSet) -> Framebuffer {
     let mut fb = Framebuffer::new(COLS * w, ROWS * h);
     let options = RenderOptions {
         pixel_aspect: PixelAspect(aspect),
+        lighting: tty3d::Lighting {
+            shading,
+            ..Default::default()
+        },
         ..RenderOptions::default()
     };
     Renderer::new().render(&mesh, &camera, &options, &mut fb);
@@ -100,6 +112,21 @@ fn encode(c: &mut Criterion) {
                 })
             });
         }
+    }
+    for set in [GlyphSet::Half, GlyphSet::Sextant] {
+        let fb = frame_shaded(set, tty3d::Shading::Smooth);
+        let mut enc = Encoding::new(set, ColorDepth::Ansi256, true);
+        let mut out = Vec::new();
+        group.bench_function(
+            BenchmarkId::new(format!("{set:?}"), "256 dithered smooth"),
+            |b| {
+                b.iter(|| {
+                    out.clear();
+                    tty3d::write_frame(&fb, &mut enc, &mut out);
+                    black_box(out.len())
+                })
+            },
+        );
     }
     group.finish();
 }

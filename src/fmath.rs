@@ -4,23 +4,22 @@
 //! bit can move a vertex across a pixel's sampling point or decide a rounded colour
 //! byte, and so change the bytes of a frame.
 
-/// The `n`th root of `x ≥ 0` (`n ≥ 1`) by Newton's method from above,
-/// y ← ((n − 1)·y + x / yⁿ⁻¹) / n, which falls monotonically to the root; it stops when a
-/// step no longer falls (what is left is rounding).
+/// The `n`th root of `x ≥ 0` (`n ≥ 1`) by Newton's method, y ← ((n − 1)·y + x / yⁿ⁻¹) / n.
+/// It starts from the exponent divided by n (read from the bits: within a few percent),
+/// after whose first step every iterate is at or above the root (the arithmetic mean of
+/// (n − 1) y's and x/yⁿ⁻¹ is at least their geometric mean, x^(1/n)) and falls
+/// monotonically; it stops when a step no longer falls (what is left is rounding).
 pub(crate) const fn root(x: f64, n: u32) -> f64 {
-    if x <= 0.0 || n == 0 {
-        return 0.0;
+    if x <= 0.0 || n == 0 || x.is_nan() || x.is_infinite() {
+        return if x.is_infinite() { x } else { 0.0 };
     }
-    let mut y = if x > 1.0 { x } else { 1.0 };
+    // log₂ x ≈ (bits − bits of 1.0)/2⁵²: divide that by n for a first guess.
+    let one = 1.0f64.to_bits() as i64;
+    let guess = f64::from_bits(((x.to_bits() as i64 - one) / n as i64 + one) as u64);
+    let mut y = newton_root_step(x, n, guess);
     let mut steps = 0;
-    while steps < 2000 {
-        let mut p = 1.0; // y^(n−1)
-        let mut k = 1;
-        while k < n {
-            p *= y;
-            k += 1;
-        }
-        let next = ((n - 1) as f64 * y + x / p) / n as f64;
+    while steps < 200 {
+        let next = newton_root_step(x, n, y);
         if next >= y {
             break;
         }
@@ -28,6 +27,17 @@ pub(crate) const fn root(x: f64, n: u32) -> f64 {
         steps += 1;
     }
     y
+}
+
+/// One Newton step toward x^(1/n) from y: ((n − 1)·y + x / yⁿ⁻¹) / n.
+const fn newton_root_step(x: f64, n: u32, y: f64) -> f64 {
+    let mut p = 1.0; // y^(n−1)
+    let mut k = 1;
+    while k < n {
+        p *= y;
+        k += 1;
+    }
+    ((n - 1) as f64 * y + x / p) / n as f64
 }
 
 /// log₂ x for finite x > 0: x = m·2ᵉ with m in [√½, √2], and

@@ -180,12 +180,23 @@ const fn decode_srgb(v: f64) -> f64 {
     }
 }
 
-/// Linear light of each sRGB byte, worked out when the program is compiled.
+/// Linear light of each sRGB byte in f64, worked out when the program is compiled.
+pub(crate) const SRGB_LINEAR: [f64; 256] = {
+    let mut t = [0.0; 256];
+    let mut i = 0;
+    while i < 256 {
+        t[i] = decode_srgb(i as f64 / 255.0);
+        i += 1;
+    }
+    t
+};
+
+/// [`SRGB_LINEAR`] in f32, the precision lighting works in.
 const SRGB_TO_LINEAR: [f32; 256] = {
     let mut t = [0.0; 256];
     let mut i = 0;
     while i < 256 {
-        t[i] = decode_srgb(i as f64 / 255.0) as f32;
+        t[i] = SRGB_LINEAR[i] as f32;
         i += 1;
     }
     t

@@ -3,6 +3,7 @@
 
 use crate::fmath::root;
 use crate::framebuffer::{Key, NONE_KEY, Rgb, unkey};
+use crate::shade::SRGB_LINEAR;
 
 /// How many colours the terminal shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -100,16 +101,8 @@ pub fn xterm256(i: u8) -> Rgb {
 /// platform's `powf` and `cbrt`, whose last bits differ between libms), so that the
 /// palette entry chosen for a colour is the same on every machine.
 fn oklab(c: Rgb) -> [f32; 3] {
-    // sRGB bytes → linear light: v/12.92 near black, ((v + 0.055)/1.055)^2.4 above.
-    let lin = |v: u8| {
-        let v = v as f64 / 255.0;
-        if v <= 0.04045 {
-            v / 12.92
-        } else {
-            let x = (v + 0.055) / 1.055;
-            x * x * root(x * x, 5) // x^2.4 = x² · (x²)^(1/5)
-        }
-    };
+    // sRGB bytes → linear light, from the compile-time table.
+    let lin = |v: u8| SRGB_LINEAR[v as usize];
     let (r, g, b) = (lin(c.r), lin(c.g), lin(c.b));
     // Björn Ottosson's matrices: linear sRGB → LMS, cube root, → Lab.
     let l = root(
@@ -153,7 +146,10 @@ pub struct Quantizer {
     last: (Key, Key),
 }
 
-const CACHE_BITS: u32 = 12;
+/// 2¹⁶ slots (512 KiB, only with a palette): a dithered, smooth-shaded frame holds tens of
+/// thousands of colours, and a search costs a few hundred nanoseconds. In the encode
+/// benchmark's dithered sextant frame, 2¹² slots took 2.9 ms, 2¹⁶ take 1.0 ms.
+const CACHE_BITS: u32 = 16;
 
 impl Quantizer {
     /// A quantizer for `depth`; for truecolor and none it passes colours through.
