@@ -400,6 +400,11 @@ fn the_viewer_draws_in_every_glyph_set() {
         v.wait_for(set, |s| {
             (0..19).any(|r| s.contents_between(r, 0, r, 60).trim().len() > 5)
         });
+        // The status line says what is drawn with, `auto` or not.
+        v.wait_for("the status line", |s| {
+            s.contents_between(19, 0, 19, 60)
+                .contains(&format!("{set} {color}"))
+        });
         v.screen(|s| {
             let indexed = (0..19).any(|r| {
                 (0..60).any(|c| matches!(s.cell(r, c).unwrap().fgcolor(), vt100::Color::Idx(_)))

@@ -308,19 +308,18 @@ impl<'a> Viewer<'a> {
 
     fn status_line(&self) -> String {
         let c = &self.state.camera;
-        let mode = match self.state.mode {
-            Mode::Solid => "solid",
-            Mode::Wireframe => "wireframe",
-        };
         let fps = if self.state.spinning {
             format!("{:.0} fps", self.fps)
         } else {
             "still".to_string()
         };
         format!(
-            " {} │ {} triangles │ {mode} │ yaw {:.0}° pitch {:.0}° distance {:.2} fov {:.0}° │ {fps} │ {} B/frame │ ? keys",
+            " {} │ {} triangles │ {} │ {} {} │ yaw {:.0}° pitch {:.0}° distance {:.2} fov {:.0}° │ {fps} │ {} B/frame │ ? keys",
             self.config.model,
             self.mesh.triangle_count(),
+            self.mode_name(),
+            self.glyphs_name(),
+            self.color_name(),
             c.yaw,
             c.pitch,
             c.distance,
@@ -329,26 +328,39 @@ impl<'a> Viewer<'a> {
         )
     }
 
-    /// The command that renders the current view as one frame, at the picture's size.
-    fn command_line(&self) -> String {
-        let c = &self.state.camera;
-        let mode = match self.state.mode {
+    /// The drawing mode as `--mode` spells it.
+    fn mode_name(&self) -> &'static str {
+        match self.state.mode {
             Mode::Solid => "solid",
             Mode::Wireframe => "wireframe",
-        };
-        let glyphs = match self.encoding.glyphs() {
+        }
+    }
+
+    /// The glyph set as `--glyphs` spells it.
+    fn glyphs_name(&self) -> &'static str {
+        match self.encoding.glyphs() {
             GlyphSet::Half => "half",
             GlyphSet::Quadrant => "quadrant",
             GlyphSet::Sextant => "sextant",
             GlyphSet::Braille => "braille",
             GlyphSet::Ascii => "ascii",
-        };
-        let color = match self.encoding.depth() {
+        }
+    }
+
+    /// The colour depth as `--color` spells it (what `auto` chose, when it was `auto`).
+    fn color_name(&self) -> &'static str {
+        match self.encoding.depth() {
             ColorDepth::TrueColor => "truecolor",
             ColorDepth::Ansi256 => "256",
             ColorDepth::Ansi16 => "16",
             ColorDepth::None => "none",
-        };
+        }
+    }
+
+    /// The command that renders the current view as one frame, at the picture's size.
+    fn command_line(&self) -> String {
+        let c = &self.state.camera;
+        let (mode, glyphs, color) = (self.mode_name(), self.glyphs_name(), self.color_name());
         let mut line = format!(
             "tty3d {} --frame --size {}x{} --yaw {} --pitch {} --distance {} --fov {} --mode {mode} --glyphs {glyphs} --color {color}",
             shell_quote(&self.config.model),
