@@ -100,35 +100,38 @@ fn encode(c: &mut Criterion) {
             if depth == ColorDepth::None && set != GlyphSet::Ascii {
                 continue; // without colour every set is the ASCII ramp
             }
-            let mut enc = Encoding::new(set, depth, false);
-            let mut out = Vec::new();
-            tty3d::write_frame(&fb, &mut enc, &mut out);
-            println!("bytes per frame, {set:?} {name}: {}", out.len());
-            group.bench_function(BenchmarkId::new(format!("{set:?}"), name), |b| {
-                b.iter(|| {
-                    out.clear();
-                    tty3d::write_frame(&fb, &mut enc, &mut out);
-                    black_box(out.len())
-                })
-            });
+            let bytes = bench_encoding(&mut group, &fb, Encoding::new(set, depth, false), name);
+            println!("bytes per frame, {set:?} {name}: {bytes}");
         }
     }
     for set in [GlyphSet::Half, GlyphSet::Sextant] {
         let fb = frame_shaded(set, tty3d::Shading::Smooth);
-        let mut enc = Encoding::new(set, ColorDepth::Ansi256, true);
-        let mut out = Vec::new();
-        group.bench_function(
-            BenchmarkId::new(format!("{set:?}"), "256 dithered smooth"),
-            |b| {
-                b.iter(|| {
-                    out.clear();
-                    tty3d::write_frame(&fb, &mut enc, &mut out);
-                    black_box(out.len())
-                })
-            },
-        );
+        let enc = Encoding::new(set, ColorDepth::Ansi256, true);
+        bench_encoding(&mut group, &fb, enc, "256 dithered smooth");
     }
     group.finish();
+}
+
+/// Times `write_frame` of `fb` with `enc` (buffers reused) as `SET/name`; returns the
+/// bytes of one frame.
+fn bench_encoding(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    fb: &Framebuffer,
+    mut enc: Encoding,
+    name: &str,
+) -> usize {
+    let mut out = Vec::new();
+    tty3d::write_frame(fb, &mut enc, &mut out);
+    let bytes = out.len();
+    let id = BenchmarkId::new(format!("{:?}", enc.glyphs()), name);
+    group.bench_function(id, |b| {
+        b.iter(|| {
+            out.clear();
+            tty3d::write_frame(fb, &mut enc, &mut out);
+            black_box(out.len())
+        })
+    });
+    bytes
 }
 
 criterion_group! {
