@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use tty3d::{
-    Camera, CellGrid, ColorDepth, Encoding, Framebuffer, GlyphSet, Mesh, PixelAspect,
+    Camera, CellGrid, ColorDepth, Encoding, Framebuffer, GlyphSet, Mesh, PixelAspect, Quality,
     RenderOptions, Renderer, Screen,
 };
 
@@ -78,7 +78,8 @@ impl Spinner {
             self.screen.invalidate();
         }
         self.out.clear();
-        self.screen.draw(&self.grid, tolerance, &mut self.out)
+        self.screen
+            .draw(&self.grid, Quality::within(tolerance), &mut self.out)
     }
 }
 

@@ -50,8 +50,8 @@ pub use camera::{Camera, PITCH_LIMIT, Projection, View};
 pub use clip::{Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect};
 pub use encode::{
     ANSI16, ASCII_RAMP, CUBE_LEVELS, Cell, CellGrid, ColorDepth, Encoding, GlyphSet, HALF_BLOCKS,
-    LUMA_RAMP, Quantizer, Screen, dither, encode_frame, to_ansi, to_text, write_ansi, write_frame,
-    xterm256,
+    LUMA_RAMP, Quality, Quantizer, Screen, dither, encode_frame, to_ansi, to_text, write_ansi,
+    write_frame, xterm256,
 };
 pub use framebuffer::{Framebuffer, Rgb};
 pub use load::{

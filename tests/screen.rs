@@ -2,7 +2,7 @@
 //! A→B leaves exactly B on screen.
 
 use proptest::prelude::*;
-use tty3d::{Cell, CellGrid, GlyphSet, Rgb, Screen};
+use tty3d::{Cell, CellGrid, GlyphSet, Quality, Rgb, Screen};
 
 use crate::common::parsed_grid;
 
@@ -22,6 +22,19 @@ fn cell_strategy() -> impl Strategy<Value = Cell> {
     prop_oneof![
         8 => (colour.clone(), colour).prop_map(|(t, b)| Cell::pixels(t, b)),
         1 => prop::sample::select(vec!['a', 'Z', '?', '│', '─']).prop_map(Cell::text),
+    ]
+}
+
+/// Cells of a smooth gradient, the case colour reuse is for: neighbouring colours a few
+/// levels apart, some cells half background, some coloured text.
+fn gradient_cell_strategy() -> impl Strategy<Value = Cell> {
+    let colour = prop::option::weighted(
+        0.8,
+        (0u8..24).prop_map(|k| Rgb::new(100 + 3 * k, 50 + 2 * k, 200 - 3 * k)),
+    );
+    prop_oneof![
+        8 => (colour.clone(), colour.clone()).prop_map(|(t, b)| Cell::pixels(t, b)),
+        1 => (prop::sample::select(vec!['a', '?', '│']), colour).prop_map(|(ch, fg)| Cell::Char { ch, fg }),
     ]
 }
 
@@ -49,9 +62,24 @@ type Edits = Vec<(u16, u16, Cell)>;
 
 /// Random frames that change a few cells at a time, like a spinning model does.
 fn edited(cols: u16, rows: u16) -> impl Strategy<Value = (CellGrid, Vec<Edits>)> {
-    let edit = (0..cols, 0..rows, cell_strategy());
+    edited_with(cols, rows, cell_strategy)
+}
+
+/// [`edited`] with cells from `cells`.
+fn edited_with<S: Strategy<Value = Cell> + 'static>(
+    cols: u16,
+    rows: u16,
+    cells: fn() -> S,
+) -> impl Strategy<Value = (CellGrid, Vec<Edits>)> {
+    let edit = (0..cols, 0..rows, cells());
     (
-        grids(cols, rows, 1),
+        prop::collection::vec(cells(), (cols * rows) as usize).prop_map(move |cells| {
+            let mut g = CellGrid::new(cols, rows);
+            for (i, c) in cells.into_iter().enumerate() {
+                g.set(i as u16 % cols, i as u16 / cols, c);
+            }
+            vec![g]
+        }),
         prop::collection::vec(prop::collection::vec(edit, 0..12), 1..6),
     )
         .prop_map(|(mut first, edits)| (first.remove(0), edits))
@@ -65,7 +93,7 @@ proptest! {
         let mut screen = Screen::new();
         for f in &frames {
             let mut out = Vec::new();
-            screen.draw(f, 0, &mut out);
+            screen.draw(f, Quality::EXACT, &mut out);
             parser.process(&out);
             prop_assert_eq!(&decode(&parser, cols, rows), f);
             prop_assert_eq!(screen.shown(), f);
@@ -78,7 +106,7 @@ proptest! {
         let mut parser = vt100::Parser::new(std::num::NonZeroU16::new(rows).unwrap(), std::num::NonZeroU16::new(cols).unwrap(), 0);
         let mut screen = Screen::new();
         let mut out = Vec::new();
-        screen.draw(&first, 0, &mut out);
+        screen.draw(&first, Quality::EXACT, &mut out);
         parser.process(&out);
         let mut frame = first;
         for step in edits {
@@ -86,11 +114,11 @@ proptest! {
                 frame.set(c, r, cell);
             }
             let mut out = Vec::new();
-            screen.draw(&frame, 0, &mut out);
+            screen.draw(&frame, Quality::EXACT, &mut out);
             parser.process(&out);
             prop_assert_eq!(&decode(&parser, cols, rows), &frame);
             let mut again = Vec::new();
-            prop_assert_eq!(screen.draw(&frame, 0, &mut again), 0);
+            prop_assert_eq!(screen.draw(&frame, Quality::EXACT, &mut again), 0);
         }
     }
 
@@ -107,10 +135,50 @@ proptest! {
             let mut g = CellGrid::new(1, 1);
             g.set(0, 0, Cell::pixels(Some(c), Some(c)));
             let mut out = Vec::new();
-            screen.draw(&g, n, &mut out);
+            screen.draw(&g, Quality::within(n), &mut out);
             parser.process(&out);
             let shown = decode(&parser, 1, 1).get(0, 0);
             prop_assert!(shown.within(g.get(0, 0), n), "{:?} vs {:?}", shown, g.get(0, 0));
+        }
+    }
+
+    /// With colours reused within N, the screen model is what the terminal shows, and
+    /// that is within N of the frame in every channel, frame after frame.
+    #[test]
+    fn reused_colours_are_what_the_terminal_shows_and_stay_within_n(
+        (first, edits) in edited_with(17, 4, gradient_cell_strategy),
+        n in 1u8..40,
+    ) {
+        let (cols, rows) = (17, 4);
+        let mut parser = vt100::Parser::new(std::num::NonZeroU16::new(rows).unwrap(), std::num::NonZeroU16::new(cols).unwrap(), 0);
+        let mut screen = Screen::new();
+        let quality = Quality { tolerance: 0, reuse: n };
+        let mut frame = first;
+        for step in std::iter::once(Vec::new()).chain(edits) {
+            for (c, r, cell) in step {
+                frame.set(c, r, cell);
+            }
+            let mut out = Vec::new();
+            screen.draw(&frame, quality, &mut out);
+            parser.process(&out);
+            let shown = decode(&parser, cols, rows);
+            prop_assert_eq!(&shown, screen.shown());
+            for r in 0..rows {
+                for c in 0..cols {
+                    prop_assert!(shown.get(c, r).within(frame.get(c, r), n), "({}, {}): {:?} for {:?}", c, r, shown.get(c, r), frame.get(c, r));
+                }
+            }
+            // Back to exact: only the cells that differ are sent, and then it is the frame.
+            let mut exact = Vec::new();
+            let mut probe = screen.clone();
+            probe.draw(&frame, Quality::EXACT, &mut exact);
+            let mut check = vt100::Parser::new(std::num::NonZeroU16::new(rows).unwrap(), std::num::NonZeroU16::new(cols).unwrap(), 0);
+            let mut repaint = Vec::new();
+            let mut fresh = Screen::new();
+            fresh.draw(&shown, Quality::EXACT, &mut repaint);
+            check.process(&repaint);
+            check.process(&exact);
+            prop_assert_eq!(&decode(&check, cols, rows), &frame);
         }
     }
 }

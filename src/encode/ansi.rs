@@ -165,6 +165,82 @@ impl Pen {
         }
     }
 
+    /// Writes `cell` in colours within `reuse` per channel of its own, in the look that
+    /// needs the fewest colour changes from the colours set now, and returns the cell
+    /// the terminal then shows. With `reuse` 0 that is `cell` itself.
+    ///
+    /// The looks tried: the cell as it is, each layer taking the colour already set when
+    /// that is near enough (so a smooth gradient is one SGR per run of cells, not one per
+    /// cell); its inverse glyph, which trades the layers; and one colour for the whole
+    /// cell, the background set now or the mean of its two, where both are near it (a
+    /// plain space, one byte instead of a three-byte glyph). Ties go to the plain cell,
+    /// then to the cell's own orientation.
+    #[inline]
+    pub(crate) fn cell_within(
+        &mut self,
+        out: &mut Vec<u8>,
+        cell: Cell,
+        reuse: u8,
+        q: &mut Quantizer,
+    ) -> Cell {
+        let shown = if reuse == 0 {
+            cell
+        } else {
+            self.look_within(cell, reuse)
+        };
+        self.cell(out, shown, q);
+        shown
+    }
+
+    /// The look of `cell` that [`Pen::cell_within`] writes.
+    fn look_within(&self, cell: Cell, e: u8) -> Cell {
+        let near = |a: Key, b: Key| keys_within(a, b, e);
+        match cell {
+            Cell::Char { ch, fg: Some(f) } if self.bg == NONE_KEY && near(self.fg, f.key()) => {
+                Cell::Char {
+                    ch,
+                    fg: unkey(self.fg),
+                }
+            }
+            Cell::Char { .. } => cell,
+            Cell::Glyph {
+                set,
+                pattern,
+                fg,
+                bg,
+            } => {
+                let (f, b) = (key_of(fg), key_of(bg));
+                let plain = |k: Key| Block::new(set, 0, NONE_KEY, k).cell();
+                if pattern == 0 {
+                    return if b != NONE_KEY && near(self.bg, b) {
+                        plain(self.bg)
+                    } else {
+                        cell
+                    };
+                }
+                if b != NONE_KEY && near(self.bg, f) && near(self.bg, b) {
+                    return plain(self.bg);
+                }
+                let changes = |nf: Key, nb: Key| (nf != self.fg) as u8 + (nb != self.bg) as u8;
+                let pick = |own: Key, set_now: Key| if near(set_now, own) { set_now } else { own };
+                // The cell's own orientation, and its inverse where the set has one.
+                let (nf, nb) = (pick(f, self.fg), pick(b, self.bg));
+                let mut best = (changes(nf, nb), pattern, nf, nb);
+                if b != NONE_KEY && set != GlyphSet::Braille {
+                    let (inf, inb) = (pick(b, self.fg), pick(f, self.bg));
+                    if changes(inf, inb) < best.0 {
+                        best = (changes(inf, inb), !pattern & set.full(), inf, inb);
+                    }
+                }
+                // One colour for both: a background change and a one-byte space.
+                if best.0 >= 1 && b != NONE_KEY && keys_within(f, b, e.saturating_mul(2)) {
+                    return plain(mean_key(f, b));
+                }
+                Block::new(set, best.1, best.2, best.3).cell()
+            }
+        }
+    }
+
     /// Writes one glyph cell: the glyph or its inverse with the colours swapped, whichever
     /// needs fewer colour changes (the glyph itself on a tie).
     #[inline(always)]
@@ -296,6 +372,27 @@ pub(crate) fn push_u8(out: &mut Vec<u8>, v: u8) {
         out.push(b'0' + (v / 10) % 10);
     }
     out.push(b'0' + v % 10);
+}
+
+/// Whether two keys are the same, or two colours within `e` of each other in every channel.
+#[inline]
+pub(crate) fn keys_within(a: Key, b: Key, e: u8) -> bool {
+    if a == b {
+        return true;
+    }
+    if a == NONE_KEY || b == NONE_KEY {
+        return false;
+    }
+    let e = e as u32;
+    let d = |shift: u32| ((a >> shift) & 0xff).abs_diff((b >> shift) & 0xff) <= e;
+    d(16) && d(8) && d(0)
+}
+
+/// The colour halfway between two colour keys, channel by channel (rounded up).
+#[inline]
+fn mean_key(a: Key, b: Key) -> Key {
+    let m = |shift: u32| (((a >> shift) & 0xff) + ((b >> shift) & 0xff)).div_ceil(2) << shift;
+    m(16) | m(8) | m(0)
 }
 
 #[cfg(test)]

@@ -188,7 +188,8 @@ impl Cell {
         }
     }
 
-    /// Whether `self` looks like `other` up to `tolerance` per colour channel.
+    /// Whether `self` looks like `other` up to `tolerance` per colour channel: every
+    /// sub-cell in both shows no colour, or colours that near.
     pub fn within(self, other: Cell, tolerance: u8) -> bool {
         let near = |a: Option<Rgb>, b: Option<Rgb>| match (a, b) {
             (None, None) => true,
@@ -213,7 +214,17 @@ impl Cell {
                     fg: fg2,
                     bg: bg2,
                 },
-            ) => set == set2 && pattern == p2 && near(fg, fg2) && near(bg, bg2),
+            ) if set == set2 && pattern == p2 => near(fg, fg2) && near(bg, bg2),
+            // Another pattern can still look the same within the tolerance (a plain cell
+            // written for two near colours): compare sub-cell by sub-cell, in the set of
+            // whichever is not plain (a plain cell is the same in every set).
+            (Cell::Glyph { set, pattern, .. }, Cell::Glyph { set: set2, .. })
+                if pattern == 0 || set == set2 =>
+            {
+                let set = if pattern == 0 { set2 } else { set };
+                let (w, h) = set.cell_size();
+                (0..h).all(|dy| (0..w).all(|dx| near(self.pixel(dx, dy), other.pixel(dx, dy))))
+            }
             (Cell::Char { ch, fg }, Cell::Char { ch: ch2, fg: fg2 }) => ch == ch2 && near(fg, fg2),
             _ => false,
         }

@@ -12,6 +12,45 @@ use super::cells::{Cell, CellGrid};
 use super::palette::{ColorDepth, Quantizer};
 use crate::framebuffer::Rgb;
 
+/// How far the cells written to a live terminal may stray from the frame, in return
+/// for fewer bytes: what the viewer gives up, step by step, on a slow link. The
+/// default is exact.
+///
+/// Geometry is never given up: a glyph keeps its shape unless its colours are near
+/// enough to be one colour, and a background pixel stays background.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Quality {
+    /// A cell is left alone while what the screen shows is within this many levels per
+    /// channel of it (`--tolerance`).
+    pub tolerance: u8,
+    /// A cell is left alone within this many levels too, and a changed one may be
+    /// written in colours this near its own: the colours already set, when they are
+    /// (a smooth gradient then costs one SGR a run of cells, not one a cell), or one
+    /// colour for both halves.
+    pub reuse: u8,
+}
+
+impl Quality {
+    /// Every cell exactly as in the frame.
+    pub const EXACT: Quality = Quality {
+        tolerance: 0,
+        reuse: 0,
+    };
+
+    /// Exact colours, but a cell within `tolerance` of what is shown is left alone.
+    pub const fn within(tolerance: u8) -> Quality {
+        Quality {
+            tolerance,
+            reuse: 0,
+        }
+    }
+
+    /// The most a channel on screen can differ from the frame last drawn.
+    pub fn max_error(self) -> u8 {
+        self.tolerance.max(self.reuse)
+    }
+}
+
 /// What the terminal shows, cell by cell, so that each frame writes only what changed.
 #[derive(Clone, Debug)]
 pub struct Screen {
@@ -23,8 +62,12 @@ pub struct Screen {
     scratch_frame: Vec<u8>,
     /// This frame's changed cells: (colour group, row, column).
     changed: Vec<(u64, u16, u16)>,
-    /// Unchanged cells rewritten because that was shorter than jumping: (row, column).
-    rewritten: Vec<(u16, u16)>,
+    /// What the planned bytes leave in each cell they write: (row, column, cell).
+    planned: Vec<(u16, u16, Cell)>,
+    /// The same for the other ordering.
+    planned_other: Vec<(u16, u16, Cell)>,
+    /// The grid size a planned full repaint gives the screen.
+    planned_size: Option<(u16, u16)>,
     /// Palette indices for the colour depth the cells are written in.
     quantizer: Quantizer,
 }
@@ -52,7 +95,9 @@ impl Screen {
             scratch: Vec::new(),
             scratch_frame: Vec::new(),
             changed: Vec::new(),
-            rewritten: Vec::new(),
+            planned: Vec::new(),
+            planned_other: Vec::new(),
+            planned_size: None,
             quantizer: Quantizer::new(depth),
         }
     }
@@ -67,71 +112,96 @@ impl Screen {
         &self.shown
     }
 
-    /// Appends to `out` the bytes that turn the terminal from what it shows into `next`,
-    /// and returns how many were appended: none at all when nothing changed.
+    /// Appends to `out` the bytes that turn the terminal from what it shows into `next`
+    /// (within `quality`), takes them as written, and returns how many were appended:
+    /// none at all when nothing changed. [`Screen::plan`] and [`Screen::commit`] in one.
+    pub fn draw(&mut self, next: &CellGrid, quality: Quality, out: &mut Vec<u8>) -> usize {
+        let n = self.plan(next, quality, out);
+        self.commit();
+        n
+    }
+
+    /// Appends to `out` the bytes that turn the terminal from what it shows into `next`
+    /// within `quality`, and returns how many were appended; the screen is unchanged
+    /// until [`Screen::commit`], so a caller may plan the same frame at several
+    /// qualities and write the one that fits.
     ///
-    /// A cell within `tolerance` per channel of what is on screen is left alone; it is
-    /// always compared with what is on screen, so the error never grows past `tolerance`.
+    /// A cell is left alone while what is shown is within `quality.tolerance` per
+    /// channel of it (it is always compared with what is on screen, so the error never
+    /// grows past the tolerance) or `quality.reuse`, whichever is larger.
     /// A full repaint (first frame, new size, after [`Screen::invalidate`]) writes every
     /// cell and never clears the screen. Otherwise the changed cells are written in
     /// whichever order costs fewer bytes: row by row, or grouped by colours (each pair of
     /// colours set once, the cursor moved from cell to cell), which wins when a moving
     /// model repaints large faces whose colours change a little every frame.
-    pub fn draw(&mut self, next: &CellGrid, tolerance: u8, out: &mut Vec<u8>) -> usize {
+    pub fn plan(&mut self, next: &CellGrid, quality: Quality, out: &mut Vec<u8>) -> usize {
         let start = out.len();
         let full =
             !self.known || self.shown.cols() != next.cols() || self.shown.rows() != next.rows();
-        if full {
-            self.shown.resize(next.cols(), next.rows());
-        }
+        self.planned.clear();
+        self.planned_size = full.then(|| (next.cols(), next.rows()));
+        let alike = quality.max_error();
         self.changed.clear();
         for r in 0..next.rows() {
             for c in 0..next.cols() {
-                let cell = next.get(c, r);
-                if full || !cell.within(self.shown.get(c, r), tolerance) {
-                    self.changed.push((group_key(cell), r, c));
+                if !full {
+                    let shown = self.shown.get(c, r);
+                    if next.get(c, r).within(shown, alike) {
+                        continue;
+                    }
                 }
+                self.changed.push((group_key(next.get(c, r)), r, c));
             }
         }
-        self.known = true;
-        if self.changed.is_empty() {
-            return 0;
+        if !self.changed.is_empty() {
+            self.write(next, full, quality.reuse, out);
         }
+        out.len() - start
+    }
+
+    /// Takes the bytes of the last [`Screen::plan`] as written: the screen now shows them.
+    pub fn commit(&mut self) {
+        if let Some((cols, rows)) = self.planned_size.take() {
+            self.shown.resize(cols, rows);
+        }
+        for &(r, c, cell) in &self.planned {
+            self.shown.set(c, r, cell);
+        }
+        self.planned.clear();
+        self.known = true;
+    }
+
+    /// The bytes of the changed cells, in the shorter of the two orders, with what they
+    /// leave on screen in `planned`.
+    fn write(&mut self, target: &CellGrid, full: bool, reuse: u8, out: &mut Vec<u8>) {
         // Synchronized update, cursor hidden; colours from a known state.
         out.extend_from_slice(b"\x1b[?2026h\x1b[?25l");
         if full {
             out.extend_from_slice(b"\x1b[0m");
         }
-        self.rewritten.clear();
         let body = out.len();
-        self.write_rows(next, out);
+        self.write_rows(target, reuse, out);
         if !full {
             let rows_len = out.len() - body;
             self.scratch_frame.clear();
             let mut grouped = std::mem::take(&mut self.scratch_frame);
-            self.write_grouped(next, &mut grouped);
+            self.write_grouped(target, reuse, &mut grouped);
             if grouped.len() < rows_len {
                 out.truncate(body);
                 out.extend_from_slice(&grouped);
-                self.rewritten.clear();
+                std::mem::swap(&mut self.planned, &mut self.planned_other);
             }
             self.scratch_frame = grouped;
         }
         out.extend_from_slice(b"\x1b[?2026l");
-        for &(_, r, c) in &self.changed {
-            self.shown.set(c, r, next.get(c, r));
-        }
-        for &(r, c) in &self.rewritten {
-            self.shown.set(c, r, next.get(c, r));
-        }
-        out.len() - start
     }
 
-    /// The changed cells row by row; short unchanged runs between them are rewritten
-    /// (and recorded in `rewritten`) when that is shorter than jumping over them.
-    fn write_rows(&mut self, next: &CellGrid, out: &mut Vec<u8>) {
+    /// The changed cells row by row, into `planned`; short unchanged runs between them
+    /// are rewritten when that is shorter than jumping over them.
+    fn write_rows(&mut self, target: &CellGrid, reuse: u8, out: &mut Vec<u8>) {
         let mut pen = Pen::default();
         let mut cursor: Option<(u16, u16)> = None;
+        let mut gap = [Cell::BLANK; MAX_REWRITE as usize];
         for i in 0..self.changed.len() {
             let (_, r, c) = self.changed[i];
             match cursor {
@@ -139,8 +209,13 @@ impl Screen {
                 Some((row, at)) if row == r && at < c && c - at <= MAX_REWRITE => {
                     self.scratch.clear();
                     let mut trial = pen;
-                    for k in at..c {
-                        trial.cell(&mut self.scratch, next.get(k, r), &mut self.quantizer);
+                    for (k, shown) in (at..c).zip(gap.iter_mut()) {
+                        *shown = trial.cell_within(
+                            &mut self.scratch,
+                            target.get(k, r),
+                            reuse,
+                            &mut self.quantizer,
+                        );
                     }
                     let jump = 3 + if c - at > 1 {
                         digits((c - at) as u32)
@@ -150,31 +225,36 @@ impl Screen {
                     if self.scratch.len() < jump {
                         out.extend_from_slice(&self.scratch);
                         pen = trial;
-                        self.rewritten.extend((at..c).map(|k| (r, k)));
+                        self.planned
+                            .extend((at..c).zip(gap).map(|(k, cell)| (r, k, cell)));
                     } else {
                         cursor_forward(out, c - at);
                     }
                 }
                 _ => move_cursor(out, cursor, r, c),
             }
-            pen.cell(out, next.get(c, r), &mut self.quantizer);
+            let shown = pen.cell_within(out, target.get(c, r), reuse, &mut self.quantizer);
+            self.planned.push((r, c, shown));
             // After the last column the cursor waits to wrap: its position is not to be trusted.
-            cursor = (c + 1 < next.cols()).then_some((r, c + 1));
+            cursor = (c + 1 < target.cols()).then_some((r, c + 1));
         }
         pen.reset(out);
     }
 
-    /// The changed cells grouped by the colours they need, each group row by row.
-    fn write_grouped(&mut self, next: &CellGrid, out: &mut Vec<u8>) {
+    /// The changed cells grouped by the colours they need, each group row by row, into
+    /// `planned_other`.
+    fn write_grouped(&mut self, target: &CellGrid, reuse: u8, out: &mut Vec<u8>) {
         self.changed.sort_unstable();
+        self.planned_other.clear();
         let mut pen = Pen::default();
         let mut cursor: Option<(u16, u16)> = None;
         for &(_, r, c) in &self.changed {
             if cursor != Some((r, c)) {
                 move_cursor(out, cursor, r, c);
             }
-            pen.cell(out, next.get(c, r), &mut self.quantizer);
-            cursor = (c + 1 < next.cols()).then_some((r, c + 1));
+            let shown = pen.cell_within(out, target.get(c, r), reuse, &mut self.quantizer);
+            self.planned_other.push((r, c, shown));
+            cursor = (c + 1 < target.cols()).then_some((r, c + 1));
         }
         pen.reset(out);
         // Back to screen order for the caller.
@@ -347,13 +427,13 @@ mod tests {
         );
         let mut s = Screen::new();
         let mut out = Vec::new();
-        s.draw(&g, 0, &mut out);
+        s.draw(&g, Quality::EXACT, &mut out);
         assert_eq!(
             String::from_utf8(out).unwrap(),
             "\x1b[?2026h\x1b[?25l\x1b[0m\x1b[1H\x1b[38;2;200;10;10m▀ \x1b[2H\x1b[0mx\x1b[48;2;10;200;10m \x1b[0m\x1b[?2026l"
         );
         let mut again = Vec::new();
-        assert_eq!(s.draw(&g, 0, &mut again), 0);
+        assert_eq!(s.draw(&g, Quality::EXACT, &mut again), 0);
         assert!(again.is_empty());
     }
 
@@ -361,11 +441,11 @@ mod tests {
     fn only_changed_cells_are_written_with_the_cursor_moved_to_them() {
         let blank = CellGrid::new(40, 3);
         let mut s = Screen::new();
-        s.draw(&blank, 0, &mut Vec::new());
+        s.draw(&blank, Quality::EXACT, &mut Vec::new());
         let mut g = blank.clone();
         g.set(30, 1, Cell::pixels(Some(A), None));
         let mut out = Vec::new();
-        s.draw(&g, 0, &mut out);
+        s.draw(&g, Quality::EXACT, &mut out);
         assert_eq!(
             String::from_utf8(out).unwrap(),
             "\x1b[?2026h\x1b[?25l\x1b[2;31H\x1b[38;2;200;10;10m▀\x1b[0m\x1b[?2026l"
@@ -375,12 +455,12 @@ mod tests {
     #[test]
     fn a_short_unchanged_gap_is_rewritten_when_cheaper_than_a_jump() {
         let mut s = Screen::new();
-        s.draw(&CellGrid::new(10, 1), 0, &mut Vec::new());
+        s.draw(&CellGrid::new(10, 1), Quality::EXACT, &mut Vec::new());
         let mut g = CellGrid::new(10, 1);
         g.set(0, 0, Cell::text('a'));
         g.set(2, 0, Cell::text('b'));
         let mut out = Vec::new();
-        s.draw(&g, 0, &mut out);
+        s.draw(&g, Quality::EXACT, &mut out);
         // The blank between them costs one byte; a jump (ESC[C) costs three.
         assert_eq!(
             String::from_utf8(out).unwrap(),
@@ -392,23 +472,81 @@ mod tests {
     fn tolerance_leaves_near_colours_alone_and_compares_with_what_is_shown() {
         let mut s = Screen::new();
         let at = |v: u8| grid(&[Cell::pixels(Some(Rgb::new(v, v, v)), None)], 1);
-        s.draw(&at(100), 0, &mut Vec::new());
-        assert_eq!(s.draw(&at(103), 3, &mut Vec::new()), 0);
+        s.draw(&at(100), Quality::EXACT, &mut Vec::new());
+        assert_eq!(s.draw(&at(103), Quality::within(3), &mut Vec::new()), 0);
         assert_eq!(s.shown().get(0, 0), at(100).get(0, 0));
         // 106 is 6 away from the 100 on screen: redrawn.
-        assert_ne!(s.draw(&at(106), 3, &mut Vec::new()), 0);
+        assert_ne!(s.draw(&at(106), Quality::within(3), &mut Vec::new()), 0);
         assert_eq!(s.shown().get(0, 0), at(106).get(0, 0));
     }
 
     #[test]
     fn a_new_size_or_invalidate_repaints_everything() {
         let mut s = Screen::new();
-        s.draw(&CellGrid::new(4, 2), 0, &mut Vec::new());
-        assert!(s.draw(&CellGrid::new(5, 2), 0, &mut Vec::new()) > 0);
+        s.draw(&CellGrid::new(4, 2), Quality::EXACT, &mut Vec::new());
+        assert!(s.draw(&CellGrid::new(5, 2), Quality::EXACT, &mut Vec::new()) > 0);
         s.invalidate();
         let mut out = Vec::new();
-        s.draw(&CellGrid::new(5, 2), 0, &mut out);
+        s.draw(&CellGrid::new(5, 2), Quality::EXACT, &mut out);
         assert_eq!(String::from_utf8(out).unwrap().matches(' ').count(), 10);
+    }
+
+    /// A row of a smooth gradient, one level a cell: exact, every cell sets its colour;
+    /// with colours reused within 4, one SGR serves a run of cells.
+    #[test]
+    fn a_gradient_costs_one_colour_a_run_when_colours_are_reused() {
+        let mut g = CellGrid::new(40, 1);
+        for c in 0..40u16 {
+            let v = 100 + c as u8;
+            g.set(
+                c,
+                0,
+                Cell::pixels(Some(Rgb::new(v, v, 50)), Some(Rgb::new(v, v, 52))),
+            );
+        }
+        let sgrs = |quality| {
+            let mut out = Vec::new();
+            Screen::new().draw(&g, quality, &mut out);
+            String::from_utf8(out).unwrap().matches("\x1b[4").count()
+        };
+        assert_eq!(sgrs(Quality::EXACT), 40);
+        let reused = Quality {
+            tolerance: 0,
+            reuse: 4,
+        };
+        // Each colour serves the cells up to 4 levels on: five of them a run.
+        assert_eq!(sgrs(reused), 8);
+    }
+
+    /// Planning leaves the screen as it was until the plan is committed, so a frame can
+    /// be tried at several qualities; the last plan is the one taken.
+    #[test]
+    fn a_plan_changes_nothing_until_it_is_committed() {
+        let mut s = Screen::new();
+        let blank = CellGrid::new(3, 1);
+        s.draw(&blank, Quality::EXACT, &mut Vec::new());
+        let mut g = blank.clone();
+        g.set(1, 0, Cell::pixels(Some(A), Some(Rgb::new(201, 10, 10))));
+        let mut out = Vec::new();
+        let exact = s.plan(&g, Quality::EXACT, &mut out);
+        assert_eq!(s.shown(), &blank);
+        out.clear();
+        let near = s.plan(
+            &g,
+            Quality {
+                tolerance: 0,
+                reuse: 2,
+            },
+            &mut out,
+        );
+        assert!(near < exact, "{near} {exact}");
+        s.commit();
+        // One colour for both halves: a space on the mean of the two.
+        assert_eq!(
+            s.shown().get(1, 0),
+            Cell::pixels(Some(Rgb::new(201, 10, 10)), Some(Rgb::new(201, 10, 10)))
+        );
+        assert_eq!(s.draw(&g, Quality::within(1), &mut Vec::new()), 0);
     }
 
     #[test]

@@ -274,9 +274,11 @@ impl<'a> Viewer<'a> {
             put_help(&mut self.grid);
         }
         self.out.clear();
-        let n = self
-            .screen
-            .draw(&self.grid, self.config.tolerance, &mut self.out);
+        let n = self.screen.draw(
+            &self.grid,
+            tty3d::Quality::within(self.config.tolerance),
+            &mut self.out,
+        );
         let start = Instant::now();
         if n > 0 {
             terminal::write_all(&self.out)?;
