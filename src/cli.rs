@@ -123,6 +123,36 @@ pub struct Args {
     /// of what the screen shows; saves bytes on slow links.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub tolerance: u8,
+
+    /// Viewer: write at most this many bytes a second, for links the viewer cannot
+    /// measure (a shared uplink) [default: as fast as the terminal answers].
+    #[arg(long, value_parser = parse_rate, value_name = "BYTES_PER_S")]
+    pub max_rate: Option<u64>,
+
+    /// Viewer: auto gives up colour accuracy while moving when the link is slow (the
+    /// still picture is always exact); exact never does, and lowers the frame rate instead.
+    #[arg(long, value_enum, default_value_t = QualityArg::Auto, value_name = "MODE")]
+    pub quality: QualityArg,
+}
+
+/// `--quality` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum QualityArg {
+    /// Fit moving frames to the link.
+    Auto,
+    /// Every frame exact.
+    Exact,
+}
+
+/// The lowest `--max-rate`: below this not even the answer to a status report gets through
+/// in a reasonable time.
+const MIN_RATE: u64 = 100;
+
+fn parse_rate(s: &str) -> Result<u64, String> {
+    let bad =
+        || format!("expected bytes a second, a whole number of at least {MIN_RATE}, found `{s}`");
+    let v: u64 = s.parse().map_err(|_| bad())?;
+    if v >= MIN_RATE { Ok(v) } else { Err(bad()) }
 }
 
 /// `--color` values.
@@ -437,6 +467,15 @@ mod tests {
         assert_eq!(parse_aa("4"), Ok(4));
         assert!(parse_aa("3").is_err());
         assert!(unit("1.5").is_err());
+        assert_eq!(parse_rate("65536"), Ok(65536));
+        for bad in ["0", "99", "-5", "1e5", "64k", ""] {
+            assert!(
+                parse_rate(bad)
+                    .unwrap_err()
+                    .starts_with("expected bytes a second"),
+                "{bad}"
+            );
+        }
     }
 
     #[test]

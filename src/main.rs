@@ -130,6 +130,11 @@ fn run(args: &Args) -> anyhow::Result<()> {
             spin: args.spin,
             fps: args.fps,
             tolerance: args.tolerance,
+            quality: match args.quality {
+                cli::QualityArg::Auto => viewer::QualityMode::Auto,
+                cli::QualityArg::Exact => viewer::QualityMode::Exact,
+            },
+            max_rate: args.max_rate,
             encoding,
             cell_aspect,
             dither: args.dither,

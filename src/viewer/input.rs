@@ -2,12 +2,14 @@
 //! and signals. The loop blocks on the channel, so a still scene uses no CPU; the input
 //! thread blocks in `poll`, the signal thread on signal-hook's pipe.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use signal_hook::consts::{SIGCONT, SIGHUP, SIGINT, SIGTERM, SIGTSTP, SIGWINCH};
 
-use super::keys::InputParser;
+use super::keys::{Input, InputParser, Pending};
 use super::terminal;
 
 /// One thing that happened.
@@ -15,6 +17,8 @@ use super::terminal;
 pub enum Msg {
     /// A key or the mouse.
     Event(crossterm::event::Event),
+    /// The terminal answered a status report; when its bytes were read.
+    Answer(Instant),
     /// SIGWINCH: the terminal has a new size.
     Resize,
     /// The terminal cannot be read any more (the connection is gone).
@@ -30,19 +34,27 @@ pub enum Msg {
 /// How long the rest of an escape sequence may take to arrive before a lone `ESC` is
 /// taken for the Escape key.
 const ESCAPE_WAIT_MS: i32 = 30;
+/// The same while the terminal owes answers to status reports, whose `ESC` a slow
+/// link may deliver before the rest.
+const ESCAPE_WAIT_ANSWERING_MS: i32 = 100;
+/// How long the rest of a longer unfinished sequence (`ESC [`, part of a character)
+/// may take before its start is dropped; it is never read as keys.
+const SEQUENCE_WAIT_MS: i32 = 1000;
 
-/// Reads the terminal (stdin) on a thread of its own and sends its key and mouse events on.
-pub fn spawn_input(tx: Sender<Msg>) {
+/// Reads the terminal (stdin) on a thread of its own and sends its key and mouse
+/// events and its answers on. `answering` says whether answers are owed now.
+pub fn spawn_input(tx: Sender<Msg>, answering: Arc<AtomicBool>) {
     std::thread::spawn(move || {
         let mut parser = InputParser::new();
         let mut events = Vec::new();
         let mut buf = [0u8; 1024];
         loop {
-            // While a sequence is unfinished, wait only briefly for the rest of it.
-            let timeout = if parser.has_pending() {
-                ESCAPE_WAIT_MS
-            } else {
-                -1
+            // While a sequence is unfinished, wait only so long for the rest of it.
+            let timeout = match parser.pending() {
+                Pending::Nothing => -1,
+                Pending::Escape if answering.load(Ordering::Relaxed) => ESCAPE_WAIT_ANSWERING_MS,
+                Pending::Escape => ESCAPE_WAIT_MS,
+                Pending::Sequence => SEQUENCE_WAIT_MS,
             };
             match wait_readable(timeout) {
                 Ok(true) => match read_stdin(&mut buf) {
@@ -58,8 +70,13 @@ pub fn spawn_input(tx: Sender<Msg>) {
                     return;
                 }
             }
-            for event in events.drain(..) {
-                if tx.send(Msg::Event(event)).is_err() {
+            let now = Instant::now();
+            for input in events.drain(..) {
+                let msg = match input {
+                    Input::Event(event) => Msg::Event(event),
+                    Input::Answer => Msg::Answer(now),
+                };
+                if tx.send(msg).is_err() {
                     return;
                 }
             }

@@ -14,12 +14,25 @@
 //! | `ESC [ A`…`D`, `ESC O A`…`D`, `ESC [ 1 ; m A`… | arrows |
 //! | `ESC [ 5 ~`, `ESC [ 6 ~` | PageUp, PageDown |
 //! | `ESC [ < b ; x ; y M` / `m` | SGR mouse: press, drag, release, wheel |
+//! | `ESC [ 0 n`, `ESC [ 3 n` | the terminal's answer to a status report: [`Input::Answer`], never a key |
 //!
-//! Other escape sequences are consumed whole and ignored.
+//! Other escape sequences are consumed whole and ignored. A sequence cut in two by the
+//! link is joined when its rest comes; only a lone `ESC` with nothing after it is the
+//! Escape key.
 
 use crossterm::event::{
     Event, KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
 };
+
+/// What the terminal sent.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Input {
+    /// A key or the mouse.
+    Event(Event),
+    /// The answer to a device status report (`ESC [ 5 n`): the terminal has shown
+    /// everything written before the question.
+    Answer,
+}
 
 /// Splits input bytes into events; keeps an unfinished sequence until more bytes come.
 #[derive(Debug, Default)]
@@ -29,8 +42,8 @@ pub struct InputParser {
 
 /// What the start of the buffer holds.
 enum Parsed {
-    /// An event (or nothing, for an ignored sequence) taking this many bytes.
-    Done(Option<Event>, usize),
+    /// An input (or nothing, for an ignored sequence) taking this many bytes.
+    Done(Option<Input>, usize),
     /// The start of a sequence whose end has not arrived.
     Incomplete,
 }
@@ -41,8 +54,8 @@ impl InputParser {
         Self::default()
     }
 
-    /// Adds `bytes` and appends every complete event to `out`.
-    pub fn feed(&mut self, bytes: &[u8], out: &mut Vec<Event>) {
+    /// Adds `bytes` and appends every complete input to `out`.
+    pub fn feed(&mut self, bytes: &[u8], out: &mut Vec<Input>) {
         self.pending.extend_from_slice(bytes);
         let mut at = 0;
         while at < self.pending.len() {
@@ -57,31 +70,39 @@ impl InputParser {
         self.pending.drain(..at);
     }
 
-    /// Whether an unfinished sequence is waiting for more bytes.
-    pub fn has_pending(&self) -> bool {
-        !self.pending.is_empty()
+    /// What is waiting for more bytes.
+    pub fn pending(&self) -> Pending {
+        match self.pending.as_slice() {
+            [] => Pending::Nothing,
+            [0x1b] => Pending::Escape,
+            _ => Pending::Sequence,
+        }
     }
 
-    /// No more bytes came in time: a waiting `ESC` was the Escape key, and whatever
-    /// followed it is read as keys of its own.
-    pub fn flush(&mut self, out: &mut Vec<Event>) {
-        let rest = std::mem::take(&mut self.pending);
-        let Some((&first, tail)) = rest.split_first() else {
-            return;
-        };
-        if first == 0x1b {
+    /// No more bytes came in time: a lone `ESC` was the Escape key; the start of a
+    /// longer sequence (`ESC [`, `ESC O`, part of a character) is dropped, never read
+    /// as keys.
+    pub fn flush(&mut self, out: &mut Vec<Input>) {
+        if self.pending() == Pending::Escape {
             out.push(key(KeyCode::Esc, KeyModifiers::NONE));
-            // The rest of a cut-off sequence (`[`, `O` and what follows) is dropped, not read as keys.
-            if !matches!(tail.first(), Some(b'[' | b'O')) {
-                self.feed(tail, out);
-                self.pending.clear();
-            }
         }
+        self.pending.clear();
     }
 }
 
-fn key(code: KeyCode, modifiers: KeyModifiers) -> Event {
-    Event::Key(KeyEvent::new(code, modifiers))
+/// What an [`InputParser`] holds back, waiting for more bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pending {
+    /// Nothing.
+    Nothing,
+    /// One `ESC`: the Escape key if nothing follows soon, else the start of a sequence.
+    Escape,
+    /// The start of an escape sequence or of a character.
+    Sequence,
+}
+
+fn key(code: KeyCode, modifiers: KeyModifiers) -> Input {
+    Input::Event(Event::Key(KeyEvent::new(code, modifiers)))
 }
 
 fn parse(b: &[u8]) -> Parsed {
@@ -168,17 +189,16 @@ fn parse_csi(b: &[u8]) -> Parsed {
         return Parsed::Done(None, end);
     }
     let params = &b[2..end];
-    let event = match (params.first(), b[end]) {
-        (Some(b'<'), f @ (b'M' | b'm')) => sgr_mouse(&params[1..], f == b'M'),
+    let input = match (params, b[end]) {
+        ([b'<', rest @ ..], f @ (b'M' | b'm')) => sgr_mouse(rest, f == b'M').map(Input::Event),
         (_, f @ b'A'..=b'D') => arrow(f).map(|c| key(c, KeyModifiers::NONE)),
-        (_, b'~') => match params {
-            b"5" => Some(key(KeyCode::PageUp, KeyModifiers::NONE)),
-            b"6" => Some(key(KeyCode::PageDown, KeyModifiers::NONE)),
-            _ => None,
-        },
+        (b"5", b'~') => Some(key(KeyCode::PageUp, KeyModifiers::NONE)),
+        (b"6", b'~') => Some(key(KeyCode::PageDown, KeyModifiers::NONE)),
+        // Status report: 0 is "ready", 3 "malfunction"; either way the question was read.
+        (b"0" | b"3", b'n') => Some(Input::Answer),
         _ => None,
     };
-    Parsed::Done(event, end + 1)
+    Parsed::Done(input, end + 1)
 }
 
 /// `b;x;y` of an SGR mouse report (1-based cells) as a crossterm mouse event.
@@ -216,7 +236,7 @@ fn sgr_mouse(params: &[u8], press: bool) -> Option<Event> {
 mod tests {
     use super::*;
 
-    fn events(chunks: &[&[u8]]) -> Vec<Event> {
+    fn events(chunks: &[&[u8]]) -> Vec<Input> {
         let mut p = InputParser::new();
         let mut out = Vec::new();
         for c in chunks {
@@ -226,7 +246,7 @@ mod tests {
         out
     }
 
-    fn k(code: KeyCode) -> Event {
+    fn k(code: KeyCode) -> Input {
         key(code, KeyModifiers::NONE)
     }
 
@@ -266,30 +286,32 @@ mod tests {
         let mut p = InputParser::new();
         let mut out = Vec::new();
         p.feed(b"\x1b", &mut out);
-        assert!(out.is_empty() && p.has_pending());
+        assert!(out.is_empty() && p.pending() == Pending::Escape);
         p.feed(b"[", &mut out);
+        assert_eq!(p.pending(), Pending::Sequence);
         p.feed(b"Dq", &mut out);
         assert_eq!(out, [k(KeyCode::Left), k(KeyCode::Char('q'))]);
-        assert!(!p.has_pending());
+        assert_eq!(p.pending(), Pending::Nothing);
     }
 
     #[test]
     fn a_lone_escape_is_the_escape_key() {
         assert_eq!(events(&[b"\x1b"]), [k(KeyCode::Esc)]);
         assert_eq!(events(&[b"\x1b\x1b[A"]), [k(KeyCode::Esc), k(KeyCode::Up)]);
-        // ESC then [ with nothing after: Escape, and the unfinished rest is dropped.
-        assert_eq!(events(&[b"\x1b["]), [k(KeyCode::Esc)]);
+        // ESC then [ with nothing after: the start of a sequence cut off, dropped, not a key.
+        assert_eq!(events(&[b"\x1b["]), []);
+        assert_eq!(events(&[b"\x1b[0"]), []);
     }
 
     #[test]
     fn sgr_mouse_reports() {
         let m = |kind, column, row| {
-            Event::Mouse(MouseEvent {
+            Input::Event(Event::Mouse(MouseEvent {
                 kind,
                 column,
                 row,
                 modifiers: KeyModifiers::NONE,
-            })
+            }))
         };
         assert_eq!(
             events(&[b"\x1b[<0;10;5M\x1b[<32;12;5M\x1b[<0;12;5m\x1b[<64;1;1M\x1b[<65;1;1M"]),
@@ -316,9 +338,45 @@ mod tests {
         p.feed(&junk, &mut out);
         p.flush(&mut out);
         p.feed(&[0x1b, b'['].repeat(100), &mut out);
-        assert!(!p.has_pending() || p.pending.len() <= 64);
+        assert!(p.pending() == Pending::Nothing || p.pending.len() <= 64);
         p.flush(&mut out);
         p.feed(b"q", &mut out);
         assert_eq!(out.last(), Some(&k(KeyCode::Char('q'))));
+    }
+
+    /// The answers to status reports are never keys: whole, between keys, or cut
+    /// anywhere by the link; `ESC [ 0 n` must not quit as an Escape and an `n`.
+    #[test]
+    fn status_answers_are_answers_wherever_they_are_cut() {
+        assert_eq!(
+            events(&[b"a\x1b[0nq\x1b[3n"]),
+            [
+                k(KeyCode::Char('a')),
+                Input::Answer,
+                k(KeyCode::Char('q')),
+                Input::Answer
+            ]
+        );
+        let answer = b"\x1b[0n";
+        for cut in 1..answer.len() {
+            let mut p = InputParser::new();
+            let mut out = Vec::new();
+            p.feed(b"h", &mut out);
+            p.feed(&answer[..cut], &mut out);
+            p.feed(&answer[cut..], &mut out);
+            p.feed(b"l", &mut out);
+            assert_eq!(
+                out,
+                [k(KeyCode::Char('h')), Input::Answer, k(KeyCode::Char('l'))],
+                "cut after {cut} bytes"
+            );
+        }
+        // Byte by byte, many answers in a row.
+        let mut p = InputParser::new();
+        let mut out = Vec::new();
+        for b in answer.repeat(5) {
+            p.feed(&[b], &mut out);
+        }
+        assert_eq!(out, vec![Input::Answer; 5]);
     }
 }

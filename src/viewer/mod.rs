@@ -1,28 +1,36 @@
 //! The interactive viewer: the same renderer and encoder as one frame, drawn again as the
 //! camera moves, writing only the cells that changed.
 //!
-//! The loop waits on one channel for keys, mouse, resizes and signals, so a still scene
-//! costs no CPU and writes no bytes. A frame is drawn when something changed (or the
-//! model spins) and the frame interval has passed; inputs that arrived meanwhile are all
-//! applied first, so key repeats coalesce into one frame. When the terminal has not yet
-//! taken the last frame (its output queue is not empty) or writing blocks, frames are
-//! dropped and the interval grows: the picture lags less, rather than queueing behind a
-//! slow link.
+//! The loop waits on one channel for keys, mouse, resizes, signals and the terminal's
+//! answers, so a still scene costs no CPU and writes no bytes. A frame is drawn when
+//! something changed (or the model spins), the frame interval has passed and the link
+//! allows it (see [`link`]: at most two frames unanswered by the terminal); inputs that
+//! arrived meanwhile are all applied first, so key repeats coalesce into one frame. A
+//! moving frame is written at the best rung of the quality ladder that the link carries
+//! within the frame interval; once the scene is still, the picture is brought to the
+//! exact frame. A terminal that does not answer is paced as before: frames are dropped
+//! while the tty's output queue is not empty, and the interval grows while writes block.
 
 mod input;
 mod keys;
+mod link;
 mod state;
 mod terminal;
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
+use anyhow::Context;
+
 use tty3d::{
     Camera, Cell, CellGrid, ColorDepth, Encoding, Framebuffer, GlyphSet, Mesh, Mode, PixelAspect,
-    RenderOptions, Renderer, Screen,
+    Quality, RenderOptions, Renderer, Screen,
 };
 
 use input::Msg;
+use link::{Gate, LADDER, Link, Pacing};
 use state::{Action, ViewState};
 
 /// The auto-spin speed when `--spin` is not given, in degrees per second.
@@ -30,6 +38,21 @@ pub const DEFAULT_SPIN: f32 = 20.0;
 
 /// Frames are held back while the terminal's output queue holds more than this.
 const BACKLOG_LIMIT: usize = 1024;
+
+/// The scene must have been still this long (or two frame intervals, if longer) before
+/// the picture is brought to exact: longer than a held key's repeat, so that a turn
+/// with the keys is not interrupted by exact frames between its steps.
+const SETTLE: Duration = Duration::from_millis(60);
+
+/// Whether moving frames may give up colour accuracy to fit the link (`--quality`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum QualityMode {
+    /// Step down the quality ladder when the link cannot carry exact frames in time.
+    #[default]
+    Auto,
+    /// Every frame exact (within `--tolerance`); a slow link lowers the frame rate only.
+    Exact,
+}
 
 /// How the viewer opens.
 #[derive(Clone, Debug)]
@@ -46,8 +69,12 @@ pub struct Config {
     pub spin: f32,
     /// The most frames per second.
     pub fps: u32,
-    /// Per-channel colour difference left alone on screen.
+    /// Per-channel colour difference left alone on screen while moving.
     pub tolerance: u8,
+    /// Whether moving frames adapt to the link.
+    pub quality: QualityMode,
+    /// `--max-rate`: the most bytes a second to write.
+    pub max_rate: Option<u64>,
     /// Glyph set and colour depth.
     pub encoding: Encoding,
     /// A cell's height over its width (measured, or `--cell-aspect`).
@@ -70,13 +97,24 @@ pub struct Outcome {
 
 /// Runs the viewer until the user quits, a signal ends it or the terminal goes away.
 pub fn run(mesh: &Mesh, config: &Config) -> anyhow::Result<Outcome> {
+    let trace = match std::env::var_os("TTY3D_TRACE") {
+        Some(path) => Some((
+            std::fs::File::create(&path).with_context(|| {
+                format!("cannot write the trace file {}", path.to_string_lossy())
+            })?,
+            Instant::now(),
+        )),
+        None => None,
+    };
     terminal::install_panic_hook();
     let (tx, rx) = mpsc::channel();
     input::spawn_signals(tx.clone())?;
     let guard = terminal::enter()?;
-    input::spawn_input(tx);
+    let answering = Arc::new(AtomicBool::new(false));
+    input::spawn_input(tx, answering.clone());
     let (cols, rows) = crossterm::terminal::size()?;
-    let mut viewer = Viewer::new(mesh, config, (cols, rows));
+    let mut viewer = Viewer::new(mesh, config, (cols, rows), answering);
+    viewer.trace = trace;
     let outcome = viewer.run(&rx, &guard);
     drop(guard);
     outcome?;
@@ -104,8 +142,19 @@ struct Viewer<'a> {
     screen: Screen,
     encoding: Encoding,
     out: Vec<u8>,
+    /// The frame between its questions, as written.
+    framed: Vec<u8>,
     /// The time between frames now: 1/fps, longer while the link is behind.
     interval: Duration,
+    /// When frames may be written, and the link's rate.
+    link: Link,
+    /// Told to the input thread: whether answers are owed.
+    answering: Arc<AtomicBool>,
+    /// The rung of the quality ladder that moving frames are written at.
+    rung: usize,
+    /// Whether the screen may differ from the exact frame of the view (a moving frame
+    /// was written below full quality), so that a still scene still has a frame to draw.
+    rough: bool,
     /// When auto-spin last advanced the yaw.
     spun_at: Instant,
     /// When the last frame was drawn, and the frame rate and size measured so far.
@@ -114,10 +163,17 @@ struct Viewer<'a> {
     bytes: usize,
     /// The signal that ended the viewer.
     signal: Option<i32>,
+    /// `TTY3D_TRACE`: where each frame is noted, and when the viewer started.
+    trace: Option<(std::fs::File, Instant)>,
 }
 
 impl<'a> Viewer<'a> {
-    fn new(mesh: &'a Mesh, config: &'a Config, size: (u16, u16)) -> Self {
+    fn new(
+        mesh: &'a Mesh,
+        config: &'a Config,
+        size: (u16, u16),
+        answering: Arc<AtomicBool>,
+    ) -> Self {
         Viewer {
             mesh,
             config,
@@ -129,50 +185,88 @@ impl<'a> Viewer<'a> {
             screen: Screen::with_depth(config.encoding.depth()),
             encoding: config.encoding.clone(),
             out: Vec::new(),
+            framed: Vec::new(),
             interval: Duration::from_secs_f64(1.0 / config.fps.max(1) as f64),
+            link: Link::new(config.max_rate),
+            answering,
+            rung: 0,
+            rough: false,
             spun_at: Instant::now(),
             drawn_at: None,
             fps: 0.0,
             bytes: 0,
             signal: None,
+            trace: None,
         }
     }
 
+    /// The time between frames at `--fps`.
+    fn base_interval(&self) -> Duration {
+        Duration::from_secs_f64(1.0 / self.config.fps.max(1) as f64)
+    }
+
     fn run(&mut self, rx: &Receiver<Msg>, guard: &terminal::Guard) -> anyhow::Result<()> {
+        // The first question goes before any frame, so that its answer comes at once
+        // however large the first frame is.
+        self.ask_alone()?;
         let mut dirty = true;
         let mut earliest = Instant::now();
+        let mut still_from = Instant::now();
         let mut was_spinning = self.state.spinning;
         loop {
-            // Wait: for input only when nothing moves, else at most until the next frame is due.
-            let first = if dirty || self.state.spinning {
-                let wait = earliest.saturating_duration_since(Instant::now());
-                match rx.recv_timeout(wait) {
+            let now = Instant::now();
+            self.link.tick(now);
+            self.answering
+                .store(self.link.owed() > 0, Ordering::Relaxed);
+            let moving = dirty || self.state.spinning;
+            let settle = SETTLE.max(self.base_interval() * 2);
+            // Wait: for input only when there is nothing to draw, else at most until the
+            // next frame is due and the link allows it.
+            let due = if moving {
+                Some(earliest)
+            } else if self.rough {
+                Some(earliest.max(still_from + settle))
+            } else {
+                None
+            };
+            let wake = due.and_then(|due| match self.link.gate(now) {
+                Gate::Open => Some(due),
+                Gate::Until(t) => Some(due.max(t)),
+                Gate::Answer(deadline) => deadline,
+            });
+            let first = match wake {
+                Some(t) => match rx.recv_timeout(t.saturating_duration_since(now)) {
                     Ok(m) => Some(m),
                     Err(RecvTimeoutError::Timeout) => None,
                     Err(RecvTimeoutError::Disconnected) => return Ok(()),
-                }
-            } else {
-                match rx.recv() {
+                },
+                None => match rx.recv() {
                     Ok(m) => Some(m),
                     Err(_) => return Ok(()),
-                }
+                },
             };
             // Apply everything that is waiting before drawing once.
             let mut next = first;
             while let Some(msg) = next {
-                match self.handle(msg, guard)? {
-                    Flow::Quit => return Ok(()),
+                match self.handle(msg, guard, rx)? {
+                    Flow::Quit => return self.quit(rx),
                     Flow::Draw => dirty = true,
                     Flow::Continue => {}
                 }
                 next = rx.try_recv().ok();
             }
             let now = Instant::now();
+            self.link.tick(now);
             if self.state.spinning && !was_spinning {
                 self.spun_at = now; // start from here, without a jump
             }
             was_spinning = self.state.spinning;
-            if !(dirty || self.state.spinning) || now < earliest {
+            let moving = dirty || self.state.spinning;
+            if moving {
+                still_from = now;
+            }
+            let refine = !moving && self.rough && now >= still_from + settle;
+            if !(moving || refine) || now < earliest || self.link.gate(now) != Gate::Open {
                 continue;
             }
             if terminal::output_backlog() > BACKLOG_LIMIT {
@@ -185,15 +279,64 @@ impl<'a> Viewer<'a> {
                 self.state.turn(self.state.spin_rate * dt, 0.0);
                 self.spun_at = now;
             }
-            let took = self.draw()?;
+            let took = self.draw(moving)?;
             self.pace(took);
             earliest = now + self.interval;
             dirty = false;
         }
     }
 
-    fn handle(&mut self, msg: Msg, guard: &terminal::Guard) -> anyhow::Result<Flow> {
+    /// Writes the question alone (at the start, and after a suspend).
+    fn ask_alone(&mut self) -> anyhow::Result<()> {
+        if self.link.asking() {
+            terminal::write_all(link::QUESTION)?;
+            self.link.wrote(Instant::now(), link::QUESTION.len(), false);
+        }
+        Ok(())
+    }
+
+    /// Leaves the viewer: gives the screen back at once, then waits a little for the
+    /// answers still owed, so that they do not reach the shell as typed text.
+    fn quit(&mut self, rx: &Receiver<Msg>) -> anyhow::Result<()> {
+        terminal::leave_screen();
+        self.settle_answers(rx);
+        Ok(())
+    }
+
+    /// Reads the answers owed, for at most the time they should take to come.
+    fn settle_answers(&mut self, rx: &Receiver<Msg>) {
+        if self.link.pacing() != Pacing::Answers {
+            return;
+        }
+        let until = Instant::now() + self.link.answers_due();
+        while self.link.owed() > 0 {
+            let now = Instant::now();
+            if now >= until {
+                break;
+            }
+            match rx.recv_timeout(until - now) {
+                Ok(Msg::Answer(t)) => self.link.answer(t),
+                Ok(Msg::Terminate(sig)) => {
+                    self.signal = Some(sig);
+                    break;
+                }
+                Ok(Msg::InputClosed) | Err(_) => break,
+                Ok(_) => {}
+            }
+        }
+    }
+
+    fn handle(
+        &mut self,
+        msg: Msg,
+        guard: &terminal::Guard,
+        rx: &Receiver<Msg>,
+    ) -> anyhow::Result<Flow> {
         let action = match msg {
+            Msg::Answer(at) => {
+                self.link.answer(at);
+                Action::None
+            }
             Msg::Resize => {
                 if let Ok(size) = crossterm::terminal::size() {
                     self.size = size;
@@ -208,8 +351,11 @@ impl<'a> Viewer<'a> {
             }
             Msg::Suspend => Action::Suspend,
             Msg::Continued => {
-                // Stopped from outside: the shell may have reset the terminal meanwhile.
+                // Stopped from outside: the shell may have reset the terminal meanwhile,
+                // and read the answers owed.
                 guard.suspend_and_resume(|| {})?;
+                self.link.forget();
+                self.ask_alone()?;
                 Action::Repaint
             }
         };
@@ -222,9 +368,13 @@ impl<'a> Viewer<'a> {
             }
             Action::Quit => Flow::Quit,
             Action::Suspend => {
+                terminal::leave_screen();
+                self.settle_answers(rx);
                 guard.suspend_and_resume(|| {
                     let _ = signal_hook::low_level::raise(signal_hook::consts::SIGSTOP);
                 })?;
+                self.link.forget();
+                self.ask_alone()?;
                 if let Ok(size) = crossterm::terminal::size() {
                     self.size = size;
                 }
@@ -244,8 +394,9 @@ impl<'a> Viewer<'a> {
         }
     }
 
-    /// Renders, composes and writes one frame; returns how long the write took.
-    fn draw(&mut self) -> anyhow::Result<Duration> {
+    /// Renders, composes and writes one frame (a moving one at the rung of the ladder
+    /// that fits the link, a still one exact); returns how long the write took.
+    fn draw(&mut self, moving: bool) -> anyhow::Result<Duration> {
         let (cols, rows) = self.size;
         let frame_rows = self.frame_rows();
         let (w, h) = self.encoding.pixels_for(cols as u32, frame_rows as u32);
@@ -273,16 +424,44 @@ impl<'a> Viewer<'a> {
         if self.state.help {
             put_help(&mut self.grid);
         }
-        self.out.clear();
-        let n = self.screen.draw(
-            &self.grid,
-            tty3d::Quality::within(self.config.tolerance),
-            &mut self.out,
-        );
+        let tolerance = self.config.tolerance;
+        let budget = self.link.budget(self.base_interval());
+        let quality = |rung: usize| Quality {
+            tolerance,
+            reuse: LADDER[rung],
+        };
+        let (screen, grid, out) = (&mut self.screen, &self.grid, &mut self.out);
+        let mut plan = |q: Quality| {
+            out.clear();
+            screen.plan(grid, q, out)
+        };
+        if !moving {
+            plan(Quality::EXACT);
+            self.rough = false;
+        } else if self.config.quality == QualityMode::Exact {
+            plan(quality(0));
+            self.rough = tolerance > 0;
+        } else {
+            self.rung = link::choose_rung(self.rung, budget, |r| plan(quality(r)));
+            self.rough = self.rung > 0 || tolerance > 0;
+        }
+        self.screen.commit();
         let start = Instant::now();
-        if n > 0 {
-            terminal::write_all(&self.out)?;
-            self.bytes = n;
+        if !self.out.is_empty() {
+            // Between two questions: their answers time the frame on the link.
+            let asking = self.link.asking();
+            let mut written = self.out.as_slice();
+            if asking {
+                self.framed.clear();
+                self.framed.extend_from_slice(link::QUESTION);
+                self.framed.extend_from_slice(&self.out);
+                self.framed.extend_from_slice(link::QUESTION);
+                written = self.framed.as_slice();
+            }
+            terminal::write_all(written)?;
+            self.bytes = written.len();
+            self.link.wrote(start, self.bytes, asking);
+            self.trace_frame(start);
         }
         let now = Instant::now();
         if let Some(prev) = self.drawn_at {
@@ -297,10 +476,33 @@ impl<'a> Viewer<'a> {
         Ok(now - start)
     }
 
+    /// With `TTY3D_TRACE`, one line for the frame just written: when, its bytes, the
+    /// reuse it was written with, the camera, and the link as measured.
+    fn trace_frame(&mut self, at: Instant) {
+        let Some((out, started)) = &mut self.trace else {
+            return;
+        };
+        let c = &self.state.camera;
+        let line = format!(
+            "t={:.4} bytes={} reuse={} yaw={} pitch={} distance={} fov={} rate={:.0} rtt={:.4}\n",
+            at.duration_since(*started).as_secs_f64(),
+            self.bytes,
+            if self.rough { LADDER[self.rung] } else { 0 },
+            c.yaw,
+            c.pitch,
+            c.distance,
+            c.fov,
+            self.link.rate().unwrap_or(0.0),
+            self.link.rtt().unwrap_or(0.0),
+        );
+        // A diagnostic: a trace that cannot be written is not worth stopping the viewer.
+        let _ = std::io::Write::write_all(out, line.as_bytes());
+    }
+
     /// Lengthens the frame interval while writes block (the link is behind), and brings
     /// it back to 1/fps when they do not.
     fn pace(&mut self, took: Duration) {
-        let base = Duration::from_secs_f64(1.0 / self.config.fps.max(1) as f64);
+        let base = self.base_interval();
         self.interval = if took > base / 2 {
             (took * 2).clamp(base, Duration::from_secs(1))
         } else {
@@ -316,7 +518,7 @@ impl<'a> Viewer<'a> {
             "still".to_string()
         };
         format!(
-            " {} │ {} triangles │ {} │ {} {} │ yaw {:.0}° pitch {:.0}° distance {:.2} fov {:.0}° │ {fps} │ {} B/frame │ ? keys",
+            " {} │ {} triangles │ {} │ {} {} │ yaw {:.0}° pitch {:.0}° distance {:.2} fov {:.0}° │ {fps} │ {} B/frame │ {}{} │ ? keys",
             self.config.model,
             self.mesh.triangle_count(),
             self.mode_name(),
@@ -326,7 +528,13 @@ impl<'a> Viewer<'a> {
             c.pitch,
             c.distance,
             c.fov,
-            self.bytes
+            self.bytes,
+            self.link.describe(),
+            match LADDER[self.rung] {
+                0 => String::new(),
+                r if self.rough => format!(" colours ±{r}"),
+                _ => String::new(),
+            }
         )
     }
 
@@ -401,6 +609,12 @@ impl<'a> Viewer<'a> {
         }
         if self.config.no_fit {
             line += " --no-fit";
+        }
+        if let Some(rate) = self.config.max_rate {
+            line += &format!(" --max-rate {rate}");
+        }
+        if self.config.quality == QualityMode::Exact {
+            line += " --quality exact";
         }
         line
     }

@@ -3,13 +3,17 @@
 //!
 //! [`restore`] may run from the main loop, a drop guard, the panic hook or the signal
 //! thread; it writes straight to the file descriptor so that it never waits on a lock
-//! held by a thread that is stuck or panicking.
+//! held by a thread that is stuck or panicking. Leaving takes two steps, so that the
+//! screen is given back at once and raw mode a moment later, once the terminal's last
+//! answers are in.
 
 use std::io;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Whether the terminal is in the viewer's modes now.
+/// Whether the terminal shows the viewer's screen (alternate screen, hidden cursor, mouse) now.
 static ACTIVE: AtomicBool = AtomicBool::new(false);
+/// Whether the terminal is in raw mode now.
+static RAW: AtomicBool = AtomicBool::new(false);
 
 /// Alternate screen, hidden cursor, mouse buttons and drags in SGR encoding.
 const ENTER: &[u8] = b"\x1b[?1049h\x1b[?25l\x1b[?1000h\x1b[?1002h\x1b[?1006h";
@@ -20,17 +24,32 @@ const LEAVE: &[u8] = b"\x18\x1b[?2026l\x1b[0m\x1b[?1006l\x1b[?1002l\x1b[?1000l\x
 
 /// Puts the terminal into the viewer's modes; the guard gives them back when dropped.
 pub fn enter() -> io::Result<Guard> {
-    crossterm::terminal::enable_raw_mode()?;
-    ACTIVE.store(true, Ordering::SeqCst);
-    write_all(ENTER)?;
+    take_up()?;
     Ok(Guard(()))
+}
+
+/// Raw mode, then the viewer's screen.
+fn take_up() -> io::Result<()> {
+    crossterm::terminal::enable_raw_mode()?;
+    RAW.store(true, Ordering::SeqCst);
+    ACTIVE.store(true, Ordering::SeqCst);
+    write_all(ENTER)
 }
 
 /// Gives the terminal back as it was: idempotent, safe from any thread.
 pub fn restore() {
+    leave_screen();
+    if RAW.swap(false, Ordering::SeqCst) {
+        let _ = crossterm::terminal::disable_raw_mode();
+    }
+}
+
+/// Gives the screen back (main screen, cursor, colours, mouse off) but stays in raw
+/// mode, so that what the terminal still sends (answers owed) is not echoed or read
+/// by a shell; [`restore`] ends raw mode too.
+pub fn leave_screen() {
     if ACTIVE.swap(false, Ordering::SeqCst) {
         let _ = write_all(LEAVE);
-        let _ = crossterm::terminal::disable_raw_mode();
     }
 }
 
@@ -48,9 +67,7 @@ impl Guard {
     pub fn suspend_and_resume(&self, stop: impl FnOnce()) -> io::Result<()> {
         restore();
         stop();
-        crossterm::terminal::enable_raw_mode()?;
-        ACTIVE.store(true, Ordering::SeqCst);
-        write_all(ENTER)
+        take_up()
     }
 }
 

@@ -1,0 +1,517 @@
+//! The link to the terminal: when the next frame may be written, and how good it may be.
+//!
+//! Over SSH the local tty never fills: sshd takes every byte at once into its channel
+//! window and the network buffers, so megabytes of old frames can queue between the
+//! viewer and the user's screen. The only honest signal is the terminal's own: after
+//! each frame the viewer asks for a device status report (`ESC [ 5 n`), which every
+//! VT100-compatible terminal answers (`ESC [ 0 n`) once it has read everything written
+//! before the question. A frame is written only while at most one is unanswered, so at
+//! most two are ever on the way: the link stays busy and never queues.
+//!
+//! The answers also measure the link. Each frame is written between two questions, and
+//! the terminal answers each once it has read everything before it: the first answer
+//! comes when the frame before has been shown, the second when this one has, so the time
+//! between the two is this frame's time on the link, whatever the round trip and whether
+//! the link was idle or busy: R = Σb / Σ(a₂ − a₁) over recent frames. A question written
+//! while nothing is on the way is answered after one round trip (plus the terminal's
+//! reading): the least of those seen recently is the rtt.
+//!
+//! From the rate comes the quality: a frame should arrive within the frame interval, so
+//! it may have R × interval bytes. The viewer plans the frame at its current rung of the
+//! [`LADDER`], one rung better when there may be room, and steps down until it fits;
+//! only when the last rung does not fit does the frame rate drop, by itself, as frames
+//! wait for answers.
+//!
+//! A terminal that has not answered the first question within a second is taken not to
+//! answer: frames are then paced by the local tty's output queue and by writes that
+//! block, as before. An answer that comes after all turns answer pacing back on.
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+/// The question: a device status report.
+pub const QUESTION: &[u8] = b"\x1b[5n";
+
+/// How long the first answer may take before the terminal is taken not to answer.
+const FIRST_ANSWER_WAIT: Duration = Duration::from_secs(1);
+
+/// A question unanswered this long is written off (the answer was lost, say to a
+/// shell while the viewer was suspended), so that a lost answer cannot stop the viewer.
+const WRITE_OFF: Duration = Duration::from_secs(3);
+
+/// Frames written while this many are unanswered wait.
+const MAX_UNANSWERED: usize = 2;
+
+/// How many recent frames the rate is measured over.
+const WINDOW: usize = 12;
+
+/// A frame may use this share of what the link carries in a frame interval.
+const HEADROOM: f64 = 0.9;
+
+/// The rungs of the quality ladder: how far, per channel, a moving frame may stray from
+/// the exact one (the colours already set are reused within it; see `Quality::reuse`).
+///
+/// Measured in `benches/ladder.rs` on the spinning cube, teapot and spot: reuse gives
+/// the most bytes for the least error at every error level (tolerance alone, fewer
+/// levels per channel and the 256-colour palette all cost more bytes for the same
+/// error); each rung roughly halves the bytes of a frame.
+pub const LADDER: [u8; 6] = [0, 2, 4, 8, 16, 32];
+
+/// How frames are paced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pacing {
+    /// The first question is on its way.
+    Probing,
+    /// By the terminal's answers.
+    Answers,
+    /// The terminal did not answer: by the local tty's output queue and blocking writes.
+    Local,
+}
+
+/// What the link allows now.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gate {
+    /// A frame may be written.
+    Open,
+    /// Not before an answer comes, or until then at the latest, whichever is first.
+    Answer(Option<Instant>),
+    /// Not before then (`--max-rate`).
+    Until(Instant),
+}
+
+/// One question on its way.
+#[derive(Clone, Copy, Debug)]
+struct Asked {
+    at: Instant,
+    /// Before a frame (`None`), or after a frame of this many bytes.
+    after: Option<usize>,
+    /// Whether nothing else was on the way when it was written.
+    idle: bool,
+}
+
+/// The pacing state and the link's measured rate and round trip.
+#[derive(Debug)]
+pub struct Link {
+    pacing: Pacing,
+    /// Questions unanswered, oldest first.
+    asked: VecDeque<Asked>,
+    /// When the first question was asked, while probing.
+    probe: Option<Instant>,
+    /// When the answer to the question before the frame on its way now came.
+    lead: Option<Instant>,
+    /// Recent frames: (bytes, seconds between the answers before and after them).
+    samples: VecDeque<(usize, f64)>,
+    /// Recent round trips of questions written on an idle link, in seconds.
+    trips: VecDeque<f64>,
+    /// `--max-rate`, bytes a second.
+    max_rate: Option<f64>,
+    /// With `--max-rate`: when the bytes written so far have been carried.
+    free_at: Option<Instant>,
+}
+
+impl Link {
+    /// A link not yet asked anything, capped at `max_rate` bytes a second when given.
+    pub fn new(max_rate: Option<u64>) -> Self {
+        Link {
+            pacing: Pacing::Probing,
+            asked: VecDeque::new(),
+            probe: None,
+            lead: None,
+            samples: VecDeque::new(),
+            trips: VecDeque::new(),
+            max_rate: max_rate.map(|r| r.max(1) as f64),
+            free_at: None,
+        }
+    }
+
+    /// How frames are paced now.
+    pub fn pacing(&self) -> Pacing {
+        self.pacing
+    }
+
+    /// Whether frames are written between questions.
+    pub fn asking(&self) -> bool {
+        self.pacing != Pacing::Local
+    }
+
+    /// Questions unanswered.
+    pub fn owed(&self) -> usize {
+        self.asked.len()
+    }
+
+    /// Frames whose answer has not come.
+    fn frames_owed(&self) -> usize {
+        self.asked.iter().filter(|q| q.after.is_some()).count()
+    }
+
+    /// A frame of `bytes` was written at `now`: between two questions when
+    /// [`Link::asking`] (`lead`: whether the question before it was written too; the
+    /// question alone, at the start, is a frame of no bytes without one).
+    pub fn wrote(&mut self, now: Instant, bytes: usize, lead: bool) {
+        if let Some(rate) = self.max_rate {
+            let from = self.free_at.map_or(now, |t| t.max(now));
+            self.free_at = Some(from + Duration::from_secs_f64(bytes as f64 / rate));
+        }
+        if !self.asking() {
+            return;
+        }
+        self.probe.get_or_insert(now);
+        let idle = self.asked.is_empty();
+        if lead {
+            self.asked.push_back(Asked {
+                at: now,
+                after: None,
+                idle,
+            });
+        }
+        self.asked.push_back(Asked {
+            at: now,
+            after: Some(bytes),
+            idle: idle && !lead,
+        });
+    }
+
+    /// An answer came at `at`: everything before the oldest question has been shown.
+    pub fn answer(&mut self, at: Instant) {
+        if self.pacing != Pacing::Answers {
+            // The first answer, or a late one after the fallback: the terminal answers.
+            self.pacing = Pacing::Answers;
+            self.probe = None;
+        }
+        let Some(q) = self.asked.pop_front() else {
+            return; // one we had written off
+        };
+        if q.idle {
+            push_window(
+                &mut self.trips,
+                at.saturating_duration_since(q.at).as_secs_f64(),
+            );
+        }
+        match (q.after, self.lead.take()) {
+            (None, _) => self.lead = Some(at),
+            (Some(bytes), Some(lead)) => {
+                // At least a tenth of a millisecond, so that a tiny frame on a fast link
+                // does not claim an endless rate.
+                let secs = at.saturating_duration_since(lead).as_secs_f64().max(1e-4);
+                push_window(&mut self.samples, (bytes, secs));
+            }
+            (Some(_), None) => {}
+        }
+    }
+
+    /// Gives up waiting for answers that should have come by `now`: the first one
+    /// (the terminal does not answer), or very old ones (lost).
+    pub fn tick(&mut self, now: Instant) {
+        if self.pacing == Pacing::Probing
+            && self
+                .probe
+                .is_some_and(|t| now.saturating_duration_since(t) >= FIRST_ANSWER_WAIT)
+        {
+            self.pacing = Pacing::Local;
+            self.asked.clear();
+        }
+        while self
+            .asked
+            .front()
+            .is_some_and(|q| now.saturating_duration_since(q.at) >= WRITE_OFF)
+        {
+            self.asked.pop_front();
+            self.lead = None;
+        }
+    }
+
+    /// Forgets the questions on their way (after a suspend, when a shell may have read
+    /// their answers).
+    pub fn forget(&mut self) {
+        self.asked.clear();
+        self.lead = None;
+        if self.pacing == Pacing::Probing {
+            self.probe = None;
+        }
+    }
+
+    /// Whether a frame may be written at `now`.
+    pub fn gate(&self, now: Instant) -> Gate {
+        if self.asking() && self.frames_owed() >= MAX_UNANSWERED {
+            let deadline = match (self.pacing, self.probe, self.asked.front()) {
+                (Pacing::Probing, Some(t), _) => Some(t + FIRST_ANSWER_WAIT),
+                (_, _, Some(q)) => Some(q.at + WRITE_OFF),
+                _ => None,
+            };
+            return Gate::Answer(deadline);
+        }
+        match self.free_at {
+            Some(t) if t > now => Gate::Until(t),
+            _ => Gate::Open,
+        }
+    }
+
+    /// How long the answers owed should take to come: the bytes on their way at the
+    /// measured rate, a round trip and a margin; at most half a second.
+    pub fn answers_due(&self) -> Duration {
+        let bytes: usize = self.asked.iter().filter_map(|q| q.after).sum();
+        let carry = self.rate().map_or(0.25, |r| bytes as f64 / r);
+        let secs = carry + self.rtt().unwrap_or(0.1) + 0.05;
+        Duration::from_secs_f64(secs.min(0.5))
+    }
+
+    /// The bytes the link carries a second: measured, and never above `--max-rate`.
+    pub fn rate(&self) -> Option<f64> {
+        let (bytes, secs) = self
+            .samples
+            .iter()
+            .fold((0usize, 0.0f64), |(b, s), &(nb, ns)| (b + nb, s + ns));
+        let measured = (secs > 0.0).then(|| bytes as f64 / secs);
+        match (measured, self.max_rate) {
+            (Some(m), Some(cap)) => Some(m.min(cap)),
+            (m, cap) => m.or(cap),
+        }
+    }
+
+    /// The round trip, seconds: the least seen recently on an idle link.
+    pub fn rtt(&self) -> Option<f64> {
+        self.trips.iter().copied().reduce(f64::min)
+    }
+
+    /// The most bytes a frame may have to reach the screen within `interval`, when the
+    /// link's rate is known.
+    pub fn budget(&self, interval: Duration) -> Option<usize> {
+        self.rate()
+            .map(|r| (r * interval.as_secs_f64() * HEADROOM) as usize)
+    }
+
+    /// What the status line says of the link.
+    pub fn describe(&self) -> String {
+        match (self.pacing, self.rate()) {
+            (Pacing::Local, _) if self.max_rate.is_none() => {
+                "link: no answer, local pacing".to_string()
+            }
+            (Pacing::Probing, None) => "link: measuring".to_string(),
+            (_, Some(r)) => {
+                let mut s = format!("link {}", human_rate(r));
+                if let Some(t) = self.rtt() {
+                    s += &format!(" rtt {:.0} ms", t * 1000.0);
+                }
+                if self.pacing == Pacing::Local {
+                    s += " (no answer)";
+                }
+                s
+            }
+            (_, None) => "link: measuring".to_string(),
+        }
+    }
+}
+
+/// Bytes a second for people: `480 KB/s`, `12.5 MB/s`.
+fn human_rate(r: f64) -> String {
+    if r >= 10e6 {
+        format!("{:.0} MB/s", r / 1e6)
+    } else if r >= 1e6 {
+        format!("{:.1} MB/s", r / 1e6)
+    } else {
+        format!("{:.0} KB/s", r / 1e3)
+    }
+}
+
+fn push_window<T>(w: &mut VecDeque<T>, v: T) {
+    if w.len() == WINDOW {
+        w.pop_front();
+    }
+    w.push_back(v);
+}
+
+/// The rung to draw a moving frame at: from `current`, one rung better when that fits
+/// the `budget`, else the first from `current` down the ladder that fits, else the
+/// last. `cost(rung)` plans the frame at a rung and returns its bytes; the rung
+/// returned is always the one planned last. No budget (a fast or an unmeasured link):
+/// the top rung.
+pub fn choose_rung(
+    current: usize,
+    budget: Option<usize>,
+    mut cost: impl FnMut(usize) -> usize,
+) -> usize {
+    let last = LADDER.len() - 1;
+    let Some(budget) = budget else {
+        cost(0);
+        return 0;
+    };
+    let mut rung = current.min(last);
+    if rung > 0 && cost(rung - 1) <= budget {
+        return rung - 1;
+    }
+    while cost(rung) > budget && rung < last {
+        rung += 1;
+    }
+    rung
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MS: Duration = Duration::from_millis(1);
+
+    /// A frame of `bytes` written at `t0 + sent` ms, between two questions.
+    fn frame(link: &mut Link, t0: Instant, sent: u64, bytes: usize) {
+        link.wrote(t0 + MS * sent as u32, bytes, true);
+    }
+
+    #[test]
+    fn at_most_two_frames_are_unanswered() {
+        let t0 = Instant::now();
+        let mut link = Link::new(None);
+        link.wrote(t0, 4, false);
+        assert_eq!(link.gate(t0), Gate::Open);
+        frame(&mut link, t0, 1, 1000);
+        assert_eq!(link.gate(t0), Gate::Answer(Some(t0 + MS * 1000)));
+        link.answer(t0 + MS * 20); // the question alone
+        assert_eq!(link.pacing(), Pacing::Answers);
+        assert_eq!(link.gate(t0 + MS * 20), Gate::Open);
+        frame(&mut link, t0, 21, 1000);
+        assert!(matches!(link.gate(t0 + MS * 21), Gate::Answer(Some(_))));
+        // The answer before the first frame is not the answer after it.
+        link.answer(t0 + MS * 30);
+        assert!(matches!(link.gate(t0 + MS * 30), Gate::Answer(Some(_))));
+        link.answer(t0 + MS * 45);
+        assert_eq!(link.gate(t0 + MS * 45), Gate::Open);
+        assert_eq!(link.owed(), 2);
+    }
+
+    #[test]
+    fn a_terminal_that_does_not_answer_gets_local_pacing_and_a_late_answer_brings_it_back() {
+        let t0 = Instant::now();
+        let mut link = Link::new(None);
+        link.wrote(t0, 4, false);
+        frame(&mut link, t0, 10, 100);
+        link.tick(t0 + MS * 999);
+        assert_eq!(link.pacing(), Pacing::Probing);
+        assert_eq!(link.gate(t0 + MS * 999), Gate::Answer(Some(t0 + MS * 1000)));
+        link.tick(t0 + MS * 1000);
+        assert_eq!(link.pacing(), Pacing::Local);
+        assert!(!link.asking());
+        assert_eq!(link.gate(t0 + MS * 1000), Gate::Open);
+        assert_eq!(link.describe(), "link: no answer, local pacing");
+        frame(&mut link, t0, 1100, 100);
+        assert_eq!(link.owed(), 0, "no questions while pacing locally");
+        link.answer(t0 + MS * 1500);
+        assert_eq!(link.pacing(), Pacing::Answers);
+        assert_eq!(link.owed(), 0);
+    }
+
+    #[test]
+    fn lost_answers_are_written_off_and_forget_clears_them() {
+        let t0 = Instant::now();
+        let mut link = Link::new(None);
+        link.wrote(t0, 4, false);
+        link.answer(t0 + MS * 5);
+        frame(&mut link, t0, 10, 100);
+        frame(&mut link, t0, 20, 100);
+        assert_eq!(link.gate(t0 + MS * 30), Gate::Answer(Some(t0 + MS * 3010)));
+        link.tick(t0 + MS * 3010);
+        assert_eq!(link.owed(), 2);
+        assert_eq!(link.gate(t0 + MS * 3010), Gate::Open);
+        link.forget();
+        assert_eq!(link.owed(), 0);
+        assert_eq!(link.pacing(), Pacing::Answers);
+    }
+
+    /// A simulated link of `rate` bytes a second and `rtt` seconds, kept as busy as two
+    /// frames on the way allow, with frames of `bytes` a `gap` of seconds apart at
+    /// least (a frame rate the link may or may not keep up with): the estimates come out
+    /// within a few percent either way.
+    fn measured(rate: f64, rtt: f64, bytes: usize, gap: f64) -> Link {
+        let t0 = Instant::now();
+        let at = |s: f64| t0 + Duration::from_secs_f64(s);
+        let mut link = Link::new(None);
+        let q = QUESTION.len();
+        // The question alone, then frames; answers come in order, one for each question.
+        link.wrote(at(0.0), q, false);
+        let mut carried_to = q as f64 / rate;
+        let mut answers = vec![carried_to + rtt];
+        let mut frame_ends = vec![0usize];
+        let mut answered = 0;
+        let mut sent = 0.0f64;
+        for k in 1..60 {
+            // Frame k waits for frame k − 2's last answer, and for the frame interval.
+            if k >= 2 {
+                let wait = answers[frame_ends[k - 2]];
+                while answered <= frame_ends[k - 2] {
+                    link.answer(at(answers[answered]));
+                    answered += 1;
+                }
+                sent = sent.max(wait);
+            }
+            sent += if k >= 2 { gap } else { 0.0 };
+            for part in [q, bytes + q] {
+                carried_to = carried_to.max(sent) + part as f64 / rate;
+                answers.push(carried_to + rtt);
+            }
+            frame_ends.push(answers.len() - 1);
+            link.wrote(at(sent), bytes + 2 * q, true);
+        }
+        link
+    }
+
+    #[test]
+    fn the_rate_and_round_trip_are_measured_from_the_answers() {
+        for (rate, rtt, bytes, gap) in [
+            (64e3, 0.04, 4000, 0.0),
+            (256e3, 0.02, 9000, 0.0),
+            (64e3, 0.2, 2000, 0.0),
+            // Frames far smaller than the link carries, a frame interval apart.
+            (64e3, 0.04, 600, 0.033),
+            (10e6, 0.001, 10_000, 0.033),
+        ] {
+            let link = measured(rate, rtt, bytes, gap);
+            let r = link.rate().unwrap();
+            assert!((r / rate - 1.0).abs() < 0.05, "{rate}: measured {r}");
+            let t = link.rtt().unwrap();
+            assert!((t - rtt).abs() < 0.002 + rtt * 0.05, "{rtt}: measured {t}");
+        }
+        let link = measured(64e3, 0.04, 4000, 0.0);
+        assert_eq!(link.describe(), "link 64 KB/s rtt 40 ms");
+    }
+
+    #[test]
+    fn max_rate_spaces_frames_by_their_bytes_and_caps_the_rate() {
+        let t0 = Instant::now();
+        let mut link = Link::new(Some(10_000));
+        link.tick(t0 + MS * 2000); // no answers: local pacing, still capped
+        link.wrote(t0, 5000, true);
+        assert_eq!(link.gate(t0 + MS * 100), Gate::Until(t0 + MS * 500));
+        assert_eq!(link.gate(t0 + MS * 500), Gate::Open);
+        assert_eq!(link.rate(), Some(10_000.0));
+        assert_eq!(link.budget(Duration::from_millis(100)), Some(900));
+    }
+
+    /// The ladder's choices, from the bytes of one frame at each rung.
+    #[test]
+    fn the_rung_is_the_best_that_fits_the_budget() {
+        let costs = [13_000, 4_400, 2_900, 1_900, 1_150, 780];
+        let interval = Duration::from_secs_f64(1.0 / 30.0);
+        let budget = |rate: f64| Some((rate * interval.as_secs_f64() * HEADROOM) as usize);
+        // The rung chosen from `current`, and the rungs planned on the way.
+        let pick = |current, b| {
+            let mut planned = Vec::new();
+            let rung = choose_rung(current, b, |r| {
+                planned.push(r);
+                costs[r]
+            });
+            (rung, planned)
+        };
+        // Unknown or fast: exact.
+        assert_eq!(pick(3, None), (0, vec![0]));
+        assert_eq!(pick(0, budget(100e6)).0, 0);
+        // 256 KB/s at 30 fps: 7.7 KB a frame; from exact, one step.
+        assert_eq!(pick(0, budget(256e3)).0, 1);
+        // 64 KB/s: 1.9 KB a frame; step by step down to the rung that fits.
+        assert_eq!(pick(0, budget(64e3)), (3, vec![0, 1, 2, 3]));
+        // Room again: one rung back up a frame, tried first.
+        assert_eq!(pick(4, budget(256e3)), (3, vec![3]));
+        // No room one rung up: stay.
+        assert_eq!(pick(4, budget(40e3)), (4, vec![3, 4]));
+        // Nothing fits: the last rung, and the frame rate drops by itself. The last
+        // rung planned is always the one chosen, so that the plan can be committed.
+        assert_eq!(pick(5, budget(5e3)), (5, vec![4, 5]));
+    }
+}
