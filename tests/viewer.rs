@@ -14,7 +14,7 @@ const PATIENCE: Duration = Duration::from_secs(15);
 
 struct Viewer {
     master: Box<dyn MasterPty + Send>,
-    writer: Box<dyn Write + Send>,
+    writer: Shared,
     child: Box<dyn Child + Send + Sync>,
     parser: Arc<Mutex<vt100::Parser>>,
     bytes: Arc<AtomicUsize>,
@@ -22,7 +22,40 @@ struct Viewer {
     raw: Arc<Mutex<Vec<u8>>>,
     /// While set, nothing is read from the terminal: a link that has stalled.
     stalled: Arc<std::sync::atomic::AtomicBool>,
+    /// How the terminal answers status reports, and what it has seen of them.
+    answers: Arc<Mutex<Answering>>,
 }
+
+/// How the terminal answers a status report (`ESC [ 5 n`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Answers {
+    /// At once, as a local terminal does.
+    AtOnce,
+    /// Never: a terminal without status reports.
+    Never,
+    /// After this long, each.
+    After(Duration),
+    /// In two writes this far apart, cut after this many bytes (as a slow link may).
+    Split(usize, Duration),
+}
+
+/// The terminal's side of the questions and answers.
+#[derive(Debug)]
+struct Answering {
+    how: Answers,
+    /// Questions seen, and answers written back.
+    asked: usize,
+    answered: usize,
+    /// Of the questions seen, those that ended a frame (the one right after a frame).
+    frame_ends: Vec<usize>,
+    /// The most frames seen unanswered when a new frame began.
+    most_unanswered: usize,
+}
+
+const QUESTION: &[u8] = b"\x1b[5n";
+const ANSWER: &[u8] = b"\x1b[0n";
+const FRAME_START: &[u8] = b"\x1b[?2026h";
+const FRAME_END: &[u8] = b"\x1b[?2026l";
 
 fn size(cols: u16, rows: u16) -> PtySize {
     PtySize {
@@ -40,11 +73,20 @@ impl Viewer {
 
     /// [`Viewer::spawn`] in a terminal that may also tell its size in pixels.
     fn spawn_sized(args: &[&str], size: PtySize) -> Viewer {
+        Viewer::spawn_with(args, size, Answers::AtOnce, &[])
+    }
+
+    /// [`Viewer::spawn_sized`] with a terminal that answers status reports `how`, and
+    /// more environment.
+    fn spawn_with(args: &[&str], size: PtySize, how: Answers, env: &[(&str, &str)]) -> Viewer {
         let (cols, rows) = (size.cols, size.rows);
         let pair = native_pty_system().openpty(size).expect("a pty");
         let mut cmd = CommandBuilder::new(env!("CARGO_BIN_EXE_tty3d"));
         cmd.args(args);
         cmd.env("TERM", "xterm-256color");
+        for (k, v) in env {
+            cmd.env(k, v);
+        }
         let child = pair.slave.spawn_command(cmd).expect("spawn tty3d");
         drop(pair.slave); // so that the reader sees the end when tty3d exits
         let nz = |n: u16| std::num::NonZeroU16::new(n).unwrap();
@@ -52,8 +94,26 @@ impl Viewer {
         let bytes = Arc::new(AtomicUsize::new(0));
         let raw = Arc::new(Mutex::new(Vec::new()));
         let stalled = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let writer = Arc::new(Mutex::new(pair.master.take_writer().unwrap()));
+        let answers = Arc::new(Mutex::new(Answering {
+            how,
+            asked: 0,
+            answered: 0,
+            frame_ends: Vec::new(),
+            most_unanswered: 0,
+        }));
         let mut reader = pair.master.try_clone_reader().unwrap();
         let (p, b, w, st) = (parser.clone(), bytes.clone(), raw.clone(), stalled.clone());
+        let a = answers.clone();
+        // Answers go back one after another, as a terminal writes them.
+        let (questions, asked) = std::sync::mpsc::channel::<Instant>();
+        let (to, counts) = (writer.clone(), answers.clone());
+        std::thread::spawn(move || {
+            for at in asked {
+                let how = counts.lock().unwrap().how;
+                answer(&to, &counts, how, at);
+            }
+        });
         std::thread::spawn(move || {
             let mut buf = [0u8; 8192];
             loop {
@@ -67,11 +127,33 @@ impl Viewer {
                     break;
                 }
                 b.fetch_add(n, Ordering::SeqCst);
-                w.lock().unwrap().extend_from_slice(&buf[..n]);
+                let mut raw = w.lock().unwrap();
+                let from = raw.len();
+                raw.extend_from_slice(&buf[..n]);
                 p.lock().unwrap().process(&buf[..n]);
+                // The markers that end in what just came (a marker may straddle reads).
+                for end in from + 1..=raw.len() {
+                    let seen = &raw[..end];
+                    let mut answering = a.lock().unwrap();
+                    if seen.ends_with(FRAME_START) {
+                        let unanswered = answering
+                            .frame_ends
+                            .iter()
+                            .filter(|&&q| q >= answering.answered)
+                            .count();
+                        answering.most_unanswered = answering.most_unanswered.max(unanswered);
+                    } else if seen.ends_with(QUESTION) {
+                        let q = answering.asked;
+                        answering.asked += 1;
+                        if seen[..end - QUESTION.len()].ends_with(FRAME_END) {
+                            answering.frame_ends.push(q);
+                        }
+                        drop(answering);
+                        let _ = questions.send(Instant::now());
+                    }
+                }
             }
         });
-        let writer = pair.master.take_writer().unwrap();
         Viewer {
             master: pair.master,
             writer,
@@ -80,12 +162,14 @@ impl Viewer {
             bytes,
             raw,
             stalled,
+            answers,
         }
     }
 
     fn send(&mut self, keys: &[u8]) {
-        self.writer.write_all(keys).unwrap();
-        self.writer.flush().unwrap();
+        let mut w = self.writer.lock().unwrap();
+        w.write_all(keys).unwrap();
+        w.flush().unwrap();
     }
 
     fn screen<T>(&self, f: impl FnOnce(&vt100::Screen) -> T) -> T {
@@ -141,6 +225,26 @@ impl Viewer {
             .to_string()
     }
 
+    /// Everything written so far, as text.
+    fn raw_text(&self) -> String {
+        String::from_utf8_lossy(&self.raw.lock().unwrap()).into_owned()
+    }
+
+    /// Waits until nothing has been written for half a second.
+    fn wait_quiet(&self) {
+        let start = Instant::now();
+        let mut last = self.bytes.load(Ordering::SeqCst);
+        let mut since = Instant::now();
+        while since.elapsed() < Duration::from_millis(500) {
+            assert!(start.elapsed() < PATIENCE, "the viewer never went quiet");
+            std::thread::sleep(Duration::from_millis(20));
+            let now = self.bytes.load(Ordering::SeqCst);
+            if now != last {
+                (last, since) = (now, Instant::now());
+            }
+        }
+    }
+
     fn resize(&mut self, cols: u16, rows: u16) {
         self.parser.lock().unwrap().screen_mut().set_size(
             std::num::NonZeroU16::new(rows).unwrap(),
@@ -148,6 +252,37 @@ impl Viewer {
         );
         self.master.resize(size(cols, rows)).unwrap();
     }
+}
+
+/// The writing end of the pseudo-terminal, shared by keys and answers.
+type Shared = Arc<Mutex<Box<dyn Write + Send>>>;
+
+/// Writes the answer to a question seen `at` as `how` says, and counts it as it is
+/// written: under the lock that the frame check takes, so that no frame can be seen
+/// between an answer's last byte and its count.
+fn answer(to: &Shared, counts: &Arc<Mutex<Answering>>, how: Answers, at: Instant) {
+    fn write(w: &mut Box<dyn Write + Send>, bytes: &[u8]) {
+        let _ = w.write_all(bytes).and_then(|()| w.flush());
+    }
+    let rest = match how {
+        Answers::Never => return,
+        Answers::AtOnce => ANSWER,
+        Answers::After(wait) => {
+            std::thread::sleep((at + wait).saturating_duration_since(Instant::now()));
+            ANSWER
+        }
+        Answers::Split(cut, _) => &ANSWER[cut..],
+    };
+    let mut w = to.lock().unwrap();
+    if let Answers::Split(cut, wait) = how {
+        // Cut by the link, but whole in the stream: keys typed meanwhile wait on the
+        // lock and come after the answer, as they would from a real terminal.
+        write(&mut w, &ANSWER[..cut]);
+        std::thread::sleep(wait);
+    }
+    let mut c = counts.lock().unwrap();
+    write(&mut w, rest);
+    c.answered += 1;
 }
 
 /// Something of the model is drawn: a half block, or a cell with a background colour.
@@ -507,5 +642,259 @@ fn a_stalled_link_does_not_pile_up_frames() {
         asked.elapsed() < Duration::from_secs(3),
         "q took {:?}",
         asked.elapsed()
+    );
+}
+
+/// The status line, the last row.
+fn status(s: &vt100::Screen) -> String {
+    let (rows, cols) = (s.size().0.get(), s.size().1.get());
+    s.contents_between(rows - 1, 0, rows - 1, cols)
+}
+
+/// The terminal's answers to status reports are never keys: not when they come whole,
+/// not cut in two by the link (`ESC` alone, `ESC [`, `ESC [ 0`), and not when they
+/// come late, after the viewer stopped waiting for them. Were they keys, `ESC` would
+/// quit and `[` would narrow the field of view.
+#[test]
+fn status_answers_are_never_taken_for_keys() {
+    let cases = [
+        Answers::Split(1, Duration::from_millis(40)),
+        Answers::Split(2, Duration::from_millis(200)),
+        Answers::Split(3, Duration::from_millis(200)),
+        Answers::After(Duration::from_millis(1500)),
+    ];
+    for how in cases {
+        let mut v = Viewer::spawn_with(&["cube", "--spin", "90"], size(160, 24), how, &[]);
+        v.wait_for("the cube", shows_a_model);
+        let asked = || v.answers.lock().unwrap().answered;
+        let start = Instant::now();
+        while asked() < 4 && start.elapsed() < PATIENCE {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert!(asked() >= 4, "{how:?}: too few answers to tell");
+        std::thread::sleep(Duration::from_millis(300));
+        assert!(
+            v.child.try_wait().unwrap().is_none(),
+            "{how:?}: an answer quit the viewer"
+        );
+        v.wait_for("the status line", |s| status(s).contains("fov 50°"));
+        if let Answers::After(_) = how {
+            // Late: the viewer stopped waiting at first, and answers turned it back.
+            assert!(v.raw_text().contains("no answer, local pacing"), "{how:?}");
+        }
+        v.wait_for("a measured link", |s| {
+            status(s).contains(" rtt ") && !status(s).contains("no answer")
+        });
+        v.send(b"q");
+        assert!(v.wait_exit().success(), "{how:?}");
+        v.screen(|s| assert!(restored(s)));
+    }
+}
+
+/// A frame is written only while at most one is unanswered: never more than two on
+/// the way, however slow the answers.
+#[test]
+fn never_more_than_two_frames_are_unanswered() {
+    for wait in [5, 120] {
+        let how = Answers::After(Duration::from_millis(wait));
+        let mut v = Viewer::spawn_with(
+            &["torus", "--spin", "180", "--fps", "120"],
+            size(80, 24),
+            how,
+            &[],
+        );
+        v.wait_for("the torus", shows_a_model);
+        std::thread::sleep(Duration::from_millis(1500));
+        v.send(b"q");
+        assert!(v.wait_exit().success());
+        let a = v.answers.lock().unwrap();
+        assert!(
+            a.frame_ends.len() >= 8,
+            "{wait} ms: only {} frames",
+            a.frame_ends.len()
+        );
+        assert!(
+            a.most_unanswered <= 1,
+            "{wait} ms: a frame began with {} unanswered",
+            a.most_unanswered
+        );
+    }
+}
+
+/// A terminal that does not answer: after a second the viewer paces frames as before,
+/// says so on the status line, keeps drawing, and still quits at once.
+#[test]
+fn a_terminal_that_never_answers_gets_local_pacing_and_quits_at_once() {
+    let mut v = Viewer::spawn_with(
+        &["cube", "--spin", "90"],
+        size(160, 24),
+        Answers::Never,
+        &[],
+    );
+    v.wait_for("the fallback on the status line", |s| {
+        status(s).contains("link: no answer, local pacing")
+    });
+    let first = v.screen(picture);
+    v.wait_for("the cube to keep turning", |s| picture(s) != first);
+    v.send(b"q");
+    assert!(v.wait_exit().success());
+    v.screen(|s| assert!(restored(s)));
+}
+
+/// `q` is answered while answers are owed: the viewer gives the terminal back and
+/// exits although the answers it waits for never come.
+#[test]
+fn q_quits_while_answers_are_owed() {
+    let mut v = Viewer::spawn_with(
+        &["cube", "--spin", "90"],
+        size(80, 24),
+        Answers::AtOnce,
+        &[],
+    );
+    v.wait_for("the cube", shows_a_model);
+    v.answers.lock().unwrap().how = Answers::Never;
+    // Two frames go out, then the viewer waits for answers that do not come.
+    std::thread::sleep(Duration::from_millis(400));
+    let owed = {
+        let a = v.answers.lock().unwrap();
+        a.asked - a.answered
+    };
+    assert!(owed >= 2, "only {owed} questions owed");
+    v.send(b"q");
+    assert!(v.wait_exit().success());
+    v.screen(|s| assert!(restored(s)));
+    let a = v.answers.lock().unwrap();
+    assert_eq!(a.asked - a.answered, owed, "answers were given meanwhile");
+}
+
+/// On a link too slow for exact frames, the picture moves in reused colours; once it
+/// is still, it is exactly what `--frame` prints for the view, and Ctrl-L (a repaint
+/// of every cell) changes nothing.
+#[test]
+fn the_still_picture_after_turning_is_the_exact_frame() {
+    let (cols, rows) = (60u16, 20u16);
+    let trace = std::env::temp_dir().join(format!("tty3d-still-{}.txt", std::process::id()));
+    let mut v = Viewer::spawn_with(
+        &["torus", "--spin", "0", "--max-rate", "20000"],
+        size(cols, rows),
+        Answers::AtOnce,
+        &[("TTY3D_TRACE", trace.to_str().unwrap())],
+    );
+    v.wait_for("the torus", shows_a_model);
+    for _ in 0..6 {
+        v.send(b"\x1b[C\x1b[A");
+        std::thread::sleep(Duration::from_millis(30));
+    }
+    v.wait_for("the turned view", |s| s.contents().contains("yaw 65°"));
+    v.wait_quiet();
+    let noted = std::fs::read_to_string(&trace).unwrap();
+    let _ = std::fs::remove_file(&trace);
+    assert!(
+        noted.lines().any(|l| !l.contains(" reuse=0 ")),
+        "the link never made the viewer reuse colours:\n{noted}"
+    );
+    assert!(
+        noted.lines().last().unwrap().contains(" reuse=0 "),
+        "{noted}"
+    );
+    let shown = v.screen(|s| decode_screen(s, cols, rows - 1, 0));
+    v.send(b"\x0c");
+    v.wait_quiet();
+    assert!(
+        v.screen(|s| decode_screen(s, cols, rows - 1, 0)) == shown,
+        "Ctrl-L changed the still picture"
+    );
+    let line = v.print_command_and_quit();
+    assert!(line.contains(" --max-rate 20000"), "{line}");
+    let args: Vec<&str> = line.split_whitespace().skip(1).collect();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args(&args)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let frame = decode_frame(&String::from_utf8(out.stdout).unwrap(), cols, rows - 1);
+    assert!(
+        frame == shown,
+        "the still picture is not the exact frame: {line}"
+    );
+}
+
+/// `--max-rate` holds what the viewer writes to the cap, within 10% over 3 s of
+/// spinning: exact frames, far larger than the cap allows at 30 a second, are spaced so
+/// that the bytes a second are the cap; moving frames that adapt stay under it.
+#[test]
+fn max_rate_holds_the_bytes_a_second_to_the_cap() {
+    let rate = |args: &[&str]| {
+        let mut v = Viewer::spawn(args, 100, 30);
+        v.wait_for("the torus", shows_a_model);
+        std::thread::sleep(Duration::from_secs(2)); // past the first, whole frame
+        let before = v.bytes.load(Ordering::SeqCst);
+        let start = Instant::now();
+        std::thread::sleep(Duration::from_secs(3));
+        let n = v.bytes.load(Ordering::SeqCst) - before;
+        v.send(b"q");
+        assert!(v.wait_exit().success());
+        n as f64 / start.elapsed().as_secs_f64()
+    };
+    let cap = 80_000.0;
+    let exact = rate(&[
+        "torus",
+        "--spin",
+        "90",
+        "--color",
+        "truecolor",
+        "--max-rate",
+        "80000",
+        "--quality",
+        "exact",
+    ]);
+    assert!(
+        (exact / cap - 1.0).abs() <= 0.1,
+        "exact frames: {exact:.0} bytes a second against a cap of {cap}"
+    );
+    let cap = 12_000.0;
+    let adapted = rate(&[
+        "torus",
+        "--spin",
+        "90",
+        "--color",
+        "truecolor",
+        "--max-rate",
+        "12000",
+    ]);
+    assert!(
+        adapted <= cap * 1.1,
+        "adapted frames: {adapted:.0} bytes a second against a cap of {cap}"
+    );
+}
+
+/// `TTY3D_TRACE` notes every frame written, with its camera.
+#[test]
+fn the_trace_notes_each_frame_and_its_view() {
+    let path = std::env::temp_dir().join(format!("tty3d-trace-{}.txt", std::process::id()));
+    let p = path.to_str().unwrap();
+    let mut v = Viewer::spawn_with(
+        &["cube", "--spin", "0"],
+        size(60, 20),
+        Answers::AtOnce,
+        &[("TTY3D_TRACE", p)],
+    );
+    v.wait_for("the cube", shows_a_model);
+    v.send(b"\x1b[C");
+    v.wait_for("the turned view", |s| s.contents().contains("yaw 40°"));
+    v.send(b"q");
+    assert!(v.wait_exit().success());
+    let trace = std::fs::read_to_string(&path).unwrap();
+    let _ = std::fs::remove_file(&path);
+    // Each frame ends its synchronized update and asks (the restore sequence only ends one).
+    let frames = v.raw_text().matches("\x1b[?2026l\x1b[5n").count();
+    assert_eq!(trace.lines().count(), frames, "{trace}");
+    assert!(
+        trace.lines().next().unwrap().contains(" yaw=35 pitch=25 "),
+        "{trace}"
+    );
+    assert!(
+        trace.lines().last().unwrap().contains(" yaw=40 pitch=25 "),
+        "{trace}"
     );
 }

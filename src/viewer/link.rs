@@ -45,6 +45,10 @@ const MAX_UNANSWERED: usize = 2;
 /// How many recent frames the rate is measured over.
 const WINDOW: usize = 12;
 
+/// With `--max-rate`, how much of a pause may be made up for by bytes written at once:
+/// over seconds, the bytes a second stay within a few percent of the cap.
+const MAX_RATE_CREDIT: Duration = Duration::from_millis(100);
+
 /// A frame may use this share of what the link carries in a frame interval.
 const HEADROOM: f64 = 0.9;
 
@@ -149,7 +153,10 @@ impl Link {
     /// question alone, at the start, is a frame of no bytes without one).
     pub fn wrote(&mut self, now: Instant, bytes: usize, lead: bool) {
         if let Some(rate) = self.max_rate {
-            let from = self.free_at.map_or(now, |t| t.max(now));
+            // A token bucket: time the link stood idle counts, up to a little, so that
+            // the time spent rendering the frame the link waited for is not lost.
+            let idle_from = now.checked_sub(MAX_RATE_CREDIT).unwrap_or(now);
+            let from = self.free_at.map_or(now, |t| t.max(idle_from));
             self.free_at = Some(from + Duration::from_secs_f64(bytes as f64 / rate));
         }
         if !self.asking() {
@@ -474,12 +481,24 @@ mod tests {
 
     #[test]
     fn max_rate_spaces_frames_by_their_bytes_and_caps_the_rate() {
-        let t0 = Instant::now();
+        let t = Instant::now();
         let mut link = Link::new(Some(10_000));
-        link.tick(t0 + MS * 2000); // no answers: local pacing, still capped
+        // A terminal that does not answer: local pacing, still capped.
+        link.wrote(t, 0, false);
+        let t0 = t + MS * 1000;
+        link.tick(t0);
+        assert_eq!(link.pacing(), Pacing::Local);
+        // Half a second of bytes, written after a pause: a tenth of a second of the
+        // pause counts, so the next may go 0.4 s later.
         link.wrote(t0, 5000, true);
-        assert_eq!(link.gate(t0 + MS * 100), Gate::Until(t0 + MS * 500));
-        assert_eq!(link.gate(t0 + MS * 500), Gate::Open);
+        assert_eq!(link.gate(t0 + MS * 100), Gate::Until(t0 + MS * 400));
+        assert_eq!(link.gate(t0 + MS * 400), Gate::Open);
+        // Written a little late (rendering took 20 ms): those 20 ms are not lost.
+        link.wrote(t0 + MS * 420, 5000, true);
+        assert_eq!(link.gate(t0 + MS * 500), Gate::Until(t0 + MS * 900));
+        // After a long pause, again only a tenth of a second counts.
+        link.wrote(t0 + MS * 3000, 5000, true);
+        assert_eq!(link.gate(t0 + MS * 3000), Gate::Until(t0 + MS * 3400));
         assert_eq!(link.rate(), Some(10_000.0));
         assert_eq!(link.budget(Duration::from_millis(100)), Some(900));
     }

@@ -289,6 +289,8 @@ impl<'a> Viewer<'a> {
     /// Writes the question alone (at the start, and after a suspend).
     fn ask_alone(&mut self) -> anyhow::Result<()> {
         if self.link.asking() {
+            // Before the answer can come: its `ESC` must not be taken for the key.
+            self.answering.store(true, Ordering::Relaxed);
             terminal::write_all(link::QUESTION)?;
             self.link.wrote(Instant::now(), link::QUESTION.len(), false);
         }
@@ -452,6 +454,7 @@ impl<'a> Viewer<'a> {
             let asking = self.link.asking();
             let mut written = self.out.as_slice();
             if asking {
+                self.answering.store(true, Ordering::Relaxed);
                 self.framed.clear();
                 self.framed.extend_from_slice(link::QUESTION);
                 self.framed.extend_from_slice(&self.out);
