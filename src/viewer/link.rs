@@ -58,8 +58,10 @@ const HEADROOM: f64 = 0.9;
 /// Measured in `benches/ladder.rs` on the spinning cube, teapot and spot: reuse gives
 /// the most bytes for the least error at every error level (tolerance alone, fewer
 /// levels per channel and the 256-colour palette all cost more bytes for the same
-/// error); each rung roughly halves the bytes of a frame.
-pub const LADDER: [u8; 6] = [0, 2, 4, 8, 16, 32];
+/// error). Colours within one level already halve the bytes of a smooth-shaded frame;
+/// each rung after takes a quarter to a third off, so that a frame can use most of
+/// what the link carries.
+pub const LADDER: [u8; 11] = [0, 1, 2, 3, 4, 6, 8, 12, 16, 24, 32];
 
 /// How frames are paced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,6 +85,25 @@ pub enum Gate {
     Until(Instant),
 }
 
+/// A frame's time on the link: the answers before and after it.
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    bytes: usize,
+    /// Seconds between the two answers.
+    secs: f64,
+    /// When its last answer came.
+    at: Instant,
+}
+
+/// Two answers this close: the link went from one frame to the next without a pause.
+const BUSY_GAP: Duration = Duration::from_millis(2);
+
+/// The rate measured on a busy link holds this long after the last such frame...
+const BUSY_FRESH: Duration = Duration::from_secs(2);
+
+/// ... and then frames may have this much more, until they fill the link again.
+const PROBE_GROWTH: f64 = 1.25;
+
 /// One question on its way.
 #[derive(Clone, Copy, Debug)]
 struct Asked {
@@ -101,10 +122,18 @@ pub struct Link {
     asked: VecDeque<Asked>,
     /// When the first question was asked, while probing.
     probe: Option<Instant>,
-    /// When the answer to the question before the frame on its way now came.
-    lead: Option<Instant>,
-    /// Recent frames: (bytes, seconds between the answers before and after them).
-    samples: VecDeque<(usize, f64)>,
+    /// When the answer to the question before the frame on its way now came, and
+    /// whether the link was busy then (see [`Sample::busy`]).
+    lead: Option<(Instant, bool)>,
+    /// When the last answer after a frame came.
+    last_end: Option<Instant>,
+    /// Recent frames.
+    samples: VecDeque<Sample>,
+    /// Recent frames that found the link busy, however long ago: the link was still
+    /// carrying the frame before when this one began (the answer before it came right
+    /// after the answer after that one), so their time is their own at the link's rate;
+    /// after a pause, a link that allows a burst may carry the start of a frame at once.
+    busy: VecDeque<Sample>,
     /// Recent round trips of questions written on an idle link, in seconds.
     trips: VecDeque<f64>,
     /// `--max-rate`, bytes a second.
@@ -121,7 +150,9 @@ impl Link {
             asked: VecDeque::new(),
             probe: None,
             lead: None,
+            last_end: None,
             samples: VecDeque::new(),
+            busy: VecDeque::new(),
             trips: VecDeque::new(),
             max_rate: max_rate.map(|r| r.max(1) as f64),
             free_at: None,
@@ -195,14 +226,24 @@ impl Link {
             );
         }
         match (q.after, self.lead.take()) {
-            (None, _) => self.lead = Some(at),
-            (Some(bytes), Some(lead)) => {
+            (None, _) => {
+                let busy = self
+                    .last_end
+                    .is_some_and(|e| at.saturating_duration_since(e) < BUSY_GAP);
+                self.lead = Some((at, busy));
+            }
+            (Some(bytes), Some((lead, busy))) => {
+                self.last_end = Some(at);
                 // At least a tenth of a millisecond, so that a tiny frame on a fast link
                 // does not claim an endless rate.
                 let secs = at.saturating_duration_since(lead).as_secs_f64().max(1e-4);
-                push_window(&mut self.samples, (bytes, secs));
+                let sample = Sample { bytes, secs, at };
+                push_window(&mut self.samples, sample);
+                if busy {
+                    push_window(&mut self.busy, sample);
+                }
             }
-            (Some(_), None) => {}
+            (Some(_), None) => self.last_end = Some(at),
         }
     }
 
@@ -232,6 +273,7 @@ impl Link {
     pub fn forget(&mut self) {
         self.asked.clear();
         self.lead = None;
+        self.last_end = None;
         if self.pacing == Pacing::Probing {
             self.probe = None;
         }
@@ -264,11 +306,30 @@ impl Link {
 
     /// The bytes the link carries a second: measured, and never above `--max-rate`.
     pub fn rate(&self) -> Option<f64> {
-        let (bytes, secs) = self
-            .samples
-            .iter()
-            .fold((0usize, 0.0f64), |(b, s), &(nb, ns)| (b + nb, s + ns));
-        let measured = (secs > 0.0).then(|| bytes as f64 / secs);
+        let ratio = |w: &VecDeque<Sample>| {
+            let (bytes, secs) = w
+                .iter()
+                .fold((0usize, 0.0f64), |(b, t), s| (b + s.bytes, t + s.secs));
+            (secs > 0.0).then(|| bytes as f64 / secs)
+        };
+        // The frames that found the link busy tell its rate; the others may have gone
+        // faster than it carries for long (a shaper's burst after a pause). Without
+        // busy frames for a while (the frames are smaller than the link could carry),
+        // a little more is allowed, so that frames can grow until they fill it again.
+        let measured = match (ratio(&self.busy), ratio(&self.samples)) {
+            (Some(busy), Some(all)) => {
+                let fresh = match (self.busy.back(), self.samples.back()) {
+                    (Some(b), Some(s)) => s.at.saturating_duration_since(b.at) < BUSY_FRESH,
+                    _ => false,
+                };
+                Some(if fresh {
+                    busy
+                } else {
+                    all.min(busy * PROBE_GROWTH)
+                })
+            }
+            (busy, all) => busy.or(all),
+        };
         match (measured, self.max_rate) {
             (Some(m), Some(cap)) => Some(m.min(cap)),
             (m, cap) => m.or(cap),
@@ -427,6 +488,13 @@ mod tests {
     /// least (a frame rate the link may or may not keep up with): the estimates come out
     /// within a few percent either way.
     fn measured(rate: f64, rtt: f64, bytes: usize, gap: f64) -> Link {
+        measured_with_burst(rate, rtt, bytes, &[gap], 0.0)
+    }
+
+    /// [`measured`] with the frames' gaps taken in turn from `gaps`, on a link that
+    /// after a pause carries up to `burst` bytes at once (a token bucket, as a traffic
+    /// shaper is).
+    fn measured_with_burst(rate: f64, rtt: f64, bytes: usize, gaps: &[f64], burst: f64) -> Link {
         let t0 = Instant::now();
         let at = |s: f64| t0 + Duration::from_secs_f64(s);
         let mut link = Link::new(None);
@@ -448,9 +516,14 @@ mod tests {
                 }
                 sent = sent.max(wait);
             }
-            sent += if k >= 2 { gap } else { 0.0 };
+            sent += if k >= 2 { gaps[k % gaps.len()] } else { 0.0 };
+            // Credit for the pause, up to the burst: carried at once, the lead first.
+            let mut credit = ((sent - carried_to).max(0.0) * rate).min(burst);
+            carried_to = carried_to.max(sent);
             for part in [q, bytes + q] {
-                carried_to = carried_to.max(sent) + part as f64 / rate;
+                let now = (part as f64).min(credit);
+                credit -= now;
+                carried_to += (part as f64 - now) / rate;
                 answers.push(carried_to + rtt);
             }
             frame_ends.push(answers.len() - 1);
@@ -477,6 +550,35 @@ mod tests {
         }
         let link = measured(64e3, 0.04, 4000, 0.0);
         assert_eq!(link.describe(), "link 64 KB/s rtt 40 ms");
+        // A shaper's burst after a pause makes the frame after it look fast; the frames
+        // that found the link busy are the ones that tell.
+        let gaps = [0.0, 0.0, 0.0, 0.08];
+        let r = measured_with_burst(64e3, 0.02, 2000, &gaps, 1500.0)
+            .rate()
+            .unwrap();
+        assert!((r / 64e3 - 1.0).abs() < 0.05, "measured {r}");
+    }
+
+    /// Frames that found the link busy set the rate; when none has for two seconds,
+    /// the frames that went faster may raise it, by a quarter at most.
+    #[test]
+    fn the_rate_comes_from_busy_frames_and_grows_slowly_without_them() {
+        let t0 = Instant::now();
+        let sample = |bytes, secs, at: u32| Sample {
+            bytes,
+            secs,
+            at: t0 + MS * at,
+        };
+        let mut link = Link::new(None);
+        link.busy.push_back(sample(1000, 0.1, 0));
+        link.samples.push_back(sample(1000, 0.1, 0));
+        link.samples.push_back(sample(1000, 0.01, 1000));
+        assert_eq!(link.rate(), Some(10_000.0));
+        link.samples.push_back(sample(1000, 0.01, 2500));
+        assert_eq!(link.rate(), Some(12_500.0));
+        // Nothing busy ever: what the frames show.
+        link.busy.clear();
+        assert_eq!(link.rate(), Some(3000.0 / 0.12));
     }
 
     #[test]
@@ -506,7 +608,11 @@ mod tests {
     /// The ladder's choices, from the bytes of one frame at each rung.
     #[test]
     fn the_rung_is_the_best_that_fits_the_budget() {
-        let costs = [13_000, 4_400, 2_900, 1_900, 1_150, 780];
+        // The spinning cube's bytes a frame at each rung (benches/ladder.rs).
+        let costs = [
+            13_180, 6_165, 4_377, 3_510, 2_909, 2_264, 1_903, 1_432, 1_145, 893, 774,
+        ];
+        assert_eq!(costs.len(), LADDER.len());
         let interval = Duration::from_secs_f64(1.0 / 30.0);
         let budget = |rate: f64| Some((rate * interval.as_secs_f64() * HEADROOM) as usize);
         // The rung chosen from `current`, and the rungs planned on the way.
@@ -523,14 +629,14 @@ mod tests {
         assert_eq!(pick(0, budget(100e6)).0, 0);
         // 256 KB/s at 30 fps: 7.7 KB a frame; from exact, one step.
         assert_eq!(pick(0, budget(256e3)).0, 1);
-        // 64 KB/s: 1.9 KB a frame; step by step down to the rung that fits.
-        assert_eq!(pick(0, budget(64e3)), (3, vec![0, 1, 2, 3]));
+        // 64 KB/s: 1.9 KB a frame; step by step down to the rung that fits (reuse 8).
+        assert_eq!(pick(0, budget(64e3)), (6, vec![0, 1, 2, 3, 4, 5, 6]));
         // Room again: one rung back up a frame, tried first.
-        assert_eq!(pick(4, budget(256e3)), (3, vec![3]));
+        assert_eq!(pick(8, budget(256e3)), (7, vec![7]));
         // No room one rung up: stay.
-        assert_eq!(pick(4, budget(40e3)), (4, vec![3, 4]));
+        assert_eq!(pick(8, budget(40e3)), (8, vec![7, 8]));
         // Nothing fits: the last rung, and the frame rate drops by itself. The last
         // rung planned is always the one chosen, so that the plan can be committed.
-        assert_eq!(pick(5, budget(5e3)), (5, vec![4, 5]));
+        assert_eq!(pick(10, budget(5e3)), (10, vec![9, 10]));
     }
 }
