@@ -772,7 +772,7 @@ fn q_quits_while_answers_are_owed() {
 /// of every cell) changes nothing.
 #[test]
 fn the_still_picture_after_turning_is_the_exact_frame() {
-    let (cols, rows) = (60u16, 20u16);
+    let (cols, rows) = (160u16, 20u16);
     let trace = std::env::temp_dir().join(format!("tty3d-still-{}.txt", std::process::id()));
     let mut v = Viewer::spawn_with(
         &["torus", "--spin", "0", "--max-rate", "20000"],
@@ -797,6 +797,9 @@ fn the_still_picture_after_turning_is_the_exact_frame() {
         noted.lines().last().unwrap().contains(" reuse=0 "),
         "{noted}"
     );
+    // The status line says so too: reused colours while moving, none once still.
+    assert!(v.raw_text().contains(" colours ±"));
+    v.screen(|s| assert!(!status(s).contains("colours ±"), "{}", status(s)));
     let shown = v.screen(|s| decode_screen(s, cols, rows - 1, 0));
     v.send(b"\x0c");
     v.wait_quiet();

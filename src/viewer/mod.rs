@@ -417,7 +417,7 @@ impl<'a> Viewer<'a> {
         }
         self.grid.put_frame(&self.fb, 0, &mut self.encoding);
         if frame_rows < rows {
-            let status = self.status_line();
+            let status = self.status_line(moving);
             for c in 0..cols {
                 self.grid.set(c, frame_rows, Cell::BLANK);
             }
@@ -513,7 +513,9 @@ impl<'a> Viewer<'a> {
         };
     }
 
-    fn status_line(&self) -> String {
+    /// The status line of a frame; a moving one tells the colour reuse of the frame
+    /// before (this one's is chosen once the line is part of it), a still one is exact.
+    fn status_line(&self, moving: bool) -> String {
         let c = &self.state.camera;
         let fps = if self.state.spinning {
             format!("{:.0} fps", self.fps)
@@ -534,8 +536,7 @@ impl<'a> Viewer<'a> {
             self.bytes,
             self.link.describe(),
             match LADDER[self.rung] {
-                0 => String::new(),
-                r if self.rough => format!(" colours ±{r}"),
+                r if r > 0 && moving && self.rough => format!(" colours ±{r}"),
                 _ => String::new(),
             }
         )
