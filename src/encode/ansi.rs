@@ -175,7 +175,7 @@ impl Pen {
     /// cell, the background set now or the mean of its two, where both are near it (a
     /// plain space, one byte instead of a three-byte glyph). Ties go to the plain cell,
     /// then to the cell's own orientation.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn cell_within(
         &mut self,
         out: &mut Vec<u8>,
@@ -193,6 +193,7 @@ impl Pen {
     }
 
     /// The look of `cell` that [`Pen::cell_within`] writes.
+    #[inline(never)]
     fn look_within(&self, cell: Cell, e: u8) -> Cell {
         let near = |a: Key, b: Key| keys_within(a, b, e);
         match cell {

@@ -730,6 +730,13 @@ impl CellGrid {
         }
     }
 
+    /// The cells of one row, left to right; empty outside the grid.
+    pub(crate) fn row(&self, row: u16) -> &[Cell] {
+        let w = self.cols as usize;
+        let start = row as usize * w;
+        self.cells.get(start..start + w).unwrap_or(&[])
+    }
+
     /// Sets the cell at (col, row); ignored outside the grid.
     pub fn set(&mut self, col: u16, row: u16, cell: Cell) {
         if col < self.cols && row < self.rows {

@@ -143,14 +143,17 @@ impl Screen {
         let alike = quality.max_error();
         self.changed.clear();
         for r in 0..next.rows() {
-            for c in 0..next.cols() {
-                if !full {
-                    let shown = self.shown.get(c, r);
-                    if next.get(c, r).within(shown, alike) {
-                        continue;
-                    }
+            let row = next.row(r);
+            if full {
+                // Every cell, in screen order: no colour groups needed.
+                self.changed
+                    .extend((0..row.len() as u16).map(|c| (0, r, c)));
+                continue;
+            }
+            for (c, (cell, shown)) in row.iter().zip(self.shown.row(r)).enumerate() {
+                if !cell.within(*shown, alike) {
+                    self.changed.push((group_key(cell), r, c as u16));
                 }
-                self.changed.push((group_key(next.get(c, r)), r, c));
             }
         }
         if !self.changed.is_empty() {
@@ -265,14 +268,14 @@ impl Screen {
 /// Cells that need the same colours set share a key: a pair of colours (in either
 /// order, since a glyph and its inverse trade them), or one colour as foreground or as
 /// background, or none.
-fn group_key(cell: Cell) -> u64 {
+fn group_key(cell: &Cell) -> u64 {
     const NONE: u64 = 1 << 24;
     let k = |c: Option<Rgb>| {
         c.map_or(NONE, |c| {
             (c.r as u64) << 16 | (c.g as u64) << 8 | c.b as u64
         })
     };
-    let (a, b) = match cell {
+    let (a, b) = match *cell {
         Cell::Glyph {
             fg: Some(f),
             bg: Some(b),
