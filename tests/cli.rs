@@ -372,6 +372,12 @@ fn colour_depths_and_glyph_sets_from_the_command_line() {
         (&["--cell-aspect", "0"][..], "expected a ratio"),
         (&["--tolerance", "300"][..], "300"),
         (&["--fps", "0"][..], "0"),
+        (
+            &["--max-rate", "50"][..],
+            "expected bytes a second, a whole number of at least 100",
+        ),
+        (&["--max-rate", "64k"][..], "found `64k`"),
+        (&["--quality", "fast"][..], "invalid value 'fast'"),
     ] {
         let o = tty3d(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");

@@ -457,6 +457,31 @@ fn p_prints_the_command_of_the_view_on_exit() {
     );
 }
 
+/// `p` repeats the link flags, which the viewer opened with: `--quality exact` and
+/// `--max-rate` (here without a slow link: every frame exact, nothing else changes).
+#[test]
+fn p_repeats_the_link_flags() {
+    let mut v = Viewer::spawn(
+        &[
+            "cube",
+            "--spin",
+            "0",
+            "--quality",
+            "exact",
+            "--max-rate",
+            "1000000",
+        ],
+        60,
+        20,
+    );
+    v.wait_for("the cube", shows_a_model);
+    let line = v.print_command_and_quit();
+    assert!(
+        line.ends_with(" --max-rate 1000000 --quality exact"),
+        "{line}"
+    );
+}
+
 /// The viewer takes the shape of a cell from the terminal's size in pixels, and
 /// `--cell-aspect` when given wins over it (the `p` command shows which was used).
 #[test]
