@@ -67,6 +67,20 @@ pub(crate) const fn unkey(k: Key) -> Option<Rgb> {
     }
 }
 
+/// Whether two keys are the same, or two colours within `e` of each other in every channel.
+#[inline]
+pub(crate) fn keys_within(a: Key, b: Key, e: u8) -> bool {
+    if a == b {
+        return true;
+    }
+    if a == NONE_KEY || b == NONE_KEY {
+        return false;
+    }
+    let e = e as u32;
+    let d = |shift: u32| ((a >> shift) & 0xff).abs_diff((b >> shift) & 0xff) <= e;
+    d(16) && d(8) && d(0)
+}
+
 impl fmt::Display for Rgb {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "#{:02x}{:02x}{:02x}", self.r, self.g, self.b)

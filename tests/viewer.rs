@@ -285,6 +285,17 @@ fn answer(to: &Shared, counts: &Arc<Mutex<Answering>>, how: Answers, at: Instant
     c.answered += 1;
 }
 
+/// The frame that a command printed by `p` draws, decoded cell by cell.
+fn printed_frame(line: &str, cols: u16, rows: u16) -> Vec<Vec<crate::common::DecodedCell>> {
+    let args: Vec<&str> = line.split_whitespace().skip(1).collect();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args(&args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{line}");
+    decode_frame(&String::from_utf8(out.stdout).unwrap(), cols, rows)
+}
+
 /// Something of the model is drawn: a half block, or a cell with a background colour.
 fn shows_a_model(s: &vt100::Screen) -> bool {
     let (rows, cols) = (s.size().0.get(), s.size().1.get());
@@ -444,15 +455,8 @@ fn p_prints_the_command_of_the_view_on_exit() {
         line.contains(&format!("--size {cols}x{}", rows - 1)),
         "{line}"
     );
-    let args: Vec<&str> = line.split_whitespace().skip(1).collect();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"))
-        .args(&args)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let frame = decode_frame(&String::from_utf8(out.stdout).unwrap(), cols, rows - 1);
     assert!(
-        frame == shown,
+        printed_frame(&line, cols, rows - 1) == shown,
         "the printed command draws another picture: {line}"
     );
 }
@@ -834,15 +838,8 @@ fn the_still_picture_after_turning_is_the_exact_frame() {
     );
     let line = v.print_command_and_quit();
     assert!(line.contains(" --max-rate 20000"), "{line}");
-    let args: Vec<&str> = line.split_whitespace().skip(1).collect();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"))
-        .args(&args)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let frame = decode_frame(&String::from_utf8(out.stdout).unwrap(), cols, rows - 1);
     assert!(
-        frame == shown,
+        printed_frame(&line, cols, rows - 1) == shown,
         "the still picture is not the exact frame: {line}"
     );
 }

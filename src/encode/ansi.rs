@@ -21,7 +21,7 @@
 
 use super::cells::{Block, Cell, Encoding, GlyphSet};
 use super::palette::{ColorDepth, Quantizer};
-use crate::framebuffer::{Framebuffer, Key, NONE_KEY, Rgb, key_of, unkey};
+use crate::framebuffer::{Framebuffer, Key, NONE_KEY, Rgb, key_of, keys_within, unkey};
 
 /// The glyphs of the half-block set: (upper half, lower half).
 pub const HALF_BLOCKS: (char, char) = ('▀', '▄');
@@ -373,20 +373,6 @@ pub(crate) fn push_u8(out: &mut Vec<u8>, v: u8) {
         out.push(b'0' + (v / 10) % 10);
     }
     out.push(b'0' + v % 10);
-}
-
-/// Whether two keys are the same, or two colours within `e` of each other in every channel.
-#[inline]
-pub(crate) fn keys_within(a: Key, b: Key, e: u8) -> bool {
-    if a == b {
-        return true;
-    }
-    if a == NONE_KEY || b == NONE_KEY {
-        return false;
-    }
-    let e = e as u32;
-    let d = |shift: u32| ((a >> shift) & 0xff).abs_diff((b >> shift) & 0xff) <= e;
-    d(16) && d(8) && d(0)
 }
 
 /// The colour halfway between two colour keys, channel by channel (rounded up).

@@ -16,7 +16,7 @@
 //! colours (each the mean of the pixels it stands for) with the least squared error win.
 
 use super::palette::{ColorDepth, Quantizer, dither};
-use crate::framebuffer::{Framebuffer, Key, NONE_KEY, Rgb, key_of, unkey};
+use crate::framebuffer::{Framebuffer, Key, NONE_KEY, Rgb, key_of, keys_within, unkey};
 
 /// Which characters draw the pixels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -191,15 +191,7 @@ impl Cell {
     /// Whether `self` looks like `other` up to `tolerance` per colour channel: every
     /// sub-cell in both shows no colour, or colours that near.
     pub fn within(self, other: Cell, tolerance: u8) -> bool {
-        let near = |a: Option<Rgb>, b: Option<Rgb>| match (a, b) {
-            (None, None) => true,
-            (Some(a), Some(b)) => {
-                a.r.abs_diff(b.r) <= tolerance
-                    && a.g.abs_diff(b.g) <= tolerance
-                    && a.b.abs_diff(b.b) <= tolerance
-            }
-            _ => false,
-        };
+        let near = |a: Option<Rgb>, b: Option<Rgb>| keys_within(key_of(a), key_of(b), tolerance);
         match (self, other) {
             (
                 Cell::Glyph {
