@@ -142,8 +142,6 @@ struct Viewer<'a> {
     screen: Screen,
     encoding: Encoding,
     out: Vec<u8>,
-    /// The frame between its questions, as written.
-    framed: Vec<u8>,
     /// The time between frames now: 1/fps, longer while the link is behind.
     interval: Duration,
     /// When frames may be written, and the link's rate.
@@ -163,6 +161,8 @@ struct Viewer<'a> {
     bytes: usize,
     /// The signal that ended the viewer.
     signal: Option<i32>,
+    /// Whether the terminal can no longer be read.
+    input_closed: bool,
     /// `TTY3D_TRACE`: where each frame is noted, and when the viewer started.
     trace: Option<(std::fs::File, Instant)>,
 }
@@ -185,7 +185,6 @@ impl<'a> Viewer<'a> {
             screen: Screen::with_depth(config.encoding.depth()),
             encoding: config.encoding.clone(),
             out: Vec::new(),
-            framed: Vec::new(),
             interval: Duration::from_secs_f64(1.0 / config.fps.max(1) as f64),
             link: Link::new(config.max_rate),
             answering,
@@ -196,6 +195,7 @@ impl<'a> Viewer<'a> {
             fps: 0.0,
             bytes: 0,
             signal: None,
+            input_closed: false,
             trace: None,
         }
     }
@@ -307,7 +307,9 @@ impl<'a> Viewer<'a> {
 
     /// Reads the answers owed, for at most the time they should take to come.
     fn settle_answers(&mut self, rx: &Receiver<Msg>) {
-        if self.link.pacing() != Pacing::Answers {
+        // No answers come from a terminal that does not answer, or that has gone.
+        let gone = self.input_closed || self.signal == Some(signal_hook::consts::SIGHUP);
+        if self.link.pacing() != Pacing::Answers || gone {
             return;
         }
         let until = Instant::now() + self.link.answers_due();
@@ -322,7 +324,10 @@ impl<'a> Viewer<'a> {
                     self.signal = Some(sig);
                     break;
                 }
-                Ok(Msg::InputClosed) | Err(_) => break,
+                Ok(Msg::InputClosed) | Err(_) => {
+                    self.input_closed = true;
+                    break;
+                }
                 Ok(_) => {}
             }
         }
@@ -346,7 +351,10 @@ impl<'a> Viewer<'a> {
                 Action::Repaint
             }
             Msg::Event(event) => self.state.on_event(&event),
-            Msg::InputClosed => Action::Quit,
+            Msg::InputClosed => {
+                self.input_closed = true;
+                Action::Quit
+            }
             Msg::Terminate(sig) => {
                 self.signal = Some(sig);
                 Action::Quit
@@ -432,37 +440,35 @@ impl<'a> Viewer<'a> {
             tolerance,
             reuse: LADDER[rung],
         };
+        // Each frame between two questions: their answers time it on the link.
+        let asking = self.link.asking();
+        let lead: &[u8] = if asking { link::QUESTION } else { b"" };
         let (screen, grid, out) = (&mut self.screen, &self.grid, &mut self.out);
         let mut plan = |q: Quality| {
             out.clear();
+            out.extend_from_slice(lead);
             screen.plan(grid, q, out)
         };
-        if !moving {
-            plan(Quality::EXACT);
+        let n = if !moving {
             self.rough = false;
+            plan(Quality::EXACT)
         } else if self.config.quality == QualityMode::Exact {
-            plan(quality(0));
             self.rough = tolerance > 0;
+            plan(quality(0))
         } else {
             self.rung = link::choose_rung(self.rung, budget, |r| plan(quality(r)));
             self.rough = self.rung > 0 || tolerance > 0;
-        }
+            self.out.len() - lead.len()
+        };
         self.screen.commit();
         let start = Instant::now();
-        if !self.out.is_empty() {
-            // Between two questions: their answers time the frame on the link.
-            let asking = self.link.asking();
-            let mut written = self.out.as_slice();
+        if n > 0 {
             if asking {
                 self.answering.store(true, Ordering::Relaxed);
-                self.framed.clear();
-                self.framed.extend_from_slice(link::QUESTION);
-                self.framed.extend_from_slice(&self.out);
-                self.framed.extend_from_slice(link::QUESTION);
-                written = self.framed.as_slice();
+                self.out.extend_from_slice(link::QUESTION);
             }
-            terminal::write_all(written)?;
-            self.bytes = written.len();
+            terminal::write_all(&self.out)?;
+            self.bytes = self.out.len();
             self.link.wrote(start, self.bytes, asking);
             self.trace_frame(start);
         }
