@@ -119,8 +119,8 @@ pub struct Args {
     #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=240), value_name = "N")]
     pub fps: u32,
 
-    /// Viewer: leave a cell alone while its colours are within N (0 to 255) per channel
-    /// of what the screen shows; saves bytes on slow links.
+    /// Viewer: while moving, leave a cell alone while its colours are within N (0 to 255)
+    /// per channel of what the screen shows (the still picture is always exact).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub tolerance: u8,
 
