@@ -145,8 +145,8 @@ fn run(args: &Args) -> anyhow::Result<()> {
             println!("{command}");
         }
         if let Some(sig) = outcome.signal {
-            // Ended by a signal: the conventional status 128 + its number.
-            std::process::exit(128 + sig);
+            // Ended by a signal: end as it would have, now that the terminal is back.
+            viewer::end_by_signal(sig);
         }
         return Ok(());
     }

@@ -225,6 +225,16 @@ impl Viewer {
             .to_string()
     }
 
+    /// Whether the terminal is in cooked mode (lines, echo, signals from keys).
+    fn cooked(&self) -> bool {
+        let fd = self.master.as_raw_fd().expect("a pty on unix");
+        // SAFETY: a zeroed termios is filled in by tcgetattr on a valid descriptor.
+        let mut t: libc::termios = unsafe { std::mem::zeroed() };
+        assert_eq!(unsafe { libc::tcgetattr(fd, &mut t) }, 0);
+        let want = libc::ICANON | libc::ECHO | libc::ISIG;
+        t.c_lflag & want == want
+    }
+
     /// Everything written so far, as text.
     fn raw_text(&self) -> String {
         String::from_utf8_lossy(&self.raw.lock().unwrap()).into_owned()
@@ -365,20 +375,40 @@ fn esc_and_ctrl_c_quit_too() {
     }
 }
 
+/// Every signal whose default action ends the process gives the terminal back first
+/// (main screen, cursor, cooked mode), then ends the process as that signal would: the
+/// parent sees the death by the signal. Regression: SIGQUIT, SIGUSR1 and SIGALRM left
+/// the alternate screen on and the cursor hidden.
 #[test]
-fn sigterm_and_sighup_give_the_terminal_back() {
-    for (sig, code) in [(libc::SIGTERM, 143), (libc::SIGHUP, 129)] {
+fn every_terminating_signal_gives_the_terminal_back_then_ends_as_it_would() {
+    let signals = [
+        libc::SIGTERM,
+        libc::SIGHUP,
+        libc::SIGINT,
+        libc::SIGQUIT,
+        libc::SIGUSR1,
+        libc::SIGUSR2,
+        libc::SIGALRM,
+        libc::SIGPROF,
+    ];
+    for sig in signals {
+        // SAFETY: strsignal returns a static, NUL-terminated description.
+        let name = unsafe { std::ffi::CStr::from_ptr(libc::strsignal(sig)) }
+            .to_string_lossy()
+            .into_owned();
         let mut v = Viewer::spawn(&["torus"], 80, 24);
         v.wait_for("the torus", shows_a_model);
+        assert!(!v.cooked(), "the viewer runs in raw mode");
         v.signal(sig);
         let status = v.wait_exit();
-        assert_eq!(status.exit_code(), code, "{status:?}");
+        assert_eq!(status.signal(), Some(name.as_str()), "{sig}: {status:?}");
         v.screen(|s| {
             assert!(
                 restored(s),
-                "signal {sig} left the terminal in the viewer's modes"
+                "{name} left the terminal in the viewer's modes"
             )
         });
+        assert!(v.cooked(), "{name} left the terminal in raw mode");
     }
 }
 

@@ -7,7 +7,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
 use std::time::{Duration, Instant};
 
-use signal_hook::consts::{SIGCONT, SIGHUP, SIGINT, SIGTERM, SIGTSTP, SIGWINCH};
+use signal_hook::consts::{
+    SIGABRT, SIGALRM, SIGCONT, SIGHUP, SIGINT, SIGPROF, SIGQUIT, SIGSYS, SIGTERM, SIGTSTP, SIGUSR1,
+    SIGUSR2, SIGVTALRM, SIGWINCH, SIGXCPU, SIGXFSZ,
+};
 
 use super::keys::{Input, InputParser, Pending};
 use super::terminal;
@@ -23,7 +26,7 @@ pub enum Msg {
     Resize,
     /// The terminal cannot be read any more (the connection is gone).
     InputClosed,
-    /// SIGTERM, SIGHUP or SIGINT: leave now.
+    /// A signal whose default action ends the process (SIGTERM, SIGHUP, SIGQUIT, …): leave now.
     Terminate(i32),
     /// SIGTSTP from outside (`kill -TSTP`): suspend as Ctrl-Z does.
     Suspend,
@@ -119,12 +122,43 @@ fn read_stdin(buf: &mut [u8]) -> std::io::Result<usize> {
     }
 }
 
+/// The signals whose default action ends the process, and that can be caught: each
+/// must give the terminal back before the process ends. (SIGPIPE is left out: the Rust
+/// runtime ignores it, and a broken pipe is an error from `write` instead; SIGBUS,
+/// SIGSEGV, SIGILL and SIGFPE come from a fault in the process itself, where returning
+/// from a handler would fault again; SIGTRAP belongs to debuggers.)
+const TERMINATING: &[i32] = &[
+    SIGTERM,
+    SIGHUP,
+    SIGINT,
+    SIGQUIT,
+    SIGABRT,
+    SIGALRM,
+    SIGUSR1,
+    SIGUSR2,
+    SIGVTALRM,
+    SIGPROF,
+    SIGXCPU,
+    SIGXFSZ,
+    SIGSYS,
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    libc::SIGPOLL,
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    libc::SIGPWR,
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    libc::SIGSTKFLT,
+];
+
 /// Turns signals into messages. If the main loop has not given the terminal back within
-/// a second of a terminating signal (stuck writing to a dead link), this thread does, and
-/// exits with 128 + the signal number.
+/// a second of a terminating signal (stuck writing to a dead link), this thread does,
+/// and ends the process as the signal would have.
 pub fn spawn_signals(tx: Sender<Msg>) -> std::io::Result<()> {
-    let mut signals =
-        signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT, SIGTSTP, SIGCONT, SIGWINCH])?;
+    let mut signals = signal_hook::iterator::Signals::new(
+        TERMINATING
+            .iter()
+            .copied()
+            .chain([SIGTSTP, SIGCONT, SIGWINCH]),
+    )?;
     std::thread::spawn(move || {
         for sig in signals.forever() {
             let msg = match sig {
@@ -137,8 +171,7 @@ pub fn spawn_signals(tx: Sender<Msg>) -> std::io::Result<()> {
             let _ = tx.send(msg);
             if terminate {
                 std::thread::sleep(Duration::from_secs(1));
-                terminal::restore();
-                std::process::exit(128 + sig);
+                terminal::end_by_signal(sig);
             }
         }
     });

@@ -86,12 +86,14 @@ pub struct Config {
     pub options: RenderOptions,
 }
 
+pub use terminal::end_by_signal;
+
 /// How the viewer ended.
 #[derive(Clone, Debug, Default)]
 pub struct Outcome {
     /// The one-frame command line of the last view, when `p` was pressed.
     pub command: Option<String>,
-    /// The signal that ended it (SIGTERM, SIGHUP, SIGINT), if one did.
+    /// The signal that ended it (SIGTERM, SIGHUP, SIGQUIT, …), if one did.
     pub signal: Option<i32>,
 }
 

@@ -81,6 +81,26 @@ pub fn install_panic_hook() {
     }));
 }
 
+/// Ends the process as signal `sig` would have, once the terminal is given back: the
+/// signal's default action (terminate, with a core dump for some), so that the parent
+/// sees a death by that signal; 128 + `sig` if that action does not end the process.
+pub fn end_by_signal(sig: i32) -> ! {
+    restore();
+    // SAFETY: a zeroed sigaction with SIG_DFL is a valid request; the set is initialised
+    // by sigemptyset before use; raise takes any signal number.
+    unsafe {
+        let mut action: libc::sigaction = std::mem::zeroed();
+        action.sa_sigaction = libc::SIG_DFL;
+        libc::sigaction(sig, &action, std::ptr::null_mut());
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        libc::sigaddset(&mut set, sig);
+        libc::pthread_sigmask(libc::SIG_UNBLOCK, &set, std::ptr::null_mut());
+        libc::raise(sig);
+    }
+    std::process::exit(128 + sig)
+}
+
 /// Writes all of `bytes` to standard output in as few `write` calls as the kernel allows.
 pub fn write_all(mut bytes: &[u8]) -> io::Result<()> {
     while !bytes.is_empty() {
