@@ -2,9 +2,10 @@
 //! the viewer. Errors are handled here, at the edge; a closed pipe is a quiet success.
 
 mod cli;
+mod output;
 mod viewer;
 
-use std::io::{self, IsTerminal, Write};
+use std::io::{self, IsTerminal};
 use std::process::ExitCode;
 
 use anyhow::Context;
@@ -25,7 +26,7 @@ fn main() -> ExitCode {
             let text = e.to_string();
             let first = text.lines().next().unwrap_or_default();
             let first = first.strip_prefix("error: ").unwrap_or(first);
-            eprintln!("tty3d: error: {first} (see tty3d --help)");
+            output::diagnostic(format_args!("tty3d: error: {first} (see tty3d --help)\n"));
             return ExitCode::from(2);
         }
     };
@@ -33,7 +34,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("tty3d: error: {e:#}");
+            output::diagnostic(format_args!("tty3d: error: {e:#}\n"));
             ExitCode::FAILURE
         }
     }
@@ -67,12 +68,15 @@ fn load_showing_progress(spec: &str) -> Result<tty3d::Loaded, tty3d::LoadError> 
                 let room = width.saturating_sub("tty3d: loading : 100%".len() + 1);
                 name.chars().take(room).collect()
             });
-            eprint!("\rtty3d: loading {name}: {:3}%", done * 100 / total);
+            output::diagnostic(format_args!(
+                "\rtty3d: loading {name}: {:3}%",
+                done * 100 / total
+            ));
             shown = true;
         }
     });
     if shown {
-        eprint!("\r\x1b[K");
+        output::diagnostic(format_args!("\r\x1b[K"));
     }
     result
 }
@@ -87,7 +91,7 @@ fn terminal_cell_aspect() -> Option<f32> {
 fn run(args: &Args) -> anyhow::Result<()> {
     let loaded = load_showing_progress(&args.model)?;
     for w in &loaded.warnings {
-        eprintln!("tty3d: warning: {w}");
+        output::diagnostic(format_args!("tty3d: warning: {w}\n"));
     }
     let mut mesh = loaded.mesh;
     if !args.no_fit {
@@ -142,7 +146,8 @@ fn run(args: &Args) -> anyhow::Result<()> {
         };
         let outcome = viewer::run(&mesh, &config)?;
         if let Some(command) = outcome.command {
-            println!("{command}");
+            output::write_stdout(format!("{command}\n").as_bytes())
+                .context("cannot write the command to stdout")?;
         }
         if let Some(sig) = outcome.signal {
             // Ended by a signal: end as it would have, now that the terminal is back.
@@ -160,9 +165,6 @@ fn run(args: &Args) -> anyhow::Result<()> {
     tty3d::Renderer::new().render(&mesh, &camera, &options, &mut fb);
     let mut out = Vec::new();
     tty3d::write_frame(&fb, &mut encoding, &mut out);
-    let mut lock = stdout.lock();
-    lock.write_all(&out)
-        .and_then(|()| lock.flush())
-        .context("cannot write the frame to stdout")?;
+    output::write_stdout(&out).context("cannot write the frame to stdout")?;
     Ok(())
 }

@@ -294,6 +294,71 @@ fn a_closed_pipe_ends_quietly() {
     assert_eq!(stderr(&o), "");
 }
 
+/// A stdout that cannot be written is an error, as `cat` says it is: opened for reading
+/// only, or closed when tty3d starts. Regression: both exited 0 with no message (the
+/// standard library takes EBADF on stdout as success, and the runtime puts /dev/null on
+/// a closed descriptor).
+#[test]
+fn an_unwritable_stdout_is_one_line_and_a_failure() {
+    let read_only = std::fs::File::open("/dev/null").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args(["cube", "--frame", "--size", "20x5"])
+        .stdout(read_only)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).starts_with("tty3d: error: cannot write the frame to stdout: "),
+        "{}",
+        stderr(&o)
+    );
+    if cfg!(target_os = "linux") {
+        let o = Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "exec '{}' cube --frame --size 20x5 >&-",
+                env!("CARGO_BIN_EXE_tty3d")
+            ))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1));
+        assert_eq!(
+            stderr(&o),
+            "tty3d: error: cannot write the frame to stdout: standard output is closed\n"
+        );
+    }
+}
+
+/// A full stderr costs neither the frame nor the exit status. Regression: a warning
+/// written into `/dev/full` panicked (status 101) and the frame was lost.
+#[test]
+fn a_full_stderr_loses_nothing() {
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    let path = temp_file(
+        "full-stderr",
+        "warns.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl nowhere\nf 1 2 3\n",
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args([path.to_str().unwrap(), "--frame", "--size", "20x5"])
+        .stderr(full())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{:?}", o.status);
+    assert_eq!(stdout(&o).lines().count(), 5);
+    let o = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .args(["no-such-model.obj", "--frame"])
+        .stderr(full())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+}
+
 #[test]
 fn colour_depths_and_glyph_sets_from_the_command_line() {
     // --color none: no escape at all, one ramp character per cell.

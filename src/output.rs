@@ -1,0 +1,73 @@
+//! Standard output and standard error as the binary uses them: every failure to write a
+//! frame is reported, and no failure to write a diagnostic can stop the program.
+//!
+//! The standard library's `Stdout` takes a write to a descriptor that is not open for
+//! writing (`EBADF`) as success, and the Rust runtime puts `/dev/null` in place of a
+//! closed descriptor before `main`, so `tty3d --frame >&-` would print nothing and
+//! succeed. Frames are written to the descriptor directly, and whether it was closed at
+//! start is asked before the runtime's start-up (Linux: from the constructor list).
+
+use std::io::{self, Write};
+
+/// Writes all of `bytes` to standard output; an error if it cannot be written, was
+/// closed when the program started, or is opened for reading only.
+pub fn write_stdout(mut bytes: &[u8]) -> io::Result<()> {
+    if closed_at_start() {
+        return Err(io::Error::other("standard output is closed"));
+    }
+    while !bytes.is_empty() {
+        // SAFETY: the pointer and length describe a live slice; fd 1 is the process's.
+        let n = unsafe { libc::write(libc::STDOUT_FILENO, bytes.as_ptr().cast(), bytes.len()) };
+        if n < 0 {
+            let e = io::Error::last_os_error();
+            if e.kind() == io::ErrorKind::Interrupted {
+                continue;
+            }
+            return Err(e);
+        }
+        if n == 0 {
+            return Err(io::ErrorKind::WriteZero.into());
+        }
+        bytes = &bytes[n as usize..];
+    }
+    Ok(())
+}
+
+/// Writes a message to standard error, and carries on whatever happens: a full or closed
+/// stderr must not end the program, nor cost the frame.
+pub fn diagnostic(message: std::fmt::Arguments) {
+    let _ = io::stderr().lock().write_fmt(message);
+}
+
+/// Whether standard output was closed when the process started.
+fn closed_at_start() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        start::STDOUT_CLOSED.load(std::sync::atomic::Ordering::Relaxed)
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
+    }
+}
+
+#[cfg(target_os = "linux")]
+mod start {
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    /// Set before `main` when descriptor 1 was not open.
+    pub static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+
+    /// Runs with the other ELF constructors, before the Rust runtime's start-up (which
+    /// would open `/dev/null` on a closed standard descriptor).
+    extern "C" fn check_stdout() {
+        // SAFETY: F_GETFD on any descriptor number only reads its flags, or fails.
+        if unsafe { libc::fcntl(libc::STDOUT_FILENO, libc::F_GETFD) } == -1 {
+            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+        }
+    }
+
+    #[used]
+    #[unsafe(link_section = ".init_array")]
+    static CHECK_STDOUT: extern "C" fn() = check_stdout;
+}
