@@ -182,8 +182,10 @@ fn bad_input_is_one_clear_line_and_a_failure() {
     let cases: Vec<(Vec<String>, String)> = vec![
         (
             vec!["/no/such/model.obj".into()],
-            "/no/such/model.obj: cannot read the file".into(),
+            "/no/such/model.obj: cannot read the file: No such file or directory (os error 2)"
+                .into(),
         ),
+        (vec!["/".into()], "/: is a folder, not a model file".into()),
         (
             vec![s(&malformed)],
             format!("{}:5: expected an OBJ statement", s(&malformed)),
@@ -254,6 +256,8 @@ fn bad_input_is_one_clear_line_and_a_failure() {
         assert!(o.stdout.is_empty(), "{args:?} printed a frame");
         assert_eq!(err.lines().count(), 1, "{args:?}: one line, got\n{err}");
         assert!(err.starts_with("tty3d: error: "), "{err}");
+        // Regression: the system's reason was said twice.
+        assert!(err.matches("os error").count() <= 1, "{err}");
         // 2 for a malformed command line, 1 for a model that cannot be drawn.
         let code = if args[0].starts_with("--") { 2 } else { 1 };
         assert_eq!(o.status.code(), Some(code), "{args:?}");

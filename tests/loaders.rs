@@ -389,3 +389,176 @@ fn odd_geometry_renders_or_is_refused_cleanly() {
     let path = file("odd", "inf.obj", b"v 0 0 inf\n");
     assert!(error(&path).contains(":1: expected a finite number for the z coordinate"));
 }
+
+/// Input that other programs read, and that tty3d refused or misread. Regressions: a
+/// byte-order mark, CR-only line ends, an upper-case ASCII STL, coordinates beyond f32,
+/// a PLY without `z`, PLY faces of two indices, an empty STL, an ASCII STL cut off.
+#[test]
+fn text_that_other_programs_read_is_read() {
+    let cube_obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
+    // A UTF-8 byte-order mark, with or without the extension.
+    for name in ["bom.obj", "bom"] {
+        let mut bytes = b"\xef\xbb\xbf".to_vec();
+        bytes.extend_from_slice(cube_obj.as_bytes());
+        let m = tty3d::load(&file("bom", name, &bytes)).unwrap().mesh;
+        assert_eq!((m.positions().len(), m.face_count()), (4, 1), "{name}");
+    }
+    // Old Mac line ends: every vertex counted.
+    let m = tty3d::load(&file(
+        "cr",
+        "mac.obj",
+        cube_obj.replace('\n', "\r").as_bytes(),
+    ))
+    .unwrap()
+    .mesh;
+    assert_eq!((m.positions().len(), m.face_count()), (4, 1));
+    // Upper-case ASCII STL, behind a BOM.
+    let upper = format!("\u{feff}{}", ascii_stl(&cube_triangles()).to_uppercase());
+    let m = tty3d::load(&file("upper", "UPPER.STL", upper.as_bytes()))
+        .unwrap()
+        .mesh;
+    assert_eq!(m.face_count(), 12);
+}
+
+#[test]
+fn odd_input_gets_a_message_that_says_what_is_wrong() {
+    let p = file(
+        "f32",
+        "huge.obj",
+        b"v 0 0 0\nv 1e39 0 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    assert_eq!(
+        error(&p),
+        format!(
+            "{}:2: expected a number within ±3.4e38 (a 32-bit float) for the x coordinate, found `1e39`",
+            p.display()
+        )
+    );
+    let p = file(
+        "f32",
+        "huge.stl",
+        ascii_stl(&cube_triangles())
+            .replacen("vertex ", "vertex 1e308 ", 1)
+            .as_bytes(),
+    );
+    assert!(
+        error(&p).contains(
+            "expected a number within ±3.4e38 (a 32-bit float) for the x coordinate, found `1e308`"
+        ),
+        "{}",
+        error(&p)
+    );
+    let no_z = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0\n1 0\n0 1\n3 0 1 2\n";
+    let p = file("noz", "flat.ply", no_z.as_bytes());
+    assert_eq!(
+        error(&p),
+        format!(
+            "{}:3: expected properties x, y and z in the vertex element, found no `z`",
+            p.display()
+        )
+    );
+    let pairs = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n2 1 2\n";
+    let p = file("pairs", "pairs.ply", pairs.as_bytes());
+    assert_eq!(
+        error(&p),
+        format!(
+            "{}: no faces: all 2 faces have fewer than 3 vertices",
+            p.display()
+        )
+    );
+    // An empty or short STL says what a binary STL needs, once.
+    let p = file("short", "empty.stl", b"");
+    assert_eq!(
+        error(&p),
+        format!(
+            "{}: binary STL: expected an 84-byte header (80 bytes, then the triangle count), found 0 bytes",
+            p.display()
+        )
+    );
+    let p = file("short", "none.stl", &binary_stl(b"", &[], None));
+    assert_eq!(
+        error(&p),
+        format!(
+            "{}: no faces: the header announces 0 triangles",
+            p.display()
+        )
+    );
+    // An ASCII STL cut off inside a facet: the line it began on; what came before loads.
+    let whole = ascii_stl(&cube_triangles());
+    let cut = &whole[..whole.find("endloop").unwrap()];
+    let p = file("cut", "cut.stl", cut.as_bytes());
+    assert_eq!(
+        error(&p),
+        format!(
+            "{}: no faces: the file ends inside the facet that begins on line 3 (expected `endloop`)",
+            p.display()
+        )
+    );
+    let two = whole.match_indices("endloop").nth(1).unwrap().0;
+    let p = file("cut", "cut2.stl", whole[..two].as_bytes());
+    let loaded = tty3d::load(&p).unwrap();
+    assert_eq!(loaded.mesh.face_count(), 1);
+    assert_eq!(
+        loaded.warnings,
+        [format!(
+            "{}: the file ends inside the facet that begins on line 10 (expected `endloop`); that facet is left out",
+            p.display()
+        )]
+    );
+    // A folder.
+    let dir = std::env::temp_dir();
+    assert_eq!(
+        error(&dir),
+        format!("{}: is a folder, not a model file", dir.display())
+    );
+}
+
+/// PLY and binary STL from a pipe. Regression: sizes were checked against the length of
+/// a file that a pipe does not have ("element count 134345 is larger than the file (0
+/// bytes)"; a binary STL was an "unknown model format").
+#[test]
+fn models_are_read_from_a_pipe_as_a_stream() {
+    let ply = format!(
+        "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face 6\nproperty list uchar int vertex_indices\nend_header\n{}",
+        ply_cube_body()
+    );
+    let stl = binary_stl(b"solid binary", &cube_triangles(), None);
+    let mut truncated = stl.clone();
+    truncated.truncate(84 + 50 * 4);
+    for (bytes, expected) in [
+        (ply.as_bytes().to_vec(), Ok(6)),
+        (stl.clone(), Ok(12)),
+        (
+            truncated,
+            Err("binary STL: the header announces 12 triangles, but the file ends after 4"),
+        ),
+    ] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"))
+            .args(["/dev/stdin", "--frame", "--size", "20x6", "--color", "none"])
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin = child.stdin.take().unwrap();
+        let writer = std::thread::spawn(move || {
+            use std::io::Write;
+            let _ = stdin.write_all(&bytes);
+        });
+        let out = child.wait_with_output().unwrap();
+        writer.join().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        match expected {
+            Ok(_) => {
+                assert!(out.status.success(), "{err}");
+                assert!(
+                    String::from_utf8_lossy(&out.stdout).contains('@') || !out.stdout.is_empty()
+                );
+            }
+            Err(message) => {
+                assert_eq!(out.status.code(), Some(1));
+                assert_eq!(err, format!("tty3d: error: /dev/stdin: {message}\n"));
+            }
+        }
+    }
+}

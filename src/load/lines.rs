@@ -1,12 +1,73 @@
 //! Text input read line by line into one reused buffer: no `String` per line, and the
 //! file is never held in memory whole.
+//!
+//! Lines end in LF, CRLF or a lone CR (old Mac files); a UTF-8 byte-order mark at the
+//! start is skipped; a line ending in `\` continues on the next. No line may be longer
+//! than [`MAX_LINE`]: a file without line breaks (a device, a file of zeros, a binary
+//! file read as text) is refused after that many bytes, not held whole.
 
+use std::fmt;
 use std::io::{self, BufRead};
 
-/// Logical lines of a text file: CR stripped, `\`-continued lines joined with a space.
+/// The longest a line of a text model may be: far beyond any real OBJ, STL or PLY line.
+pub const MAX_LINE: usize = 1 << 20;
+
+/// Why no line could be read.
+#[derive(Debug)]
+pub(super) enum LineError {
+    /// The reader failed.
+    Io(io::Error),
+    /// Line `line` goes on past [`MAX_LINE`] bytes.
+    TooLong {
+        /// Its number, from 1.
+        line: usize,
+    },
+}
+
+/// What is wrong with a line longer than [`MAX_LINE`].
+fn too_long() -> String {
+    format!(
+        "the line is longer than {} MiB, the most a line of a model may be (is this a model file?)",
+        MAX_LINE >> 20
+    )
+}
+
+impl fmt::Display for LineError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LineError::Io(e) => write!(f, "{e}"),
+            LineError::TooLong { line } => write!(f, "line {line}: {}", too_long()),
+        }
+    }
+}
+
+impl LineError {
+    /// The error as a loader reports it for the file at `path`.
+    pub(super) fn into_load_error(self, path: &std::path::Path) -> super::LoadError {
+        match self {
+            LineError::Io(source) => super::LoadError::io(path, source),
+            LineError::TooLong { line } => super::LoadError::Syntax {
+                path: path.to_path_buf(),
+                line,
+                message: too_long(),
+            },
+        }
+    }
+}
+
+/// The byte-order mark some editors put at the start of UTF-8 text.
+const BOM: &[u8] = b"\xef\xbb\xbf";
+
+/// Logical lines of a text file: line ends stripped, `\`-continued lines joined with a space.
 pub(super) struct Lines<R> {
     reader: R,
+    /// The logical line being built.
     buf: Vec<u8>,
+    /// Bytes read up to the next line break, not yet split into lines.
+    chunk: Vec<u8>,
+    at: usize,
+    /// The line break to read up to: LF, or CR in a file that has no LF at its start.
+    newline: Option<u8>,
     next_line: usize,
     consumed: u64,
 }
@@ -16,30 +77,28 @@ impl<R: BufRead> Lines<R> {
         Lines {
             reader,
             buf: Vec::new(),
+            chunk: Vec::new(),
+            at: 0,
+            newline: None,
             next_line: 1,
             consumed: 0,
         }
     }
 
     /// The next logical line and the number (from 1) of its first physical line, or `None` at the end.
-    pub(super) fn next_line(&mut self) -> io::Result<Option<(usize, &[u8])>> {
+    pub(super) fn next_line(&mut self) -> Result<Option<(usize, &[u8])>, LineError> {
         self.buf.clear();
         let first = self.next_line;
         let mut any = false;
         loop {
             let start = self.buf.len();
-            let n = self.reader.read_until(b'\n', &mut self.buf)?;
-            if n == 0 {
+            if !self.physical_line()? {
                 break;
             }
             any = true;
-            self.consumed += n as u64;
             self.next_line += 1;
-            if self.buf.last() == Some(&b'\n') {
-                self.buf.pop();
-            }
-            if self.buf.last() == Some(&b'\r') {
-                self.buf.pop();
+            if first == 1 && start == 0 && self.buf.starts_with(BOM) {
+                self.buf.drain(..BOM.len());
             }
             // A line ending in `\` continues on the next one.
             let len = self.buf.len();
@@ -47,8 +106,67 @@ impl<R: BufRead> Lines<R> {
                 Some(last) if len > start && *last == b'\\' => *last = b' ',
                 _ => break,
             }
+            if self.buf.len() > MAX_LINE {
+                return Err(LineError::TooLong { line: first });
+            }
         }
         Ok(any.then_some((first, self.buf.as_slice())))
+    }
+
+    /// Appends the next physical line (without its line break) to `buf`; false at the end.
+    fn physical_line(&mut self) -> Result<bool, LineError> {
+        if self.at >= self.chunk.len() && !self.fill()? {
+            return Ok(false);
+        }
+        if self.newline == Some(b'\r') && self.at == 0 && self.chunk.first() == Some(&b'\n') {
+            // A CRLF cut at the CR in a file read up to its CRs.
+            self.at = 1;
+            if self.chunk.len() == 1 && !self.fill()? {
+                return Ok(false);
+            }
+        }
+        let rest = &self.chunk[self.at..];
+        // A CR inside an LF-terminated piece is a line break too (CRLF, or a lone CR).
+        let end = rest.iter().position(|&b| b == b'\r').unwrap_or(rest.len());
+        let mut line = &rest[..end];
+        let mut used = end;
+        if end < rest.len() {
+            used += 1;
+            if rest.get(end + 1) == Some(&b'\n') {
+                used += 1;
+            }
+        } else if line.last() == Some(&b'\n') {
+            line = &line[..line.len() - 1];
+        }
+        self.buf.extend_from_slice(line);
+        self.at += used;
+        Ok(true)
+    }
+
+    /// Reads up to the next line break (or [`MAX_LINE`] bytes) into `chunk`; false at the end.
+    fn fill(&mut self) -> Result<bool, LineError> {
+        let newline = match self.newline {
+            Some(b) => b,
+            None => {
+                // An old Mac file has CRs and no LF: read it up to its CRs.
+                let head = self.reader.fill_buf().map_err(LineError::Io)?;
+                let cr_only = head.contains(&b'\r') && !head.contains(&b'\n');
+                *self.newline.insert(if cr_only { b'\r' } else { b'\n' })
+            }
+        };
+        self.chunk.clear();
+        self.at = 0;
+        let limit = (MAX_LINE + 1) as u64;
+        let n = io::Read::take(&mut self.reader, limit)
+            .read_until(newline, &mut self.chunk)
+            .map_err(LineError::Io)?;
+        if n > MAX_LINE && self.chunk.last() != Some(&newline) {
+            return Err(LineError::TooLong {
+                line: self.next_line,
+            });
+        }
+        self.consumed += n as u64;
+        Ok(n > 0)
     }
 
     /// Bytes read so far.
@@ -56,7 +174,8 @@ impl<R: BufRead> Lines<R> {
         self.consumed
     }
 
-    /// The reader, for a binary part that follows the text (a PLY body).
+    /// The reader, for a binary part that follows the text (a PLY body); only what
+    /// follows the last line read is left in it.
     pub(super) fn into_inner(self) -> R {
         self.reader
     }
@@ -65,6 +184,15 @@ impl<R: BufRead> Lines<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn all(text: &[u8]) -> Vec<(usize, String)> {
+        let mut l = Lines::new(text);
+        let mut got = Vec::new();
+        while let Some((n, line)) = l.next_line().unwrap() {
+            got.push((n, String::from_utf8(line.to_vec()).unwrap()));
+        }
+        got
+    }
 
     #[test]
     fn crlf_continuations_and_line_numbers() {
@@ -83,5 +211,50 @@ mod tests {
             ]
         );
         assert_eq!(l.consumed(), 12);
+    }
+
+    /// Regression: CR-only line ends (old Mac files) were read as one line, so a model's
+    /// vertices were miscounted; a byte-order mark made the first statement unknown.
+    #[test]
+    fn lone_cr_line_ends_and_a_byte_order_mark() {
+        let expected = [
+            (1, "v 0 0 0".into()),
+            (2, "v 1 0 0".into()),
+            (3, "f 1 2".into()),
+        ];
+        assert_eq!(all(b"v 0 0 0\rv 1 0 0\rf 1 2\r"), expected);
+        assert_eq!(all(b"\xef\xbb\xbfv 0 0 0\nv 1 0 0\r\nf 1 2"), expected);
+        // Mixed: a lone CR inside LF-terminated text.
+        assert_eq!(all(b"v 0 0 0\rv 1 0 0\nf 1 2\n"), expected);
+        // A BOM is only skipped at the very start.
+        assert_eq!(all(b"a\n\xef\xbb\xbfb")[1].1, "\u{feff}b");
+    }
+
+    /// Regression: a file without line breaks was held whole (a symlink to /dev/zero grew
+    /// to gigabytes); now it is refused after a mebibyte.
+    #[test]
+    fn a_line_longer_than_the_limit_is_refused_without_reading_on() {
+        let endless = io::BufReader::new(io::repeat(0));
+        let mut l = Lines::new(endless);
+        match l.next_line() {
+            Err(LineError::TooLong { line: 1 }) => {}
+            other => panic!("{other:?}"),
+        }
+        assert!(l.consumed() <= MAX_LINE as u64 + 1);
+        let mut text = b"ok\n".to_vec();
+        text.extend(std::iter::repeat_n(b'x', MAX_LINE + 10));
+        let mut l = Lines::new(&text[..]);
+        assert!(l.next_line().unwrap().is_some());
+        assert!(matches!(l.next_line(), Err(LineError::TooLong { line: 2 })));
+        // Exactly the limit is fine.
+        let mut text = vec![b'y'; MAX_LINE];
+        text.push(b'\n');
+        assert_eq!(
+            Lines::new(&text[..])
+                .next_line()
+                .unwrap()
+                .map(|(_, l)| l.len()),
+            Some(MAX_LINE)
+        );
     }
 }

@@ -29,7 +29,7 @@ pub struct Loaded {
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
     /// The file could not be read.
-    #[error("{path}: cannot read the file: {source}")]
+    #[error("{path}: cannot read the file")]
     Io {
         /// The file.
         path: PathBuf,
@@ -82,6 +82,32 @@ impl fmt::Display for SupportedList {
     }
 }
 
+/// A token as shown in a message: printable ASCII, at most 40 characters.
+pub(crate) fn shown(tok: &[u8]) -> String {
+    let mut s: String = tok
+        .iter()
+        .take(40)
+        .flat_map(|b| b.escape_ascii())
+        .map(char::from)
+        .collect();
+    if tok.len() > 40 {
+        s.push('…');
+    }
+    s
+}
+
+/// A coordinate read as f64 as the mesh holds it, or what is wrong with it: not finite,
+/// or beyond what a 32-bit float holds (±3.4·10³⁸; `1e39` is finite, but not here).
+pub(crate) fn to_f32(v: f64) -> Result<f32, &'static str> {
+    if !v.is_finite() {
+        Err("expected a finite number")
+    } else if v.abs() > f32::MAX as f64 {
+        Err("expected a number within ±3.4e38 (a 32-bit float)")
+    } else {
+        Ok(v as f32)
+    }
+}
+
 /// Loads a model file; the format is chosen by content first, then by extension.
 pub fn load(path: &Path) -> Result<Loaded, LoadError> {
     load_with_progress(path, &mut |_, _| {})
@@ -97,12 +123,21 @@ pub fn load_with_progress(
 ) -> Result<Loaded, LoadError> {
     let io = |source| LoadError::io(path, source);
     let file = std::fs::File::open(path).map_err(io)?;
-    let size = file.metadata().map_err(io)?.len();
+    let meta = file.metadata().map_err(io)?;
+    if meta.is_dir() {
+        return Err(LoadError::Invalid {
+            path: path.to_path_buf(),
+            message: "is a folder, not a model file".into(),
+        });
+    }
+    // A pipe, a FIFO or a device has no size: it is read as a stream, its counts checked
+    // as the data comes.
+    let size = meta.is_file().then(|| meta.len());
     let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
     let head = std::io::BufRead::fill_buf(&mut reader)
         .map_err(io)?
         .to_vec();
-    let mut report = |done: u64| progress(done, size);
+    let mut report = |done: u64| progress(done, size.unwrap_or(0));
     match detect(&head, size, path) {
         Some(Format::Ply) => ply::read_ply(reader, size, path, &mut report),
         Some(Format::StlBinary) => stl::read_binary(reader, size, path, &mut report),
@@ -117,7 +152,7 @@ pub fn load_with_progress(
 /// Parses a model held in memory, choosing the format as [`load`] does; `path` names it
 /// in messages, gives the extension, and locates OBJ material libraries.
 pub fn parse_model(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
-    let size = bytes.len() as u64;
+    let size = Some(bytes.len() as u64);
     let mut ignore = |_| {};
     match detect(bytes, size, path) {
         Some(Format::Ply) => ply::read_ply(bytes, size, path, &mut ignore),
@@ -144,8 +179,12 @@ enum Format {
 /// Content first: `ply` starts a PLY; a size of exactly 84 + 50·n for the n triangles its
 /// header announces is a binary STL even when it starts with `solid`; `solid … facet` is
 /// an ASCII STL. Then the extension (a `.stl` that fits neither is read as binary, so the
-/// size mismatch is reported). Else OBJ when the first statement is an OBJ one.
-fn detect(head: &[u8], size: u64, path: &Path) -> Option<Format> {
+/// size mismatch is reported). Then OBJ when the first statement is an OBJ one. Last, a
+/// stream (no size, and often no extension: `<(cat model.stl)`) that holds NUL bytes is
+/// a binary STL.
+fn detect(raw: &[u8], size: Option<u64>, path: &Path) -> Option<Format> {
+    // A UTF-8 byte-order mark before text says nothing of the format.
+    let head = raw.strip_prefix(b"\xef\xbb\xbf").unwrap_or(raw);
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -153,10 +192,11 @@ fn detect(head: &[u8], size: u64, path: &Path) -> Option<Format> {
     if head.starts_with(b"ply\n") || head.starts_with(b"ply\r\n") {
         return Some(Format::Ply);
     }
-    if stl::is_binary(head, size) {
+    if size.is_some_and(|size| stl::is_binary(raw, size)) {
         return Some(Format::StlBinary);
     }
-    if stl::is_ascii(head) {
+    // Text never holds a NUL: a binary STL whose header begins with `solid` does.
+    if stl::is_ascii(head) && !head.contains(&0) {
         return Some(Format::StlAscii);
     }
     match ext.as_deref() {
@@ -179,6 +219,7 @@ fn detect(head: &[u8], size: u64, path: &Path) -> Option<Format> {
         Some(b"v" | b"vn" | b"vt" | b"f" | b"o" | b"g" | b"s" | b"mtllib" | b"usemtl" | b"l") => {
             Some(Format::Obj)
         }
+        _ if size.is_none() && raw.len() >= 84 && raw.contains(&0) => Some(Format::StlBinary),
         _ => None,
     }
 }

@@ -14,7 +14,7 @@ use std::path::Path;
 use glam::Vec3;
 
 use super::lines::Lines;
-use super::{LoadError, Loaded};
+use super::{LoadError, Loaded, shown};
 use crate::framebuffer::Rgb;
 use crate::mesh::{Material, Mesh, NO_NORMAL};
 
@@ -82,10 +82,7 @@ pub(super) fn read_obj(
     };
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;
-    while let Some((line_no, line)) = lines
-        .next_line()
-        .map_err(|source| LoadError::io(path, source))?
-    {
+    while let Some((line_no, line)) = lines.next_line().map_err(|e| e.into_load_error(path))? {
         p.statement(line, line_no)
             .map_err(|message| LoadError::Syntax {
                 path: path.to_path_buf(),
@@ -419,21 +416,19 @@ fn parse_xyz<'t>(
 fn parse_finite(tok: &[u8], what: &str) -> Result<f32, String> {
     let v = std::str::from_utf8(tok)
         .ok()
-        .and_then(|s| s.parse::<f32>().ok())
+        .and_then(|s| s.parse::<f64>().ok())
         .ok_or_else(|| {
             format!(
                 "expected a number for the {what} coordinate, found `{}`",
                 shown(tok)
             )
         })?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!(
-            "expected a finite number for the {what} coordinate, found `{}`",
+    super::to_f32(v).map_err(|problem| {
+        format!(
+            "{problem} for the {what} coordinate, found `{}`",
             shown(tok)
-        ))
-    }
+        )
+    })
 }
 
 /// A non-zero decimal integer with an optional sign, or `None`.
@@ -452,20 +447,6 @@ fn parse_index(tok: &[u8]) -> Option<i64> {
         n if neg => Some(-n),
         n => Some(n),
     }
-}
-
-/// A token as shown in a message: printable ASCII, at most 40 characters.
-fn shown(tok: &[u8]) -> String {
-    let mut s: String = tok
-        .iter()
-        .take(40)
-        .flat_map(|b| b.escape_ascii())
-        .map(char::from)
-        .collect();
-    if tok.len() > 40 {
-        s.push('…');
-    }
-    s
 }
 
 #[cfg(test)]

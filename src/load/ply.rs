@@ -12,7 +12,7 @@ use std::path::Path;
 use glam::Vec3;
 
 use super::lines::Lines;
-use super::{LoadError, Loaded};
+use super::{LoadError, Loaded, shown};
 use crate::framebuffer::Rgb;
 use crate::mesh::Mesh;
 
@@ -65,7 +65,18 @@ enum Property {
 struct Element {
     name: Vec<u8>,
     count: u64,
+    /// The header line that declares it.
+    line: usize,
     properties: Vec<Property>,
+}
+
+impl Element {
+    /// Whether it has a scalar property called `name`.
+    fn has(&self, name: &[u8]) -> bool {
+        self.properties
+            .iter()
+            .any(|p| matches!(p, Property::Scalar(n, _) if n == name))
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,10 +86,10 @@ enum Format {
     BinaryBe,
 }
 
-/// Reads a PLY file of `size` bytes.
+/// Reads a PLY file of `size` bytes, or a stream of unknown size.
 pub(super) fn read_ply(
     reader: impl BufRead,
-    size: u64,
+    size: Option<u64>,
     path: &Path,
     progress: &mut dyn FnMut(u64),
 ) -> Result<Loaded, LoadError> {
@@ -87,14 +98,13 @@ pub(super) fn read_ply(
         line,
         message,
     };
-    let io = |source| LoadError::io(path, source);
     // The header: text lines up to `end_header`.
     let mut lines = Lines::new(reader);
     let mut format = None;
     let mut elements: Vec<Element> = Vec::new();
     let mut header_lines = 0;
     loop {
-        let Some((no, line)) = lines.next_line().map_err(io)? else {
+        let Some((no, line)) = lines.next_line().map_err(|e| e.into_load_error(path))? else {
             return Err(fail(
                 header_lines + 1,
                 "expected `end_header`, found the end of the file".into(),
@@ -134,8 +144,9 @@ pub(super) fn read_ply(
                             "expected `element NAME COUNT` with a whole number".into(),
                         )
                     })?;
-                // Every element takes at least one byte: more than the file holds cannot be.
-                if count > size {
+                // Every element takes at least one byte: more than a file holds cannot be.
+                // (A stream's counts are checked as its data comes.)
+                if let Some(size) = size.filter(|&size| count > size) {
                     return Err(fail(
                         no,
                         format!("element count {count} is larger than the file ({size} bytes)"),
@@ -144,6 +155,7 @@ pub(super) fn read_ply(
                 elements.push(Element {
                     name: name.to_vec(),
                     count,
+                    line: no,
                     properties: Vec::new(),
                 });
             }
@@ -171,7 +183,7 @@ pub(super) fn read_ply(
                     no,
                     format!(
                         "expected a PLY header line (format, element, property, comment, end_header), found `{}`",
-                        other.escape_ascii()
+                        shown(other)
                     ),
                 ));
             }
@@ -183,6 +195,14 @@ pub(super) fn read_ply(
             "expected a `format` line in the header".into(),
         )
     })?;
+    if let Some(v) = elements.iter().find(|e| e.name == b"vertex") {
+        if let Some(axis) = ["x", "y", "z"].into_iter().find(|a| !v.has(a.as_bytes())) {
+            return Err(fail(
+                v.line,
+                format!("expected properties x, y and z in the vertex element, found no `{axis}`"),
+            ));
+        }
+    }
     let header_bytes = lines.consumed();
     let mut body = match format {
         Format::Ascii => Body::Ascii {
@@ -202,6 +222,15 @@ pub(super) fn read_ply(
     let mut list = Vec::new();
     let mut poly = Vec::new();
     for e in &elements {
+        // A value that is missing or bad, with the element it belongs to.
+        let within = |k: u64, m: String| {
+            format!(
+                "{} {} of {}: {m}",
+                String::from_utf8_lossy(&e.name),
+                k + 1,
+                e.count
+            )
+        };
         for k in 0..e.count {
             if k % 65536 == 0 {
                 progress(body.position_bytes());
@@ -214,7 +243,9 @@ pub(super) fn read_ply(
             for p in &e.properties {
                 match p {
                     Property::Scalar(name, ty) => {
-                        let v = body.value(*ty).map_err(|m| body.error(path, m))?;
+                        let v = body
+                            .value(*ty)
+                            .map_err(|m| body.error(path, within(k, m)))?;
                         match name.as_slice() {
                             b"x" => xyz[0] = v,
                             b"y" => xyz[1] = v,
@@ -231,9 +262,12 @@ pub(super) fn read_ply(
                             );
                     }
                     Property::List(name, len_ty, item_ty) => {
-                        let len = body.value(*len_ty).map_err(|m| body.error(path, m))?;
+                        let len = body
+                            .value(*len_ty)
+                            .map_err(|m| body.error(path, within(k, m)))?;
                         // A list cannot hold more items than the file has bytes.
-                        if !(0.0..=size as f64).contains(&len) || len.fract() != 0.0 {
+                        let most = size.unwrap_or(u32::MAX as u64) as f64;
+                        if !(0.0..=most).contains(&len) || len.fract() != 0.0 {
                             return Err(body.error(
                                 path,
                                 format!("a list length of {len} does not fit in the file"),
@@ -241,7 +275,9 @@ pub(super) fn read_ply(
                         }
                         let wanted = matches!(name.as_slice(), b"vertex_indices" | b"vertex_index");
                         for _ in 0..len as u64 {
-                            let v = body.value(*item_ty).map_err(|m| body.error(path, m))?;
+                            let v = body
+                                .value(*item_ty)
+                                .map_err(|m| body.error(path, within(k, m)))?;
                             if wanted {
                                 list.push(v);
                             }
@@ -252,13 +288,15 @@ pub(super) fn read_ply(
             }
             match e.name.as_slice() {
                 b"vertex" => {
-                    let p = Vec3::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32);
-                    let v = mesh.add_vertex(p).map_err(|_| {
-                        body.error(
-                            path,
-                            format!("vertex {k}: expected finite x, y and z, found {:?}", xyz),
-                        )
-                    })?;
+                    let mut p = [0.0f32; 3];
+                    for ((slot, v), axis) in p.iter_mut().zip(xyz).zip(["x", "y", "z"]) {
+                        *slot = super::to_f32(v).map_err(|problem| {
+                            body.error(path, format!("vertex {k}: {problem} for {axis}, found {v}"))
+                        })?;
+                    }
+                    let v = mesh
+                        .add_vertex(Vec3::from(p))
+                        .map_err(|e| body.error(path, e.to_string()))?;
                     if let [Some(r), Some(g), Some(b)] = rgb {
                         let scale = if float_colour { 255.0 } else { 1.0 };
                         let byte = |c: f64| (c * scale).round().clamp(0.0, 255.0) as u8;
@@ -308,10 +346,14 @@ pub(super) fn read_ply(
         }
     }
     if mesh.face_count() == 0 {
+        let message = if skipped > 0 {
+            format!("no faces: all {skipped} faces have fewer than 3 vertices")
+        } else {
+            "no faces: expected a `face` or `tristrips` element with vertex_indices".into()
+        };
         return Err(LoadError::Invalid {
             path: path.to_path_buf(),
-            message: "no faces: expected a `face` or `tristrips` element with vertex_indices"
-                .into(),
+            message,
         });
     }
     mesh.shrink_to_fit();
@@ -380,9 +422,7 @@ impl<R: BufRead> Body<R> {
                 let v = std::str::from_utf8(tok)
                     .ok()
                     .and_then(|s| s.parse::<f64>().ok());
-                v.ok_or_else(|| {
-                    format!("expected a number ({ty:?}), found `{}`", tok.escape_ascii())
-                })
+                v.ok_or_else(|| format!("expected a number ({ty:?}), found `{}`", shown(tok)))
             }
             Body::Binary {
                 reader,
