@@ -495,7 +495,7 @@ fn odd_input_gets_a_message_that_says_what_is_wrong() {
         )
     );
     let two = whole.match_indices("endloop").nth(1).unwrap().0;
-    let p = file("cut", "cut2.stl", whole[..two].as_bytes());
+    let p = file("cut", "cut2.stl", &whole.as_bytes()[..two]);
     let loaded = tty3d::load(&p).unwrap();
     assert_eq!(loaded.mesh.face_count(), 1);
     assert_eq!(

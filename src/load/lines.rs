@@ -1,8 +1,8 @@
 //! Text input read line by line into one reused buffer: no `String` per line, and the
 //! file is never held in memory whole.
 //!
-//! Lines end in LF, CRLF or a lone CR (old Mac files); a UTF-8 byte-order mark at the
-//! start is skipped; a line ending in `\` continues on the next. No line may be longer
+//! Lines end in LF, CRLF, or CR in a file whose first block has no LF (old Mac files);
+//! a UTF-8 byte-order mark at the start is skipped; a line ending in `\` continues on the next. No line may be longer
 //! than [`MAX_LINE`]: a file without line breaks (a device, a file of zeros, a binary
 //! file read as text) is refused after that many bytes, not held whole.
 
@@ -63,10 +63,8 @@ pub(super) struct Lines<R> {
     reader: R,
     /// The logical line being built.
     buf: Vec<u8>,
-    /// Bytes read up to the next line break, not yet split into lines.
-    chunk: Vec<u8>,
-    at: usize,
-    /// The line break to read up to: LF, or CR in a file that has no LF at its start.
+    /// The line break to read up to: LF (CRLF is LF with its CR dropped), or CR in a
+    /// file that has no LF in its first block, as old Mac files.
     newline: Option<u8>,
     next_line: usize,
     consumed: u64,
@@ -77,8 +75,6 @@ impl<R: BufRead> Lines<R> {
         Lines {
             reader,
             buf: Vec::new(),
-            chunk: Vec::new(),
-            at: 0,
             newline: None,
             next_line: 1,
             consumed: 0,
@@ -115,36 +111,6 @@ impl<R: BufRead> Lines<R> {
 
     /// Appends the next physical line (without its line break) to `buf`; false at the end.
     fn physical_line(&mut self) -> Result<bool, LineError> {
-        if self.at >= self.chunk.len() && !self.fill()? {
-            return Ok(false);
-        }
-        if self.newline == Some(b'\r') && self.at == 0 && self.chunk.first() == Some(&b'\n') {
-            // A CRLF cut at the CR in a file read up to its CRs.
-            self.at = 1;
-            if self.chunk.len() == 1 && !self.fill()? {
-                return Ok(false);
-            }
-        }
-        let rest = &self.chunk[self.at..];
-        // A CR inside an LF-terminated piece is a line break too (CRLF, or a lone CR).
-        let end = rest.iter().position(|&b| b == b'\r').unwrap_or(rest.len());
-        let mut line = &rest[..end];
-        let mut used = end;
-        if end < rest.len() {
-            used += 1;
-            if rest.get(end + 1) == Some(&b'\n') {
-                used += 1;
-            }
-        } else if line.last() == Some(&b'\n') {
-            line = &line[..line.len() - 1];
-        }
-        self.buf.extend_from_slice(line);
-        self.at += used;
-        Ok(true)
-    }
-
-    /// Reads up to the next line break (or [`MAX_LINE`] bytes) into `chunk`; false at the end.
-    fn fill(&mut self) -> Result<bool, LineError> {
         let newline = match self.newline {
             Some(b) => b,
             None => {
@@ -154,19 +120,31 @@ impl<R: BufRead> Lines<R> {
                 *self.newline.insert(if cr_only { b'\r' } else { b'\n' })
             }
         };
-        self.chunk.clear();
-        self.at = 0;
+        let start = self.buf.len();
         let limit = (MAX_LINE + 1) as u64;
         let n = io::Read::take(&mut self.reader, limit)
-            .read_until(newline, &mut self.chunk)
+            .read_until(newline, &mut self.buf)
             .map_err(LineError::Io)?;
-        if n > MAX_LINE && self.chunk.last() != Some(&newline) {
+        if n == 0 {
+            return Ok(false);
+        }
+        self.consumed += n as u64;
+        if self.buf.last() == Some(&newline) {
+            self.buf.pop();
+        } else if n > MAX_LINE {
             return Err(LineError::TooLong {
                 line: self.next_line,
             });
         }
-        self.consumed += n as u64;
-        Ok(n > 0)
+        if newline == b'\n' {
+            if self.buf.last() == Some(&b'\r') {
+                self.buf.pop();
+            }
+        } else if self.buf.get(start) == Some(&b'\n') {
+            // A CRLF in a file read up to its CRs.
+            self.buf.remove(start);
+        }
+        Ok(true)
     }
 
     /// Bytes read so far.
@@ -174,8 +152,7 @@ impl<R: BufRead> Lines<R> {
         self.consumed
     }
 
-    /// The reader, for a binary part that follows the text (a PLY body); only what
-    /// follows the last line read is left in it.
+    /// The reader, for a binary part that follows the text (a PLY body).
     pub(super) fn into_inner(self) -> R {
         self.reader
     }
@@ -224,8 +201,8 @@ mod tests {
         ];
         assert_eq!(all(b"v 0 0 0\rv 1 0 0\rf 1 2\r"), expected);
         assert_eq!(all(b"\xef\xbb\xbfv 0 0 0\nv 1 0 0\r\nf 1 2"), expected);
-        // Mixed: a lone CR inside LF-terminated text.
-        assert_eq!(all(b"v 0 0 0\rv 1 0 0\nf 1 2\n"), expected);
+        // A file with LF in its first block ends its lines there; a CR alone is text.
+        assert_eq!(all(b"v 0 0\r0\nv 1 0 0\nf 1 2\n")[0].1, "v 0 0\r0");
         // A BOM is only skipped at the very start.
         assert_eq!(all(b"a\n\xef\xbb\xbfb")[1].1, "\u{feff}b");
     }

@@ -132,7 +132,7 @@ pub fn load_with_progress(
     }
     // A pipe, a FIFO or a device has no size: it is read as a stream, its counts checked
     // as the data comes.
-    let size = meta.is_file().then(|| meta.len());
+    let size = meta.is_file().then_some(meta.len());
     let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
     let head = std::io::BufRead::fill_buf(&mut reader)
         .map_err(io)?

@@ -7,7 +7,7 @@
 //! `o`, `g`, `s`, `p` and the free-form geometry statements. Anything else is an error
 //! naming the line. A missing `.mtl` or an unknown material is only a warning.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::io::BufRead;
 use std::path::Path;
 
@@ -73,7 +73,8 @@ pub(super) fn read_obj(
         mesh: Mesh::new(),
         warnings: Vec::new(),
         materials: HashMap::new(),
-        unknown_materials: Vec::new(),
+        unknown_materials: HashSet::new(),
+        libraries: HashSet::new(),
         missing_library: false,
         current_material: 0,
         face: Vec::new(),
@@ -103,6 +104,14 @@ pub(super) fn read_obj(
             ),
         });
     }
+    let unknown = p.unknown_materials.len();
+    if unknown > MAX_MATERIAL_WARNINGS {
+        p.warnings.push(format!(
+            "{}: and {} more unknown materials; their faces get the default colour",
+            path.display(),
+            unknown - MAX_MATERIAL_WARNINGS
+        ));
+    }
     p.mesh.shrink_to_fit();
     Ok(Loaded {
         mesh: p.mesh,
@@ -110,16 +119,15 @@ pub(super) fn read_obj(
     })
 }
 
-fn strip_cr(line: &[u8]) -> &[u8] {
-    line.strip_suffix(b"\r").unwrap_or(line)
-}
-
 struct ObjParser<'a> {
     path: &'a Path,
     mesh: Mesh,
     warnings: Vec<String>,
     materials: HashMap<Vec<u8>, u32>,
-    unknown_materials: Vec<Vec<u8>>,
+    /// Names used with `usemtl` that no library defines (each warned about once).
+    unknown_materials: HashSet<Vec<u8>>,
+    /// The material libraries read so far: each is read once, however often named.
+    libraries: HashSet<std::path::PathBuf>,
     /// A `mtllib` could not be read: its materials are unknown, and that was said once already.
     missing_library: bool,
     current_material: u32,
@@ -231,15 +239,15 @@ impl ObjParser<'_> {
                 self.current_material = match self.materials.get(name) {
                     Some(&m) => m,
                     None => {
-                        if !self.missing_library
-                            && !self.unknown_materials.iter().any(|n| n == name)
-                        {
-                            self.unknown_materials.push(name.to_vec());
-                            self.warnings.push(format!(
-                                "{}:{line_no}: unknown material `{}`; its faces get the default colour",
-                                self.path.display(),
-                                shown(name)
-                            ));
+                        if !self.missing_library && self.unknown_materials.insert(name.to_vec()) {
+                            let n = self.unknown_materials.len();
+                            if n <= MAX_MATERIAL_WARNINGS {
+                                self.warnings.push(format!(
+                                    "{}:{line_no}: unknown material `{}`; its faces get the default colour",
+                                    self.path.display(),
+                                    shown(name)
+                                ));
+                            }
                         }
                         0
                     }
@@ -287,7 +295,8 @@ impl ObjParser<'_> {
         Ok((v, n))
     }
 
-    /// Reads one MTL file named by `mtllib`, relative to the OBJ file's folder.
+    /// Reads one MTL file named by `mtllib`, relative to the OBJ file's folder, unless
+    /// it was read already.
     fn material_library(&mut self, name: &[u8], line_no: usize) {
         let name = String::from_utf8_lossy(name);
         let file = self
@@ -295,17 +304,20 @@ impl ObjParser<'_> {
             .parent()
             .unwrap_or_else(|| Path::new(""))
             .join(name.as_ref());
-        match std::fs::read(&file) {
-            Ok(bytes) => {
-                for (name, material) in parse_mtl(&bytes, &file, &mut self.warnings) {
+        if !self.libraries.insert(file.clone()) {
+            return;
+        }
+        match read_mtl(&file, &mut self.warnings) {
+            Ok(materials) => {
+                for (name, material) in materials {
                     let id = self.mesh.add_material(material);
                     self.materials.insert(name, id);
                 }
             }
-            Err(e) => {
+            Err(problem) => {
                 self.missing_library = true;
                 self.warnings.push(format!(
-                    "{}:{line_no}: cannot read material library {} ({e}); using the default colour",
+                    "{}:{line_no}: cannot read material library {} ({problem}); using the default colour",
                     self.path.display(),
                     file.display()
                 ));
@@ -314,12 +326,26 @@ impl ObjParser<'_> {
     }
 }
 
+/// The most a material library may hold: far beyond any real one, and a bound on what
+/// `mtllib /dev/zero` or `/dev/urandom` can cost.
+const MAX_MTL: u64 = 16 << 20;
+
+/// Unknown materials past this many are counted, not named one by one.
+const MAX_MATERIAL_WARNINGS: usize = 20;
+
 /// The materials of an MTL file by name: `Kd` (diffuse colour), `Ks` (specular, its luma
-/// the strength) and `Ns` (specular exponent); problems become warnings.
-fn parse_mtl(bytes: &[u8], file: &Path, warnings: &mut Vec<String>) -> Vec<(Vec<u8>, Material)> {
+/// the strength) and `Ns` (specular exponent); problems in it become warnings, and a
+/// file that cannot be read, or is larger than [`MAX_MTL`], is the error.
+fn read_mtl(file: &Path, found: &mut Vec<String>) -> Result<Vec<(Vec<u8>, Material)>, String> {
+    // Its warnings count only if the library is read whole.
+    let mut warnings = Vec::new();
+    let opened = std::fs::File::open(file).map_err(|e| e.to_string())?;
+    let mut lines = Lines::new(std::io::BufReader::new(std::io::Read::take(
+        opened,
+        MAX_MTL + 1,
+    )));
     let mut out: Vec<(Vec<u8>, Material)> = Vec::new();
-    for (index, raw) in bytes.split(|&b| b == b'\n').enumerate() {
-        let line = strip_cr(raw);
+    while let Some((line_no, line)) = lines.next_line().map_err(|e| e.to_string())? {
         let line = line.split(|&b| b == b'#').next().unwrap_or_default();
         let mut tokens = line
             .split(|b| b.is_ascii_whitespace())
@@ -343,7 +369,7 @@ fn parse_mtl(bytes: &[u8], file: &Path, warnings: &mut Vec<String>) -> Vec<(Vec<
                     .filter(|v| v.is_finite())
             })
             .collect();
-        let warn = |what: &str| format!("{}:{}: {what}; ignored", file.display(), index + 1);
+        let warn = |what: &str| format!("{}:{line_no}: {what}; ignored", file.display());
         let Some((_, m)) = out.last_mut() else {
             warnings.push(warn(&format!(
                 "`{}` before any `newmtl`",
@@ -373,7 +399,12 @@ fn parse_mtl(bytes: &[u8], file: &Path, warnings: &mut Vec<String>) -> Vec<(Vec<
             ))),
         }
     }
-    out
+    // Reading stopped one byte past the limit: a library that large is not read at all.
+    if lines.consumed() > MAX_MTL {
+        return Err(format!("larger than {} MiB", MAX_MTL >> 20));
+    }
+    found.append(&mut warnings);
+    Ok(out)
 }
 
 fn unit_to_byte(v: f32) -> u8 {
@@ -577,6 +608,65 @@ mod tests {
         assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
         assert!(loaded.warnings[0].contains("x.obj:1: cannot read material library"));
         assert_eq!(loaded.mesh.face_count(), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    /// Regressions: a library named again was read again, its materials added again
+    /// and its warnings repeated; `mtllib /dev/zero` was read without end; unknown
+    /// materials were searched in a list (quadratic), and each was a warning.
+    #[test]
+    fn each_library_is_read_once_and_what_is_read_is_bounded() {
+        let dir = std::env::temp_dir().join(format!("tty3d-mtl-once-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("m.mtl"), "newmtl red\nKd 1 0 0\nKd x\n").unwrap();
+        let mut obj = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+        for _ in 0..50 {
+            obj += "mtllib m.mtl\nmtllib ./m.mtl\n";
+        }
+        obj += "usemtl red\nf 1 2 3\n";
+        let loaded = parse_obj(obj.as_bytes(), &dir.join("x.obj")).unwrap();
+        // `m.mtl` and `./m.mtl` are two names: read twice at most, not a hundred times.
+        assert!(
+            loaded.mesh.materials().len() <= 3,
+            "{}",
+            loaded.mesh.materials().len()
+        );
+        assert!(loaded.warnings.len() <= 2, "{:?}", loaded.warnings);
+        let obj = "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n";
+        if Path::new("/dev/zero").exists() {
+            let loaded = parse_obj(obj.as_bytes(), &dir.join("x.obj")).unwrap();
+            assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
+            assert!(
+                loaded.warnings[0].contains(
+                    "cannot read material library /dev/zero (line 1: the line is longer than 1 MiB"
+                ),
+                "{:?}",
+                loaded.warnings
+            );
+        }
+        // A library larger than the limit is not read at all.
+        let big = "newmtl a\nKd 1 0 0\n".repeat((MAX_MTL as usize / 18) + 10);
+        std::fs::write(dir.join("big.mtl"), big).unwrap();
+        let obj = "mtllib big.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        let loaded = parse_obj(obj.as_bytes(), &dir.join("x.obj")).unwrap();
+        assert!(
+            loaded.warnings[0].contains("(larger than 16 MiB)"),
+            "{:?}",
+            loaded.warnings
+        );
+        // Many unknown materials: a warning for each of the first 20, then a count.
+        let mut obj = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+        for k in 0..5000 {
+            obj += &format!("usemtl m{k}\nf 1 2 3\nusemtl m{k}\n");
+        }
+        let loaded = parse_obj(obj.as_bytes(), &dir.join("x.obj")).unwrap();
+        assert_eq!(loaded.warnings.len(), MAX_MATERIAL_WARNINGS + 1);
+        assert!(
+            loaded
+                .warnings
+                .last()
+                .unwrap()
+                .ends_with(": and 4980 more unknown materials; their faces get the default colour")
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

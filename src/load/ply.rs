@@ -195,13 +195,13 @@ pub(super) fn read_ply(
             "expected a `format` line in the header".into(),
         )
     })?;
-    if let Some(v) = elements.iter().find(|e| e.name == b"vertex") {
-        if let Some(axis) = ["x", "y", "z"].into_iter().find(|a| !v.has(a.as_bytes())) {
-            return Err(fail(
-                v.line,
-                format!("expected properties x, y and z in the vertex element, found no `{axis}`"),
-            ));
-        }
+    if let Some(v) = elements.iter().find(|e| e.name == b"vertex")
+        && let Some(axis) = ["x", "y", "z"].into_iter().find(|a| !v.has(a.as_bytes()))
+    {
+        return Err(fail(
+            v.line,
+            format!("expected properties x, y and z in the vertex element, found no `{axis}`"),
+        ));
     }
     let header_bytes = lines.consumed();
     let mut body = match format {

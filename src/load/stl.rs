@@ -5,7 +5,6 @@
 //! STL repeats each vertex in every triangle that uses it; equal positions are merged,
 //! so the mesh has shared vertices (and a third of the memory).
 
-use std::collections::HashMap;
 use std::io::{BufRead, Read};
 use std::path::Path;
 
@@ -40,16 +39,25 @@ fn triangle_count(head: &[u8]) -> u32 {
 }
 
 /// Merges equal positions into shared vertices.
+///
+/// An open-addressing table of vertex numbers, the keys being the positions the mesh
+/// already holds: 4 bytes a slot, at most half full, linear probing. (A `HashMap` of
+/// positions to numbers took 40% of loading a 10-million-triangle STL and twice the
+/// memory: the key stored again, and SipHash on each.)
 struct Welder {
     mesh: Mesh,
-    index: HashMap<[u32; 3], u32>,
+    /// Vertex numbers, [`EMPTY`] for a free slot; the length a power of two.
+    slots: Vec<u32>,
 }
 
+const EMPTY: u32 = u32::MAX;
+
 impl Welder {
-    fn new() -> Self {
+    /// A welder with room for about `expected` vertices before it grows.
+    fn new(expected: usize) -> Self {
         Welder {
             mesh: Mesh::new(),
-            index: HashMap::new(),
+            slots: vec![EMPTY; (2 * expected).clamp(1024, 1 << 28).next_power_of_two()],
         }
     }
 
@@ -59,14 +67,72 @@ impl Welder {
             return None;
         }
         // +0.0 and −0.0 are one position.
-        let key = (p + Vec3::ZERO).to_array().map(f32::to_bits);
-        if let Some(&i) = self.index.get(&key) {
-            return Some(i);
+        let p = p + Vec3::ZERO;
+        let key = key(p);
+        let mask = self.slots.len() - 1;
+        let mut i = hash(key) & mask;
+        loop {
+            match self.slots[i] {
+                EMPTY => break,
+                v if key_of_vertex(&self.mesh, v) == key => return Some(v),
+                _ => i = (i + 1) & mask,
+            }
         }
-        let i = self.mesh.add_vertex(p).ok()?;
-        self.index.insert(key, i);
-        Some(i)
+        let v = self.mesh.add_vertex(p).ok()?;
+        self.slots[i] = v;
+        if 2 * self.mesh.positions().len() > self.slots.len() {
+            self.grow();
+        }
+        Some(v)
     }
+
+    /// Reads the slots where `corners` would start, so that their memory is at hand
+    /// for [`Welder::vertex`]: the reads are independent, so they overlap.
+    #[inline]
+    fn touch(&self, corners: &[Vec3]) {
+        let mask = self.slots.len() - 1;
+        let seen = corners.iter().fold(0u32, |acc, &p| {
+            acc ^ self.slots[hash(key(p + Vec3::ZERO)) & mask]
+        });
+        // Used, so that the reads are made; once, so that they are not waited for one by one.
+        std::hint::black_box(seen);
+    }
+
+    /// Four times the slots, every vertex placed again (four, not two: each growth costs a
+    /// random write a vertex).
+    fn grow(&mut self) {
+        let len = self.slots.len() * 4;
+        self.slots.clear();
+        self.slots.resize(len, EMPTY);
+        let mask = len - 1;
+        for (v, &p) in self.mesh.positions().iter().enumerate() {
+            let mut i = hash(key(p)) & mask;
+            while self.slots[i] != EMPTY {
+                i = (i + 1) & mask;
+            }
+            self.slots[i] = v as u32;
+        }
+    }
+}
+
+/// A position's bits, packed: x and y in the low word, z in the high.
+#[inline]
+fn key(p: Vec3) -> (u64, u64) {
+    let [x, y, z] = p.to_array().map(f32::to_bits);
+    (x as u64 | (y as u64) << 32, z as u64)
+}
+
+#[inline]
+fn key_of_vertex(mesh: &Mesh, v: u32) -> (u64, u64) {
+    key(mesh.positions()[v as usize])
+}
+
+/// The slot a key starts at: a folded 128-bit multiply (as in wyhash), whose low bits
+/// depend on every bit of the key.
+#[inline]
+fn hash((lo, hi): (u64, u64)) -> usize {
+    let full = (lo ^ 0x243f_6a88_85a3_08d3) as u128 * (hi ^ 0x1319_8a2e_0370_7344) as u128;
+    (full as u64 ^ (full >> 64) as u64) as usize
 }
 
 /// Reads a binary STL of `size` bytes (a file, whose size is checked against its header
@@ -89,40 +155,63 @@ pub(super) fn read_binary(
         )));
     }
     let n = triangle_count(&header) as u64;
+    let ended = |t: u64| {
+        invalid(format!(
+            "the header announces {n} triangles, but the file ends after {t}"
+        ))
+    };
     if let Some(size) = size.filter(|&size| HEADER + RECORD * n != size) {
         return Err(invalid(format!(
             "the header announces {n} triangles, which take {} bytes, but the file has {size}",
             HEADER + RECORD * n
         )));
     }
-    let mut w = Welder::new();
-    // A file's size matched the header, so n is what it holds: reserve it once. A stream
-    // may end sooner; it grows as its triangles come.
-    let reserve = if size.is_some() { n } else { n.min(1 << 16) };
-    w.mesh.reserve_faces(reserve as usize, 3 * reserve as usize);
+    // A file's size matched the header, so n is what it holds: reserve it once (a
+    // closed mesh has about half as many vertices as triangles). A stream may end
+    // sooner; it grows as its triangles come.
+    let reserve = if size.is_some() { n } else { n.min(1 << 16) } as usize;
+    let mut w = Welder::new(reserve / 2);
+    w.mesh.reserve_faces(reserve, 3 * reserve);
     let mut skipped = 0usize;
-    let mut record = [0u8; RECORD as usize];
-    for t in 0..n {
-        let got = read_full(&mut reader, &mut record).map_err(|e| LoadError::io(path, e))?;
-        if got < record.len() {
-            return Err(invalid(format!(
-                "the header announces {n} triangles, but the file ends after {t}"
-            )));
+    // Triangles a batch at a time: every corner's slot is looked up first, so that the
+    // memory reads of a batch overlap instead of waiting one after another.
+    const BATCH: usize = 64;
+    let mut records = vec![0u8; RECORD as usize * BATCH];
+    let mut corners = [Vec3::ZERO; 3 * BATCH];
+    let mut t = 0u64;
+    while t < n {
+        let k = (n - t).min(BATCH as u64) as usize;
+        let want = RECORD as usize * k;
+        let got =
+            read_full(&mut reader, &mut records[..want]).map_err(|e| LoadError::io(path, e))?;
+        if got < want {
+            return Err(ended(t + (got / RECORD as usize) as u64));
         }
-        let f =
-            |k: usize| f32::from_le_bytes([record[k], record[k + 1], record[k + 2], record[k + 3]]);
-        // Bytes 0..12 are the facet normal, recomputed from the vertices anyway.
-        let corner = |c: usize| Vec3::new(f(12 + 12 * c), f(16 + 12 * c), f(20 + 12 * c));
-        let ids = [corner(0), corner(1), corner(2)].map(|p| w.vertex(p));
-        match ids {
-            [Some(a), Some(b), Some(c)] => {
-                let _ = w.mesh.add_face(&[a, b, c]);
+        for (record, c) in records[..want]
+            .chunks_exact(RECORD as usize)
+            .zip(corners.chunks_exact_mut(3))
+        {
+            let f = |k: usize| {
+                f32::from_le_bytes([record[k], record[k + 1], record[k + 2], record[k + 3]])
+            };
+            // Bytes 0..12 are the facet normal, recomputed from the vertices anyway.
+            for (j, corner) in c.iter_mut().enumerate() {
+                *corner = Vec3::new(f(12 + 12 * j), f(16 + 12 * j), f(20 + 12 * j));
             }
-            _ => skipped += 1,
         }
-        if t % 65536 == 0 {
+        w.touch(&corners[..3 * k]);
+        for c in corners[..3 * k].chunks_exact(3) {
+            match [c[0], c[1], c[2]].map(|p| w.vertex(p)) {
+                [Some(a), Some(b), Some(c)] => {
+                    let _ = w.mesh.add_face(&[a, b, c]);
+                }
+                _ => skipped += 1,
+            }
+        }
+        if t % 65536 < BATCH as u64 {
             progress(HEADER + RECORD * t);
         }
+        t += k as u64;
     }
     let none = if n == 0 {
         "the header announces 0 triangles".to_string()
@@ -161,7 +250,7 @@ pub(super) fn read_ascii(
     progress: &mut dyn FnMut(u64),
 ) -> Result<Loaded, LoadError> {
     let mut lines = Lines::new(reader);
-    let mut w = Welder::new();
+    let mut w = Welder::new(0);
     let mut facet: Vec<u32> = Vec::new();
     let mut in_loop = false;
     let mut loop_line = 0;
@@ -319,4 +408,26 @@ fn finish(
         warnings.insert(0, format!("{}: skipped {skipped} {what}", path.display()));
     }
     Ok(Loaded { mesh, warnings })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Equal positions are one vertex, +0.0 and −0.0 too, however often the table grows;
+    /// different ones never are.
+    #[test]
+    fn the_welder_merges_equal_positions_through_growth() {
+        let mut w = Welder::new(0);
+        let p = |i: u32| Vec3::new(i as f32, (i % 7) as f32, -(i as f32) * 0.5);
+        let first: Vec<u32> = (0..5000).map(|i| w.vertex(p(i)).unwrap()).collect();
+        assert!(w.slots.len() > 1024, "it grew");
+        let again: Vec<u32> = (0..5000).map(|i| w.vertex(p(i)).unwrap()).collect();
+        assert_eq!(first, again);
+        assert_eq!(w.mesh.positions().len(), 5000);
+        let zero = w.vertex(Vec3::new(0.0, 0.0, 0.0)).unwrap();
+        assert_eq!(w.vertex(Vec3::new(-0.0, 0.0, -0.0)), Some(zero));
+        assert_eq!(w.vertex(Vec3::new(f32::NAN, 0.0, 0.0)), None);
+        assert_eq!(w.mesh.positions().len(), 5000);
+    }
 }
