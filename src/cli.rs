@@ -426,6 +426,65 @@ pub fn camera_for(args: &Args, mesh: &Mesh, pixels: (u32, u32), aspect: f32) -> 
     }
 }
 
+/// The most the pixel buffers of a frame may take (framebuffer and supersampled samples;
+/// the frame's text adds up to about 40 bytes a cell).
+pub const MAX_BUFFER_BYTES: u64 = 1 << 30;
+
+/// Flags that ask for more pixel buffers than [`MAX_BUFFER_BYTES`].
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "{cols}x{rows} cells in {glyphs} are {width}x{height} pixels{samples}: {need:.1} GiB of pixel buffers, more than the 1 GiB tty3d allows; lower --size{aa}{finer}"
+)]
+pub struct TooLarge {
+    cols: u32,
+    rows: u32,
+    glyphs: &'static str,
+    width: u32,
+    height: u32,
+    samples: String,
+    need: f64,
+    aa: &'static str,
+    finer: &'static str,
+}
+
+/// Refuses, before anything is allocated, a frame whose pixel buffers would take more than
+/// [`MAX_BUFFER_BYTES`] (`--size 4096x4096 --glyphs braille --aa 4` would take 17 GiB).
+pub fn check_buffers(args: &Args, size: Size, depth: ColorDepth) -> Result<(), TooLarge> {
+    let encoding = tty3d::Encoding::new(args.glyphs.into(), depth, args.dither);
+    let (width, height) = encoding.pixels_for(size.cols, size.rows);
+    let aa = Antialias::new(args.aa).unwrap_or_default();
+    let need = tty3d::Renderer::buffer_bytes(width, height, aa);
+    if need <= MAX_BUFFER_BYTES {
+        return Ok(());
+    }
+    let k = aa.get();
+    Err(TooLarge {
+        cols: size.cols,
+        rows: size.rows,
+        glyphs: match args.glyphs {
+            GlyphArg::Half => "half blocks",
+            GlyphArg::Quadrant => "quadrants",
+            GlyphArg::Sextant => "sextants",
+            GlyphArg::Braille => "braille",
+            GlyphArg::Ascii => "ascii",
+        },
+        width,
+        height,
+        samples: if k > 1 {
+            format!(", {} samples each (--aa {k})", k * k)
+        } else {
+            String::new()
+        },
+        need: need as f64 / (1u64 << 30) as f64,
+        aa: if k > 1 { ", --aa" } else { "" },
+        finer: if encoding.glyphs() != GlyphSet::Half {
+            " or choose coarser --glyphs"
+        } else {
+            ""
+        },
+    })
+}
+
 /// The colour depth `--color` asks for; `auto` reads the environment.
 pub fn color_depth(
     arg: ColorArg,

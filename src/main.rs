@@ -35,7 +35,12 @@ fn main() -> ExitCode {
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             output::diagnostic(format_args!("tty3d: error: {e:#}\n"));
-            ExitCode::FAILURE
+            // A command line that asks for too much is a usage error, as a malformed one is.
+            if e.downcast_ref::<cli::TooLarge>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }
@@ -89,15 +94,6 @@ fn terminal_cell_aspect() -> Option<f32> {
 }
 
 fn run(args: &Args) -> anyhow::Result<()> {
-    let loaded = load_showing_progress(&args.model)?;
-    for w in &loaded.warnings {
-        output::diagnostic(format_args!("tty3d: warning: {w}\n"));
-    }
-    let mut mesh = loaded.mesh;
-    if !args.no_fit {
-        mesh.fit_to_unit_sphere();
-    }
-
     let stdout = io::stdout();
     let interactive = !args.frame && stdout.is_terminal() && io::stdin().is_terminal();
     let terminal = if stdout.is_terminal() {
@@ -107,6 +103,18 @@ fn run(args: &Args) -> anyhow::Result<()> {
     };
     let size = cli::resolve_size(args.size, terminal, |k| std::env::var(k).ok());
     let depth = cli::color_depth(args.color, |k| std::env::var(k).ok(), stdout.is_terminal());
+    // Before anything is read or allocated: the pixel buffers these flags ask for fit.
+    cli::check_buffers(args, size, depth)?;
+
+    let loaded = load_showing_progress(&args.model)?;
+    for w in &loaded.warnings {
+        output::diagnostic(format_args!("tty3d: warning: {w}\n"));
+    }
+    let mut mesh = loaded.mesh;
+    if !args.no_fit {
+        mesh.fit_to_unit_sphere();
+    }
+
     // Flat is the one-frame contract; the viewer looks better smooth.
     let shading = args.shading.unwrap_or(if interactive {
         cli::ShadingArg::Smooth

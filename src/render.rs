@@ -119,6 +119,17 @@ impl Renderer {
         Self::default()
     }
 
+    /// The bytes of the pixel buffers a frame of `width` × `height` pixels takes: the
+    /// framebuffer's colour and depth (8 bytes a pixel), and with anti-aliasing the
+    /// supersampled one as well (8 bytes a sample, aa² samples a pixel). For checking a
+    /// size before allocating it.
+    pub fn buffer_bytes(width: u32, height: u32, antialias: Antialias) -> u64 {
+        let pixels = width as u64 * height as u64;
+        let k = antialias.get() as u64;
+        let samples = if k > 1 { pixels * k * k } else { 0 };
+        8 * (pixels + samples)
+    }
+
     /// Clears `fb` and draws `mesh` as seen by `camera` into it, at `fb`'s size.
     pub fn render(
         &mut self,

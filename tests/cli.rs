@@ -363,6 +363,95 @@ fn a_full_stderr_loses_nothing() {
     assert_eq!(o.status.code(), Some(1));
 }
 
+/// tty3d under a memory cap of 768 MiB (`setrlimit`), as a hostile input would meet it.
+fn capped(args: &[&str]) -> Output {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_tty3d"));
+    cmd.args(args);
+    // SAFETY: setrlimit is async-signal-safe, and the closure touches nothing else.
+    unsafe {
+        cmd.pre_exec(|| {
+            let cap = libc::rlimit {
+                rlim_cur: 768 << 20,
+                rlim_max: 768 << 20,
+            };
+            if libc::setrlimit(libc::RLIMIT_AS, &cap) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    cmd.output().unwrap()
+}
+
+/// Endless or enormous input gets one line and a failure, under a memory cap, instead of
+/// growing until the machine gives out. Regressions: a model that is a symlink to
+/// /dev/zero grew to gigabytes; `mtllib /dev/zero` grew to 5 GB; `--size 4096x4096
+/// --glyphs braille --aa 4` aborted on an 8 GiB allocation.
+#[test]
+fn endless_input_and_huge_frames_stay_within_a_memory_cap() {
+    if !std::path::Path::new("/dev/zero").exists() {
+        eprintln!("endless_input_and_huge_frames_stay_within_a_memory_cap: no /dev/zero, skipped");
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("tty3d-capped-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let zero = dir.join("zero.obj");
+    let _ = std::fs::remove_file(&zero);
+    std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+    let o = capped(&[zero.to_str().unwrap(), "--frame"]);
+    assert_eq!(o.status.code(), Some(1), "{:?}: {}", o.status, stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        format!(
+            "tty3d: error: {}:1: the line is longer than 1 MiB, the most a line of a model may be (is this a model file?)\n",
+            zero.display()
+        )
+    );
+    let obj = dir.join("zero-mtl.obj");
+    std::fs::write(
+        &obj,
+        "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n",
+    )
+    .unwrap();
+    let o = capped(&[obj.to_str().unwrap(), "--frame", "--size", "20x5"]);
+    assert!(o.status.success(), "{:?}: {}", o.status, stderr(&o));
+    assert!(
+        stderr(&o).contains("cannot read material library /dev/zero"),
+        "{}",
+        stderr(&o)
+    );
+    let o = capped(&[
+        "cube",
+        "--frame",
+        "--size",
+        "4096x4096",
+        "--glyphs",
+        "braille",
+        "--aa",
+        "4",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{:?}: {}", o.status, stderr(&o));
+    assert_eq!(
+        stderr(&o),
+        "tty3d: error: 4096x4096 cells in braille are 8192x16384 pixels, 16 samples each (--aa 4): 17.0 GiB of pixel buffers, more than the 1 GiB tty3d allows; lower --size, --aa or choose coarser --glyphs\n"
+    );
+    let o = capped(&[
+        "cube",
+        "--frame",
+        "--size",
+        "4096x4096",
+        "--mode",
+        "wireframe",
+        "--glyphs",
+        "braille",
+        "--aa",
+        "4",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn colour_depths_and_glyph_sets_from_the_command_line() {
     // --color none: no escape at all, one ramp character per cell.
