@@ -953,3 +953,48 @@ fn the_trace_notes_each_frame_and_its_view() {
         "{trace}"
     );
 }
+
+/// Regression: an arrow key cut by the link (`ESC`, then `[D` 50 ms later) quit the
+/// viewer as a lone Escape.
+#[test]
+fn an_arrow_key_cut_by_the_link_turns_and_does_not_quit() {
+    let mut v = Viewer::spawn(&["cube", "--spin", "0"], 160, 24);
+    v.wait_for("the cube", shows_a_model);
+    v.send(b"\x1b");
+    std::thread::sleep(Duration::from_millis(50));
+    v.send(b"[D");
+    v.wait_for("the turned view", |s| status(s).contains("yaw 30°"));
+    assert!(v.child.try_wait().unwrap().is_none(), "the viewer quit");
+    v.send(b"q");
+    assert!(v.wait_exit().success());
+}
+
+/// Regression: the body of a control string (a terminal's answer to a colour query,
+/// `ESC ] 11 ; rgb:… ESC \`) was read as keys: `r` reset the view, `]` changed the
+/// field of view, `b`… Whole strings are skipped now, however they come.
+#[test]
+fn a_control_string_from_the_terminal_is_never_keys() {
+    let mut v = Viewer::spawn(&["cube", "--spin", "0"], 160, 24);
+    v.wait_for("the cube", shows_a_model);
+    v.send(b"\x1b[C");
+    v.wait_for("the turned view", |s| status(s).contains("yaw 40°"));
+    v.send(b"\x1b]11;rgb:ffff/0000/0000\x1b\\");
+    v.send(b"\x1bP1$r0;1m\x1b\\\x1b]10;rgb:00");
+    std::thread::sleep(Duration::from_millis(30));
+    v.send(b"00/0000/0000\x07");
+    // Then a key, to know the strings have been read.
+    v.send(b"s");
+    v.wait_for("the status line gone", |s| !status(s).contains("yaw"));
+    v.send(b"s");
+    v.wait_for("the status line back", |s| status(s).contains("yaw"));
+    v.screen(|s| {
+        let line = status(s);
+        assert!(
+            line.contains("yaw 40°") && line.contains("fov 50°"),
+            "{line}"
+        );
+        assert!(line.contains("solid"), "{line}");
+    });
+    v.send(b"q");
+    assert!(v.wait_exit().success());
+}

@@ -35,11 +35,13 @@ pub enum Msg {
 }
 
 /// How long the rest of an escape sequence may take to arrive before a lone `ESC` is
-/// taken for the Escape key.
-const ESCAPE_WAIT_MS: i32 = 30;
+/// taken for the Escape key: long enough for a link that cuts `ESC` from `[A` (a
+/// regression quit the viewer on an arrow key cut by 50 ms), short enough that Escape
+/// still quits at once to the eye.
+const ESCAPE_WAIT_MS: i32 = 150;
 /// The same while the terminal owes answers to status reports, whose `ESC` a slow
 /// link may deliver before the rest.
-const ESCAPE_WAIT_ANSWERING_MS: i32 = 100;
+const ESCAPE_WAIT_ANSWERING_MS: i32 = 250;
 /// How long the rest of a longer unfinished sequence (`ESC [`, part of a character)
 /// may take before its start is dropped; it is never read as keys.
 const SEQUENCE_WAIT_MS: i32 = 1000;

@@ -15,6 +15,7 @@
 //! | `ESC [ 5 ~`, `ESC [ 6 ~` | PageUp, PageDown |
 //! | `ESC [ < b ; x ; y M` / `m` | SGR mouse: press, drag, release, wheel |
 //! | `ESC [ 0 n`, `ESC [ 3 n` | the terminal's answer to a status report: [`Input::Answer`], never a key |
+//! | `ESC ]`, `ESC P`, `ESC _`, `ESC ^`, `ESC X` … BEL or `ESC \` | a control string (a terminal's answer to a query): consumed whole |
 //!
 //! Other escape sequences are consumed whole and ignored. A sequence cut in two by the
 //! link is joined when its rest comes; only a lone `ESC` with nothing after it is the
@@ -38,6 +39,8 @@ pub enum Input {
 #[derive(Debug, Default)]
 pub struct InputParser {
     pending: Vec<u8>,
+    /// Inside a control string too long to hold: its bytes are dropped up to its end.
+    skipping: bool,
 }
 
 /// What the start of the buffer holds.
@@ -46,6 +49,9 @@ enum Parsed {
     Done(Option<Input>, usize),
     /// The start of a sequence whose end has not arrived.
     Incomplete,
+    /// The start of a control string longer than is held: this many bytes dropped, and
+    /// the rest up to its end.
+    Overlong(usize),
 }
 
 impl InputParser {
@@ -59,10 +65,35 @@ impl InputParser {
         self.pending.extend_from_slice(bytes);
         let mut at = 0;
         while at < self.pending.len() {
+            if self.skipping {
+                // The rest of an overlong string: up to BEL or ST, keeping an `ESC` that
+                // may be the start of ST.
+                let rest = &self.pending[at..];
+                match rest.iter().position(|&b| b == 0x07 || b == 0x1b) {
+                    Some(i) if rest[i] == 0x07 => {
+                        at += i + 1;
+                        self.skipping = false;
+                    }
+                    Some(i) if i + 1 < rest.len() => {
+                        at += i + if rest[i + 1] == b'\\' { 2 } else { 0 };
+                        self.skipping = false;
+                    }
+                    Some(i) => {
+                        at += i;
+                        break;
+                    }
+                    None => at = self.pending.len(),
+                }
+                continue;
+            }
             match parse(&self.pending[at..]) {
                 Parsed::Done(event, used) => {
                     out.extend(event);
                     at += used;
+                }
+                Parsed::Overlong(used) => {
+                    at += used;
+                    self.skipping = true;
                 }
                 Parsed::Incomplete => break,
             }
@@ -74,7 +105,8 @@ impl InputParser {
     pub fn pending(&self) -> Pending {
         match self.pending.as_slice() {
             [] => Pending::Nothing,
-            [0x1b] => Pending::Escape,
+            // Inside an overlong string, an `ESC` is the start of its terminator.
+            [0x1b] if !self.skipping => Pending::Escape,
             _ => Pending::Sequence,
         }
     }
@@ -87,6 +119,7 @@ impl InputParser {
             out.push(key(KeyCode::Esc, KeyModifiers::NONE));
         }
         self.pending.clear();
+        self.skipping = false;
     }
 }
 
@@ -146,6 +179,9 @@ fn parse_escape(b: &[u8]) -> Parsed {
     match b.get(1) {
         None => Parsed::Incomplete,
         Some(b'[') => parse_csi(b),
+        // OSC, DCS, APC, PM, SOS: a string up to its terminator, never keys (a terminal's
+        // answer to a colour query is `ESC ] 11 ; rgb:… ESC \`).
+        Some(b']' | b'P' | b'_' | b'^' | b'X') => parse_string(b),
         Some(b'O') => match b.get(2) {
             None => Parsed::Incomplete,
             Some(&f) => Parsed::Done(arrow(f).map(|c| key(c, KeyModifiers::NONE)), 3),
@@ -155,6 +191,7 @@ fn parse_escape(b: &[u8]) -> Parsed {
         // Alt + key: read as the key itself.
         Some(_) => match parse(&b[1..]) {
             Parsed::Done(event, used) => Parsed::Done(event, used + 1),
+            Parsed::Overlong(used) => Parsed::Overlong(used + 1),
             Parsed::Incomplete => Parsed::Incomplete,
         },
     }
@@ -167,6 +204,32 @@ fn arrow(f: u8) -> Option<KeyCode> {
         b'C' => Some(KeyCode::Right),
         b'D' => Some(KeyCode::Left),
         _ => None,
+    }
+}
+
+/// The longest control string waited for; one longer is dropped as it comes.
+const MAX_STRING: usize = 1 << 16;
+
+/// A control string from `ESC x` to BEL or `ESC \` (ST), consumed whole. An `ESC` inside
+/// that is not ST ends it there (the string was cut off); the `ESC` starts what follows.
+fn parse_string(b: &[u8]) -> Parsed {
+    for i in 2..b.len() {
+        match b[i] {
+            0x07 => return Parsed::Done(None, i + 1),
+            0x1b => {
+                return match b.get(i + 1) {
+                    None => Parsed::Incomplete,
+                    Some(b'\\') => Parsed::Done(None, i + 2),
+                    Some(_) => Parsed::Done(None, i),
+                };
+            }
+            _ => {}
+        }
+    }
+    if b.len() > MAX_STRING {
+        Parsed::Overlong(b.len())
+    } else {
+        Parsed::Incomplete
     }
 }
 
@@ -378,5 +441,49 @@ mod tests {
             p.feed(&[b], &mut out);
         }
         assert_eq!(out, vec![Input::Answer; 5]);
+    }
+    /// Regression: the body of an OSC or DCS string (a terminal's answer to a colour
+    /// query) was read as key presses: `r` reset the view, `]` widened the field of view.
+    #[test]
+    fn control_strings_are_consumed_whole_never_as_keys() {
+        assert_eq!(
+            events(&[b"\x1b]11;rgb:ffff/0000/0000\x1b\\q"]),
+            [k(KeyCode::Char('q'))]
+        );
+        assert_eq!(
+            events(&[b"\x1b]10;rgb:0/0/0\x07h"]),
+            [k(KeyCode::Char('h'))]
+        );
+        assert_eq!(events(&[b"\x1bP1$r0m\x1b\\l"]), [k(KeyCode::Char('l'))]);
+        assert_eq!(
+            events(&[b"\x1b_Gi=1;OK\x1b\\", b"\x1b^pm\x1b\\\x1bXsos\x07"]),
+            []
+        );
+        // Cut across reads, anywhere.
+        let text = b"\x1b]11;rgb:ffff/ffff/ffff\x1b\\j";
+        for cut in 1..text.len() {
+            assert_eq!(
+                events(&[&text[..cut], &text[cut..]]),
+                [k(KeyCode::Down).clone()].map(|_| k(KeyCode::Char('j'))),
+                "cut at {cut}"
+            );
+        }
+        // A string cut off by a new sequence ends there; what follows is read.
+        assert_eq!(events(&[b"\x1b]11;rgb:ff\x1b[A"]), [k(KeyCode::Up)]);
+        // An endless one is dropped as it comes, not held.
+        let mut p = InputParser::new();
+        let mut out = Vec::new();
+        p.feed(b"\x1b]", &mut out);
+        for _ in 0..100 {
+            p.feed(&[b'x'; 1024], &mut out);
+        }
+        assert!(p.pending.len() <= MAX_STRING + 1024);
+        p.feed(b"\x07q", &mut out);
+        assert_eq!(out, [k(KeyCode::Char('q'))]);
+        p.feed(b"\x1b]", &mut out);
+        p.feed(&vec![b'y'; MAX_STRING + 10], &mut out);
+        p.feed(b"\x1b", &mut out);
+        p.feed(b"\\h", &mut out);
+        assert_eq!(out, [k(KeyCode::Char('q')), k(KeyCode::Char('h'))]);
     }
 }
