@@ -23,7 +23,7 @@ const MAX_CELLS: u32 = 4096;
 pub struct Args {
     /// A model file (.obj, .stl, .ply), or a built-in: cube, tetrahedron, sphere, torus.
     #[arg(default_value = "cube")]
-    pub model: String,
+    pub model: std::ffi::OsString,
 
     /// Print one frame to stdout and exit (always so when stdout is not a terminal).
     #[arg(long)]

@@ -53,7 +53,7 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 
 /// Loads the model; when that takes longer than half a second and stderr is a terminal,
 /// shows how far it has got on one stderr line, cleared when done.
-fn load_showing_progress(spec: &str) -> Result<tty3d::Loaded, tty3d::LoadError> {
+fn load_showing_progress(spec: &std::ffi::OsStr) -> Result<tty3d::Loaded, tty3d::LoadError> {
     let start = std::time::Instant::now();
     let show = io::stderr().is_terminal();
     let mut shown = false;
@@ -67,9 +67,10 @@ fn load_showing_progress(spec: &str) -> Result<tty3d::Loaded, tty3d::LoadError> 
                 let width = crossterm::terminal::size()
                     .map_or(80, |(c, _)| c as usize)
                     .max(20);
-                let name = std::path::Path::new(spec)
-                    .file_name()
-                    .map_or_else(|| spec.to_string(), |n| n.to_string_lossy().into_owned());
+                let name = std::path::Path::new(spec).file_name().map_or_else(
+                    || spec.to_string_lossy().into_owned(),
+                    |n| n.to_string_lossy().into_owned(),
+                );
                 let room = width.saturating_sub("tty3d: loading : 100%".len() + 1);
                 name.chars().take(room).collect()
             });
@@ -135,7 +136,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
         // The first frame keeps one row for the status line.
         let picture = encoding.pixels_for(size.cols, size.rows.saturating_sub(1).max(1));
         let config = viewer::Config {
-            model: args.model.clone(),
+            model: args.model.to_string_lossy().into_owned(),
             no_fit: args.no_fit,
             camera: cli::camera_for(args, &mesh, picture, aspect),
             mode: args.mode.into(),

@@ -452,6 +452,40 @@ fn endless_input_and_huge_frames_stay_within_a_memory_cap() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Regression: a file name that is not UTF-8 was refused by the argument parser
+/// ("invalid UTF-8 was detected in one or more arguments", not saying which).
+#[test]
+fn a_file_name_that_is_not_utf8_loads_and_is_named_in_messages() {
+    use std::os::unix::ffi::OsStrExt;
+    let good = temp_file(
+        "not-utf8",
+        "plain.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    let dir = good.parent().unwrap();
+    let odd = dir.join(std::ffi::OsStr::from_bytes(b"c\xffbe.obj"));
+    std::fs::copy(&good, &odd).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .arg(&odd)
+        .args(["--frame", "--size", "20x5"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).lines().count(), 5);
+    let missing = dir.join(std::ffi::OsStr::from_bytes(b"n\xffo.obj"));
+    let o = Command::new(env!("CARGO_BIN_EXE_tty3d"))
+        .arg(&missing)
+        .arg("--frame")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("n\u{fffd}o.obj: cannot read the file"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 #[test]
 fn colour_depths_and_glyph_sets_from_the_command_line() {
     // --color none: no escape at all, one ramp character per cell.

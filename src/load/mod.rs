@@ -226,16 +226,19 @@ fn detect(raw: &[u8], size: Option<u64>, path: &Path) -> Option<Format> {
 
 /// Opens a model by the name a user gives: a built-in name ([`crate::BUILTIN_NAMES`])
 /// or else a path to a model file.
-pub fn open_model(spec: &str) -> Result<Loaded, LoadError> {
+///
+/// The name need not be UTF-8: a file's path is whatever the system allows.
+pub fn open_model(spec: impl AsRef<std::ffi::OsStr>) -> Result<Loaded, LoadError> {
     open_model_with_progress(spec, &mut |_, _| {})
 }
 
 /// [`open_model`], reporting progress as [`load_with_progress`] does.
 pub fn open_model_with_progress(
-    spec: &str,
+    spec: impl AsRef<std::ffi::OsStr>,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Loaded, LoadError> {
-    if let Some(mesh) = crate::shapes::builtin(spec) {
+    let spec = spec.as_ref();
+    if let Some(mesh) = spec.to_str().and_then(crate::shapes::builtin) {
         return Ok(Loaded {
             mesh,
             warnings: Vec::new(),
