@@ -60,6 +60,17 @@ fn edit() -> impl Strategy<Value = Edit> {
         b"endloop\n",
         b"vertex 1 2 3\n",
         b"\xff\xff\xff\xff",
+        // The classes of input that once misbehaved: a byte-order mark, lone CRs,
+        // upper-case keywords, numbers past f32, PLY faces of two, lines without end.
+        b"\xef\xbb\xbf",
+        b"\r",
+        b"SOLID ",
+        b"OUTER LOOP\n",
+        b"1e308",
+        b"3.5e38",
+        b"2 0 1\n",
+        b"property float w\n",
+        b"mtllib x.mtl\n",
     ]);
     prop_oneof![
         (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Set(i, b)),
@@ -157,5 +168,29 @@ fn every_seed_loads() {
     for (path, bytes) in corpus() {
         let loaded = tty3d::parse_model(&bytes, &path).unwrap_or_else(|e| panic!("{e}"));
         assert!(loaded.mesh.face_count() >= 4, "{}", path.display());
+    }
+}
+
+/// Every text seed loads the same written as other programs write it: behind a
+/// byte-order mark, with old Mac line ends, and (STL) in upper case.
+#[test]
+fn every_text_seed_loads_as_other_programs_write_it() {
+    for (path, bytes) in corpus() {
+        let Ok(text) = std::str::from_utf8(&bytes) else {
+            continue; // binary
+        };
+        let faces = tty3d::parse_model(&bytes, &path).unwrap().mesh.face_count();
+        let mut variants = vec![
+            format!("\u{feff}{text}"),
+            text.replace("\r\n", "\n").replace('\n', "\r"),
+        ];
+        if path.extension().is_some_and(|e| e == "stl") {
+            variants.push(text.to_uppercase());
+        }
+        for v in variants {
+            let loaded = tty3d::parse_model(v.as_bytes(), &path)
+                .unwrap_or_else(|e| panic!("{}: {e}\n{v:?}", path.display()));
+            assert_eq!(loaded.mesh.face_count(), faces, "{}: {v:?}", path.display());
+        }
     }
 }
