@@ -11,13 +11,21 @@ use std::io::{self, Write};
 
 /// Writes all of `bytes` to standard output; an error if it cannot be written, was
 /// closed when the program started, or is opened for reading only.
-pub fn write_stdout(mut bytes: &[u8]) -> io::Result<()> {
+pub fn write_stdout(bytes: &[u8]) -> io::Result<()> {
     if closed_at_start() {
         return Err(io::Error::other("standard output is closed"));
     }
+    write_fd(libc::STDOUT_FILENO, bytes)
+}
+
+/// Writes all of `bytes` to descriptor `fd` itself, in as few `write` calls as the
+/// kernel allows, without a lock (the viewer's restore may run while another thread
+/// is stuck writing) and with every error reported.
+pub fn write_fd(fd: libc::c_int, mut bytes: &[u8]) -> io::Result<()> {
     while !bytes.is_empty() {
-        // SAFETY: the pointer and length describe a live slice; fd 1 is the process's.
-        let n = unsafe { libc::write(libc::STDOUT_FILENO, bytes.as_ptr().cast(), bytes.len()) };
+        // SAFETY: the pointer and length describe a live slice; a bad descriptor is an
+        // error from write, not undefined behaviour.
+        let n = unsafe { libc::write(fd, bytes.as_ptr().cast(), bytes.len()) };
         if n < 0 {
             let e = io::Error::last_os_error();
             if e.kind() == io::ErrorKind::Interrupted {

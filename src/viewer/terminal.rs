@@ -101,25 +101,10 @@ pub fn end_by_signal(sig: i32) -> ! {
     std::process::exit(128 + sig)
 }
 
-/// Writes all of `bytes` to standard output in as few `write` calls as the kernel allows.
-pub fn write_all(mut bytes: &[u8]) -> io::Result<()> {
-    while !bytes.is_empty() {
-        // SAFETY: fd 1 stays open for the life of the process; the pointer and length
-        // describe a live slice.
-        let n = unsafe { libc::write(libc::STDOUT_FILENO, bytes.as_ptr().cast(), bytes.len()) };
-        if n < 0 {
-            let e = io::Error::last_os_error();
-            if e.kind() == io::ErrorKind::Interrupted {
-                continue;
-            }
-            return Err(e);
-        }
-        if n == 0 {
-            return Err(io::ErrorKind::WriteZero.into());
-        }
-        bytes = &bytes[n as usize..];
-    }
-    Ok(())
+/// Writes all of `bytes` to the terminal (standard output) in as few `write` calls as
+/// the kernel allows.
+pub fn write_all(bytes: &[u8]) -> io::Result<()> {
+    crate::output::write_fd(libc::STDOUT_FILENO, bytes)
 }
 
 /// Bytes written to the terminal that it has not taken yet (the tty's output queue),
