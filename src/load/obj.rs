@@ -304,7 +304,9 @@ impl ObjParser<'_> {
             .parent()
             .unwrap_or_else(|| Path::new(""))
             .join(name.as_ref());
-        if !self.libraries.insert(file.clone()) {
+        // The same file by another name (`./m.mtl`, a link) is the same library.
+        let same = std::fs::canonicalize(&file).unwrap_or_else(|_| file.clone());
+        if !self.libraries.insert(same) {
             return;
         }
         match read_mtl(&file, &mut self.warnings) {
