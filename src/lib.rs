@@ -34,6 +34,10 @@
 
 #![warn(missing_docs)]
 
+/// The vector maths the API speaks (`Vec3`, `Mat4`): this crate's own glam, so that a
+/// user on another glam version still passes the right types.
+pub use glam;
+
 mod camera;
 mod clip;
 mod encode;
