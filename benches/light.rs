@@ -33,7 +33,7 @@ fn modes(c: &mut Criterion) {
             "smooth+specular",
             RenderOptions {
                 lighting: Lighting {
-                    specular: 0.5,
+                    specular: Some(0.5),
                     light: Light::Headlight,
                     ..smooth
                 },

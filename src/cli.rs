@@ -13,6 +13,9 @@ use tty3d::{
 /// terminal says otherwise: the common 1:2 font.
 pub const DEFAULT_CELL_ASPECT: f32 = 2.0;
 
+/// `--crease` when not given: edges sharper than this stay sharp in smooth shading.
+pub const DEFAULT_CREASE: f32 = 40.0;
+
 /// Largest accepted columns or rows: beyond this a frame is no longer a terminal picture.
 const MAX_CELLS: u32 = 4096;
 
@@ -84,7 +87,7 @@ pub struct Args {
     pub shading: Option<ShadingArg>,
 
     /// Angle in degrees above which an edge stays sharp in smooth shading.
-    #[arg(long, default_value_t = 40.0, value_parser = angle, value_name = "DEG")]
+    #[arg(long, default_value_t = DEFAULT_CREASE, value_parser = angle, value_name = "DEG")]
     pub crease: f32,
 
     /// Light: headlight (from the eye), or a fixed world direction toward the light, x,y,z.
@@ -96,7 +99,7 @@ pub struct Args {
     pub specular: Option<f32>,
 
     /// Specular exponent: larger is a smaller, sharper highlight [default: the material's Ns, else 32].
-    #[arg(long, value_parser = positive, value_name = "N")]
+    #[arg(long, value_parser = exponent, value_name = "N")]
     pub shininess: Option<f32>,
 
     /// Depth cue: darken with distance across the model (toward --background when given).
@@ -273,8 +276,8 @@ pub fn render_options(args: &Args, aspect: f32, shading: ShadingArg) -> RenderOp
                 ShadingArg::Smooth => Shading::Smooth,
             },
             light: args.light,
-            specular: args.specular.unwrap_or(0.0),
-            shininess: args.shininess.unwrap_or(32.0),
+            specular: args.specular,
+            shininess: args.shininess,
             fog: if args.fog { 0.6 } else { 0.0 },
         },
         antialias: Antialias::new(args.aa).unwrap_or_default(),
@@ -355,6 +358,15 @@ fn positive(s: &str) -> Result<f32, String> {
         Ok(v)
     } else {
         Err(format!("expected a distance greater than 0, found `{s}`"))
+    }
+}
+
+fn exponent(s: &str) -> Result<f32, String> {
+    let v = number(s)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("expected an exponent greater than 0, found `{s}`"))
     }
 }
 
@@ -547,6 +559,11 @@ mod tests {
         assert!(positive("-2").is_err());
         assert!(positive("inf").is_err());
         assert_eq!(finite("-30"), Ok(-30.0));
+        // Regression: `--shininess 0` said "expected a distance".
+        assert_eq!(
+            exponent("0"),
+            Err("expected an exponent greater than 0, found `0`".into())
+        );
     }
 
     #[test]

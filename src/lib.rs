@@ -53,9 +53,9 @@ mod shapes;
 pub use camera::{Camera, PITCH_LIMIT, Projection, View};
 pub use clip::{Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect};
 pub use encode::{
-    ANSI16, ASCII_RAMP, CUBE_LEVELS, Cell, CellGrid, ColorDepth, Encoding, GlyphSet, HALF_BLOCKS,
-    LUMA_RAMP, Quality, Quantizer, Screen, dither, encode_frame, to_ansi, to_text, write_ansi,
-    write_frame, xterm256,
+    ANSI16, ASCII_RAMP, CUBE_LEVELS, Cell, CellGrid, ColorDepth, Encoding, GlyphSet, LUMA_RAMP,
+    Quality, Quantizer, Screen, dither, encode_frame, to_ansi, to_text, write_ansi, write_frame,
+    xterm256,
 };
 pub use framebuffer::{Framebuffer, Rgb};
 pub use load::{

@@ -151,6 +151,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
             encoding,
             cell_aspect,
             dither: args.dither,
+            crease: args.crease,
             options: cli::render_options(args, aspect, shading),
         };
         let outcome = viewer::run(&mesh, &config)?;

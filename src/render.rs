@@ -527,10 +527,13 @@ impl FaceShading {
         };
         FaceShading {
             albedo: [c.r, c.g, c.b].map(srgb_to_linear),
-            ks: material.specular.unwrap_or(light.lighting.specular),
-            ns: material
+            // What the caller asks for wins over the material's own.
+            ks: light.lighting.specular.or(material.specular).unwrap_or(0.0),
+            ns: light
+                .lighting
                 .shininess
-                .unwrap_or(light.lighting.shininess)
+                .or(material.shininess)
+                .unwrap_or(32.0)
                 .max(1.0),
             normal,
             smooth,

@@ -137,10 +137,11 @@ pub struct Lighting {
     pub shading: Shading,
     /// The light.
     pub light: Light,
-    /// Specular strength k_s (0: none), unless a material gives its own (`Ks`).
-    pub specular: f32,
-    /// Specular exponent n_s, unless a material gives its own (`Ns`).
-    pub shininess: f32,
+    /// Specular strength k_s for every face (`Some(0.0)`: none at all); `None`: each
+    /// material's own (`Ks`), else none.
+    pub specular: Option<f32>,
+    /// Specular exponent n_s for every face; `None`: each material's own (`Ns`), else 32.
+    pub shininess: Option<f32>,
     /// Depth cue: how much the farthest point of the model is darkened (0: none, 1: to black).
     pub fog: f32,
 }
@@ -151,8 +152,8 @@ impl Default for Lighting {
         Lighting {
             shading: Shading::Flat,
             light: Light::Headlight,
-            specular: 0.0,
-            shininess: 32.0,
+            specular: None,
+            shininess: None,
             fog: 0.0,
         }
     }
@@ -164,7 +165,7 @@ impl Lighting {
     pub fn is_classic(&self) -> bool {
         self.shading == Shading::Flat
             && self.light == Light::Headlight
-            && self.specular == 0.0
+            && self.specular.unwrap_or(0.0) == 0.0
             && self.fog == 0.0
     }
 }

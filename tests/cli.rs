@@ -570,6 +570,10 @@ fn colour_depths_and_glyph_sets_from_the_command_line() {
         ),
         (&["--max-rate", "64k"][..], "found `64k`"),
         (&["--quality", "fast"][..], "invalid value 'fast'"),
+        (
+            &["--shininess", "0"][..],
+            "expected an exponent greater than 0",
+        ),
     ] {
         let o = tty3d(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");

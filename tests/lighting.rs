@@ -36,8 +36,8 @@ fn lit(shading: Shading, specular: f32, light: Light, fog: f32) -> RenderOptions
         lighting: Lighting {
             shading,
             light,
-            specular,
-            shininess: 24.0,
+            specular: Some(specular),
+            shininess: Some(24.0),
             fog,
         },
         ..RenderOptions::default()
@@ -258,4 +258,73 @@ fn snapshots_in_each_mode() {
         assert_snapshot!(format!("{name}_lighting_modes"), all);
     }
     let _ = Mode::Solid;
+}
+
+/// What the caller asks for wins over a material's own highlight. Regression: an MTL's
+/// `Ks`/`Ns` overrode `--specular`/`--shininess`, and `--specular 0` could not turn a
+/// material's highlight off.
+#[test]
+fn the_options_specular_wins_over_the_materials() {
+    let dir = std::env::temp_dir().join(format!("tty3d-ks-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sphere = tty3d::uv_sphere(24, 16);
+    let mut obj = String::from("mtllib shiny.mtl\nusemtl shiny\n");
+    for p in sphere.positions() {
+        obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    for f in sphere.faces() {
+        obj += &format!(
+            "f {}\n",
+            f.iter()
+                .map(|i| (i + 1).to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    std::fs::write(
+        dir.join("shiny.mtl"),
+        "newmtl shiny\nKd 0.6 0.6 0.6\nKs 1 1 1\nNs 8\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("plain.mtl"), "newmtl shiny\nKd 0.6 0.6 0.6\n").unwrap();
+    std::fs::write(dir.join("shiny.obj"), &obj).unwrap();
+    std::fs::write(dir.join("plain.obj"), obj.replace("shiny.mtl", "plain.mtl")).unwrap();
+    let load = |name: &str| {
+        let mut m = tty3d::load(&dir.join(name)).unwrap().mesh;
+        m.fit_to_unit_sphere();
+        m.compute_smooth_normals(40.0);
+        m
+    };
+    let (shiny, plain) = (load("shiny.obj"), load("plain.obj"));
+    let with = |specular: Option<f32>, shininess: Option<f32>| RenderOptions {
+        lighting: Lighting {
+            shading: Shading::Smooth,
+            specular,
+            shininess,
+            ..Lighting::default()
+        },
+        ..RenderOptions::default()
+    };
+    let frame = |m: &Mesh, o: RenderOptions| {
+        picture(&draw(m, &o, 40, 12)) + &tty3d::to_ansi(&draw(m, &o, 40, 12))
+    };
+    // The material's own highlight, unless told otherwise...
+    let own = frame(&shiny, with(None, None));
+    assert!(
+        own != frame(&plain, with(None, None)),
+        "no highlight from Ks"
+    );
+    // ...and `Some(0.0)` turns it off: the same as a material without one.
+    assert!(
+        frame(&shiny, with(Some(0.0), None)) == frame(&plain, with(None, None)),
+        "specular 0 left the material's highlight on"
+    );
+    // A strength and an exponent given win over Ks 1 and Ns 8.
+    let given = frame(&shiny, with(Some(0.3), Some(50.0)));
+    assert!(
+        given == frame(&plain, with(Some(0.3), Some(50.0))),
+        "the material's Ks or Ns won over the options"
+    );
+    assert!(given != own);
+    let _ = std::fs::remove_dir_all(&dir);
 }

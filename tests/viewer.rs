@@ -998,3 +998,44 @@ fn a_control_string_from_the_terminal_is_never_keys() {
     v.send(b"q");
     assert!(v.wait_exit().success());
 }
+
+/// The command `p` prints is one a shell runs as it was meant. Regressions: `p` dropped
+/// `--crease`, and printed `--background #102030` unquoted, so the shell took `#` for a
+/// comment and lost that flag and those after it.
+#[test]
+fn p_prints_a_command_that_a_shell_runs_as_meant() {
+    let (cols, rows) = (60u16, 20u16);
+    let mut v = Viewer::spawn(
+        &[
+            "torus",
+            "--spin",
+            "0",
+            "--crease",
+            "20",
+            "--background",
+            "#102030",
+            "--aa",
+            "2",
+        ],
+        cols,
+        rows,
+    );
+    v.wait_for("the torus", shows_a_model);
+    std::thread::sleep(Duration::from_millis(200));
+    let shown = v.screen(|s| decode_screen(s, cols, rows - 1, 0));
+    let line = v.print_command_and_quit();
+    assert!(line.contains(" --crease 20 "), "{line}");
+    assert!(line.contains(" --background '#102030'"), "{line}");
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(line.replacen("tty3d", env!("CARGO_BIN_EXE_tty3d"), 1))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let frame = decode_frame(&String::from_utf8(out.stdout).unwrap(), cols, rows - 1);
+    assert!(frame == shown, "the shell ran another picture: {line}");
+}

@@ -23,8 +23,6 @@ use super::cells::{Block, Cell, Encoding, GlyphSet};
 use super::palette::{ColorDepth, Quantizer};
 use crate::framebuffer::{Framebuffer, Key, NONE_KEY, Rgb, key_of, keys_within, unkey};
 
-/// The glyphs of the half-block set: (upper half, lower half).
-pub const HALF_BLOCKS: (char, char) = ('▀', '▄');
 const RESET: &[u8] = b"\x1b[0m";
 
 /// The one-frame text of `fb` in half blocks and truecolor: ⌈H/2⌉ lines of W cells, each

@@ -10,7 +10,7 @@ mod palette;
 mod screen;
 mod text;
 
-pub use ansi::{HALF_BLOCKS, encode_frame, to_ansi, write_ansi, write_frame};
+pub use ansi::{encode_frame, to_ansi, write_ansi, write_frame};
 pub use cells::{ASCII_RAMP, Cell, CellGrid, Encoding, GlyphSet};
 pub use palette::{ANSI16, CUBE_LEVELS, ColorDepth, Quantizer, dither, xterm256};
 pub use screen::{Quality, Screen};

@@ -1,11 +1,12 @@
 //! Wavefront OBJ (with MTL materials), read from bytes in one pass.
 //!
-//! Read: `v x y z [w]`, `f` with any number of vertices in the forms `v`, `v/vt`,
-//! `v//vn` and `v/vt/vn` (negative indices count back from the last vertex), `l`
-//! polylines, `mtllib` and `usemtl` (each face takes its material's `Kd`), comments,
-//! blank lines, CRLF and `\` line continuations. Accepted and ignored: `vt`, `vn`, `vp`,
-//! `o`, `g`, `s`, `p` and the free-form geometry statements. Anything else is an error
-//! naming the line. A missing `.mtl` or an unknown material is only a warning.
+//! Read: `v x y z [w]` and `v x y z r g b` (vertex colours), `vn` (normals, for smooth
+//! shading), `f` with any number of vertices in the forms `v`, `v/vt`, `v//vn` and
+//! `v/vt/vn` (negative indices count back from the last vertex), `l` polylines, `mtllib`
+//! and `usemtl` (each face takes its material's `Kd`, `Ks` and `Ns`), comments, blank
+//! lines, LF, CRLF or CR line ends and `\` line continuations. Accepted and ignored:
+//! `vt`, `vp`, `o`, `g`, `s`, `p` and the free-form geometry statements. Anything else
+//! is an error naming the line. A missing `.mtl` or an unknown material is a warning.
 
 use std::collections::{HashMap, HashSet};
 use std::io::BufRead;
@@ -21,7 +22,6 @@ use crate::mesh::{Material, Mesh, NO_NORMAL};
 /// Statements that are valid OBJ but draw nothing here.
 const IGNORED: &[&[u8]] = &[
     b"vt",
-    b"vn",
     b"vp",
     b"o",
     b"g",

@@ -81,6 +81,8 @@ pub struct Config {
     pub cell_aspect: f32,
     /// Whether `--dither` was given (repeated by `p`).
     pub dither: bool,
+    /// `--crease`, for smooth shading (repeated by `p`).
+    pub crease: f32,
     /// Lighting, anti-aliasing and background from the command line (the mode and pixel
     /// aspect are the viewer's own).
     pub options: RenderOptions,
@@ -582,53 +584,69 @@ impl<'a> Viewer<'a> {
     /// The command that renders the current view as one frame, at the picture's size.
     fn command_line(&self) -> String {
         let c = &self.state.camera;
-        let (mode, glyphs, color) = (self.mode_name(), self.glyphs_name(), self.color_name());
-        let mut line = format!(
-            "tty3d {} --frame --size {}x{} --yaw {} --pitch {} --distance {} --fov {} --mode {mode} --glyphs {glyphs} --color {color}",
-            shell_quote(&self.config.model),
-            self.size.0.max(1),
-            self.frame_rows().max(1),
-            c.yaw,
-            c.pitch,
-            c.distance,
-            c.fov,
-        );
-        let l = &self.config.options.lighting;
-        line += match l.shading {
-            tty3d::Shading::Flat => " --shading flat",
-            tty3d::Shading::Smooth => " --shading smooth",
+        let mut words: Vec<String> = vec!["tty3d".into(), self.config.model.clone()];
+        let mut flag = |name: &str, value: Option<String>| {
+            words.push(format!("--{name}"));
+            words.extend(value);
         };
-        if let tty3d::Light::Direction(d) = l.light {
-            line += &format!(" --light {},{},{}", d.x, d.y, d.z);
+        let size = format!("{}x{}", self.size.0.max(1), self.frame_rows().max(1));
+        flag("frame", None);
+        flag("size", Some(size));
+        flag("yaw", Some(c.yaw.to_string()));
+        flag("pitch", Some(c.pitch.to_string()));
+        flag("distance", Some(c.distance.to_string()));
+        flag("fov", Some(c.fov.to_string()));
+        flag("mode", Some(self.mode_name().into()));
+        flag("glyphs", Some(self.glyphs_name().into()));
+        flag("color", Some(self.color_name().into()));
+        let l = &self.config.options.lighting;
+        let smooth = l.shading == tty3d::Shading::Smooth;
+        flag(
+            "shading",
+            Some(if smooth { "smooth" } else { "flat" }.into()),
+        );
+        if smooth && self.config.crease != crate::cli::DEFAULT_CREASE {
+            flag("crease", Some(self.config.crease.to_string()));
         }
-        if l.specular > 0.0 {
-            line += &format!(" --specular {} --shininess {}", l.specular, l.shininess);
+        if let tty3d::Light::Direction(d) = l.light {
+            flag("light", Some(format!("{},{},{}", d.x, d.y, d.z)));
+        }
+        if let Some(s) = l.specular {
+            flag("specular", Some(s.to_string()));
+        }
+        if let Some(n) = l.shininess {
+            flag("shininess", Some(n.to_string()));
         }
         if l.fog > 0.0 {
-            line += " --fog";
+            flag("fog", None);
         }
         if self.config.options.antialias.get() > 1 {
-            line += &format!(" --aa {}", self.config.options.antialias.get());
+            flag("aa", Some(self.config.options.antialias.get().to_string()));
         }
         if let Some(bg) = self.config.options.background {
-            line += &format!(" --background {bg}");
+            flag("background", Some(bg.to_string()));
         }
         if self.config.cell_aspect != crate::cli::DEFAULT_CELL_ASPECT {
-            line += &format!(" --cell-aspect {}", self.config.cell_aspect);
+            flag("cell-aspect", Some(self.config.cell_aspect.to_string()));
         }
         if self.config.dither {
-            line += " --dither";
+            flag("dither", None);
         }
         if self.config.no_fit {
-            line += " --no-fit";
+            flag("no-fit", None);
         }
         if let Some(rate) = self.config.max_rate {
-            line += &format!(" --max-rate {rate}");
+            flag("max-rate", Some(rate.to_string()));
         }
         if self.config.quality == QualityMode::Exact {
-            line += " --quality exact";
+            flag("quality", Some("exact".into()));
         }
-        line
+        // Every word as one shell word: `#` would start a comment, a space split a name.
+        words
+            .iter()
+            .map(|w| shell_quote(w))
+            .collect::<Vec<_>>()
+            .join(" ")
     }
 }
 
@@ -691,6 +709,8 @@ mod tests {
     #[test]
     fn shell_words_are_quoted_only_when_needed() {
         assert_eq!(shell_quote("models/cube.obj"), "models/cube.obj");
+        assert_eq!(shell_quote("#102030"), "'#102030'");
+        assert_eq!(shell_quote("-0.5,1,2"), "-0.5,1,2");
         assert_eq!(shell_quote("my model.obj"), "'my model.obj'");
         assert_eq!(shell_quote("it's.obj"), "'it'\\''s.obj'");
     }

@@ -131,7 +131,6 @@ impl ViewState {
                 }
                 _ => Action::None,
             },
-            Event::Resize(..) => Action::Repaint,
             _ => Action::None,
         }
     }
@@ -297,7 +296,6 @@ mod tests {
         assert_eq!(s.on_event(&ctrl('c')), Action::Quit);
         assert_eq!(s.on_event(&ctrl('z')), Action::Suspend);
         assert_eq!(s.on_event(&ctrl('l')), Action::Repaint);
-        assert_eq!(s.on_event(&Event::Resize(10, 10)), Action::Repaint);
         assert_eq!(s.on_event(&key(KeyCode::Char('x'))), Action::None);
     }
 
