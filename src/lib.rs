@@ -34,6 +34,11 @@
 
 #![warn(missing_docs)]
 
+/// The README's Rust examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct Readme;
+
 /// The vector maths the API speaks (`Vec3`, `Mat4`): this crate's own glam, so that a
 /// user on another glam version still passes the right types.
 pub use glam;
