@@ -138,27 +138,29 @@ pub fn load_with_progress(
         .map_err(io)?
         .to_vec();
     let mut report = |done: u64| progress(done, size.unwrap_or(0));
-    match detect(&head, size, path) {
-        Some(Format::Ply) => ply::read_ply(reader, size, path, &mut report),
-        Some(Format::StlBinary) => stl::read_binary(reader, size, path, &mut report),
-        Some(Format::StlAscii) => stl::read_ascii(reader, path, &mut report),
-        Some(Format::Obj) => obj::read_obj(reader, path, &mut report),
-        None => Err(LoadError::UnknownFormat {
-            path: path.to_path_buf(),
-        }),
-    }
+    read(reader, &head, size, path, &mut report)
 }
 
 /// Parses a model held in memory, choosing the format as [`load`] does; `path` names it
 /// in messages, gives the extension, and locates OBJ material libraries.
 pub fn parse_model(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
-    let size = Some(bytes.len() as u64);
-    let mut ignore = |_| {};
-    match detect(bytes, size, path) {
-        Some(Format::Ply) => ply::read_ply(bytes, size, path, &mut ignore),
-        Some(Format::StlBinary) => stl::read_binary(bytes, size, path, &mut ignore),
-        Some(Format::StlAscii) => stl::read_ascii(bytes, path, &mut ignore),
-        Some(Format::Obj) => obj::read_obj(bytes, path, &mut ignore),
+    read(bytes, bytes, Some(bytes.len() as u64), path, &mut |_| {})
+}
+
+/// Reads a model from `reader`, in the format its first bytes (`head`), its size (none
+/// for a stream) and `path`'s extension say.
+fn read(
+    reader: impl std::io::BufRead,
+    head: &[u8],
+    size: Option<u64>,
+    path: &Path,
+    progress: &mut dyn FnMut(u64),
+) -> Result<Loaded, LoadError> {
+    match detect(head, size, path) {
+        Some(Format::Ply) => ply::read_ply(reader, size, path, progress),
+        Some(Format::StlBinary) => stl::read_binary(reader, size, path, progress),
+        Some(Format::StlAscii) => stl::read_ascii(reader, path, progress),
+        Some(Format::Obj) => obj::read_obj(reader, path, progress),
         None => Err(LoadError::UnknownFormat {
             path: path.to_path_buf(),
         }),

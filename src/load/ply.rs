@@ -93,13 +93,71 @@ pub(super) fn read_ply(
     path: &Path,
     progress: &mut dyn FnMut(u64),
 ) -> Result<Loaded, LoadError> {
+    let mut lines = Lines::new(reader);
+    let Header {
+        format,
+        elements,
+        lines: header_lines,
+    } = read_header(&mut lines, size, path)?;
+    let header_bytes = lines.consumed();
+    let mut body = match format {
+        Format::Ascii => Body::Ascii {
+            lines,
+            tokens: Vec::new(),
+            at: 0,
+            line: header_lines,
+        },
+        Format::BinaryLe | Format::BinaryBe => Body::Binary {
+            reader: lines.into_inner(),
+            big_endian: format == Format::BinaryBe,
+            offset: header_bytes,
+        },
+    };
+    let mut built = Builder::default();
+    let mut record = Record::default();
+    for e in &elements {
+        for k in 0..e.count {
+            if k % 65536 == 0 {
+                progress(body.position_bytes());
+            }
+            read_record(&mut body, e, k, size, path, &mut record)?;
+            let at = |m: String| body.error(path, m);
+            match e.name.as_slice() {
+                b"vertex" => built
+                    .vertex(&record)
+                    .map_err(|m| at(format!("vertex {k}: {m}")))?,
+                b"face" if record.has_list => built
+                    .face(&record)
+                    .map_err(|m| at(format!("face {k}: {m}")))?,
+                b"tristrips" if record.has_list => built
+                    .tristrips(&record)
+                    .map_err(|m| at(format!("tristrips {k}: {m}")))?,
+                _ => {}
+            }
+        }
+    }
+    built.finish(path)
+}
+
+/// What the header says: the body's format and the elements it holds, and how many
+/// lines the header took.
+struct Header {
+    format: Format,
+    elements: Vec<Element>,
+    lines: usize,
+}
+
+/// Reads the header: text lines from `ply` up to `end_header`.
+fn read_header<R: BufRead>(
+    lines: &mut Lines<R>,
+    size: Option<u64>,
+    path: &Path,
+) -> Result<Header, LoadError> {
     let fail = |line: usize, message: String| LoadError::Syntax {
         path: path.to_path_buf(),
         line,
         message,
     };
-    // The header: text lines up to `end_header`.
-    let mut lines = Lines::new(reader);
     let mut format = None;
     let mut elements: Vec<Element> = Vec::new();
     let mut header_lines = 0;
@@ -203,169 +261,195 @@ pub(super) fn read_ply(
             format!("expected properties x, y and z in the vertex element, found no `{axis}`"),
         ));
     }
-    let header_bytes = lines.consumed();
-    let mut body = match format {
-        Format::Ascii => Body::Ascii {
-            lines,
-            tokens: Vec::new(),
-            at: 0,
-            line: header_lines,
-        },
-        Format::BinaryLe | Format::BinaryBe => Body::Binary {
-            reader: lines.into_inner(),
-            big_endian: format == Format::BinaryBe,
-            offset: header_bytes,
-        },
+    Ok(Header {
+        format,
+        elements,
+        lines: header_lines,
+    })
+}
+
+/// The values of one element that a model uses.
+#[derive(Default)]
+struct Record {
+    xyz: [f64; 3],
+    rgb: [Option<f64>; 3],
+    /// Whether the colour properties are floats in 0..1 (else bytes).
+    float_colour: bool,
+    /// The `vertex_indices` (or `vertex_index`) list, and whether there was one.
+    list: Vec<f64>,
+    has_list: bool,
+}
+
+/// Reads element `e`'s `k`-th record into `r` (the properties a model uses; the others
+/// read past).
+fn read_record<R: BufRead>(
+    body: &mut Body<R>,
+    e: &Element,
+    k: u64,
+    size: Option<u64>,
+    path: &Path,
+    r: &mut Record,
+) -> Result<(), LoadError> {
+    // A value that is missing or bad, with the element it belongs to.
+    let within = |m: String| {
+        format!(
+            "{} {} of {}: {m}",
+            String::from_utf8_lossy(&e.name),
+            k + 1,
+            e.count
+        )
     };
-    let mut mesh = Mesh::new();
-    let mut skipped = 0usize;
-    let mut list = Vec::new();
-    let mut poly = Vec::new();
-    for e in &elements {
-        // A value that is missing or bad, with the element it belongs to.
-        let within = |k: u64, m: String| {
-            format!(
-                "{} {} of {}: {m}",
-                String::from_utf8_lossy(&e.name),
-                k + 1,
-                e.count
-            )
-        };
-        for k in 0..e.count {
-            if k % 65536 == 0 {
-                progress(body.position_bytes());
+    r.xyz = [f64::NAN; 3];
+    r.rgb = [None; 3];
+    r.float_colour = false;
+    r.has_list = false;
+    r.list.clear();
+    for p in &e.properties {
+        match p {
+            Property::Scalar(name, ty) => {
+                let v = body.value(*ty).map_err(|m| body.error(path, within(m)))?;
+                match name.as_slice() {
+                    b"x" => r.xyz[0] = v,
+                    b"y" => r.xyz[1] = v,
+                    b"z" => r.xyz[2] = v,
+                    b"red" | b"r" => r.rgb[0] = Some(v),
+                    b"green" | b"g" => r.rgb[1] = Some(v),
+                    b"blue" | b"b" => r.rgb[2] = Some(v),
+                    _ => {}
+                }
+                r.float_colour |= matches!(ty, Scalar::F32 | Scalar::F64)
+                    && matches!(
+                        name.as_slice(),
+                        b"red" | b"green" | b"blue" | b"r" | b"g" | b"b"
+                    );
             }
-            let mut xyz = [f64::NAN; 3];
-            let mut rgb: [Option<f64>; 3] = [None; 3];
-            let mut float_colour = false;
-            let mut faces_here = false;
-            list.clear();
-            for p in &e.properties {
-                match p {
-                    Property::Scalar(name, ty) => {
-                        let v = body
-                            .value(*ty)
-                            .map_err(|m| body.error(path, within(k, m)))?;
-                        match name.as_slice() {
-                            b"x" => xyz[0] = v,
-                            b"y" => xyz[1] = v,
-                            b"z" => xyz[2] = v,
-                            b"red" | b"r" => rgb[0] = Some(v),
-                            b"green" | b"g" => rgb[1] = Some(v),
-                            b"blue" | b"b" => rgb[2] = Some(v),
-                            _ => {}
-                        }
-                        float_colour |= matches!(ty, Scalar::F32 | Scalar::F64)
-                            && matches!(
-                                name.as_slice(),
-                                b"red" | b"green" | b"blue" | b"r" | b"g" | b"b"
-                            );
-                    }
-                    Property::List(name, len_ty, item_ty) => {
-                        let len = body
-                            .value(*len_ty)
-                            .map_err(|m| body.error(path, within(k, m)))?;
-                        // A list cannot hold more items than the file has bytes.
-                        let most = size.unwrap_or(u32::MAX as u64) as f64;
-                        if !(0.0..=most).contains(&len) || len.fract() != 0.0 {
-                            return Err(body.error(
-                                path,
-                                format!("a list length of {len} does not fit in the file"),
-                            ));
-                        }
-                        let wanted = matches!(name.as_slice(), b"vertex_indices" | b"vertex_index");
-                        for _ in 0..len as u64 {
-                            let v = body
-                                .value(*item_ty)
-                                .map_err(|m| body.error(path, within(k, m)))?;
-                            if wanted {
-                                list.push(v);
-                            }
-                        }
-                        faces_here |= wanted;
+            Property::List(name, len_ty, item_ty) => {
+                let len = body
+                    .value(*len_ty)
+                    .map_err(|m| body.error(path, within(m)))?;
+                // A list cannot hold more items than the file has bytes.
+                let most = size.unwrap_or(u32::MAX as u64) as f64;
+                if !(0.0..=most).contains(&len) || len.fract() != 0.0 {
+                    return Err(body.error(
+                        path,
+                        format!("a list length of {len} does not fit in the file"),
+                    ));
+                }
+                let wanted = matches!(name.as_slice(), b"vertex_indices" | b"vertex_index");
+                for _ in 0..len as u64 {
+                    let v = body
+                        .value(*item_ty)
+                        .map_err(|m| body.error(path, within(m)))?;
+                    if wanted {
+                        r.list.push(v);
                     }
                 }
-            }
-            match e.name.as_slice() {
-                b"vertex" => {
-                    let mut p = [0.0f32; 3];
-                    for ((slot, v), axis) in p.iter_mut().zip(xyz).zip(["x", "y", "z"]) {
-                        *slot = super::to_f32(v).map_err(|problem| {
-                            body.error(path, format!("vertex {k}: {problem} for {axis}, found {v}"))
-                        })?;
-                    }
-                    let v = mesh
-                        .add_vertex(Vec3::from(p))
-                        .map_err(|e| body.error(path, e.to_string()))?;
-                    if let [Some(r), Some(g), Some(b)] = rgb {
-                        let scale = if float_colour { 255.0 } else { 1.0 };
-                        let byte = |c: f64| (c * scale).round().clamp(0.0, 255.0) as u8;
-                        let _ = mesh.set_vertex_colour(v, Rgb::new(byte(r), byte(g), byte(b)));
-                    }
-                }
-                b"face" if faces_here => {
-                    poly.clear();
-                    for &i in &list {
-                        poly.push(
-                            index(i, &mesh)
-                                .map_err(|m| body.error(path, format!("face {k}: {m}")))?,
-                        );
-                    }
-                    if poly.len() >= 3 {
-                        let _ = mesh.add_face(&poly);
-                    } else {
-                        skipped += 1;
-                    }
-                }
-                b"tristrips" if faces_here => {
-                    // v0 v1 v2 v3 …: triangles (v0 v1 v2), (v2 v1 v3), … alternating to keep the winding; −1 restarts.
-                    let mut strip: Vec<u32> = Vec::new();
-                    for &i in list.iter().chain(std::iter::once(&-1.0)) {
-                        if i < 0.0 {
-                            for t in 2..strip.len() {
-                                let (a, b, c) = if t % 2 == 0 {
-                                    (strip[t - 2], strip[t - 1], strip[t])
-                                } else {
-                                    (strip[t - 1], strip[t - 2], strip[t])
-                                };
-                                if a != b && b != c && a != c {
-                                    let _ = mesh.add_face(&[a, b, c]);
-                                }
-                            }
-                            strip.clear();
-                        } else {
-                            strip
-                                .push(index(i, &mesh).map_err(|m| {
-                                    body.error(path, format!("tristrips {k}: {m}"))
-                                })?);
-                        }
-                    }
-                }
-                _ => {}
+                r.has_list |= wanted;
             }
         }
     }
-    if mesh.face_count() == 0 {
-        let message = if skipped > 0 {
-            format!("no faces: all {skipped} faces have fewer than 3 vertices")
-        } else {
-            "no faces: expected a `face` or `tristrips` element with vertex_indices".into()
-        };
-        return Err(LoadError::Invalid {
-            path: path.to_path_buf(),
-            message,
-        });
+    Ok(())
+}
+
+/// The mesh as the records build it.
+#[derive(Default)]
+struct Builder {
+    mesh: Mesh,
+    /// Faces with fewer than 3 vertices, left out.
+    skipped: usize,
+    poly: Vec<u32>,
+    strip: Vec<u32>,
+}
+
+impl Builder {
+    /// A vertex, with its colour when it has one.
+    fn vertex(&mut self, r: &Record) -> Result<(), String> {
+        let mut p = [0.0f32; 3];
+        for ((slot, v), axis) in p.iter_mut().zip(r.xyz).zip(["x", "y", "z"]) {
+            *slot =
+                super::to_f32(v).map_err(|problem| format!("{problem} for {axis}, found {v}"))?;
+        }
+        let v = self
+            .mesh
+            .add_vertex(Vec3::from(p))
+            .map_err(|e| e.to_string())?;
+        if let [Some(red), Some(green), Some(blue)] = r.rgb {
+            let scale = if r.float_colour { 255.0 } else { 1.0 };
+            let byte = |c: f64| (c * scale).round().clamp(0.0, 255.0) as u8;
+            let _ = self
+                .mesh
+                .set_vertex_colour(v, Rgb::new(byte(red), byte(green), byte(blue)));
+        }
+        Ok(())
     }
-    mesh.shrink_to_fit();
-    let warnings = if skipped > 0 {
-        vec![format!(
-            "{}: skipped {skipped} faces with fewer than 3 vertices",
-            path.display()
-        )]
-    } else {
-        Vec::new()
-    };
-    Ok(Loaded { mesh, warnings })
+
+    /// A face: a polygon of any size; fewer than 3 vertices is skipped.
+    fn face(&mut self, r: &Record) -> Result<(), String> {
+        self.poly.clear();
+        for &i in &r.list {
+            self.poly.push(index(i, &self.mesh)?);
+        }
+        if self.poly.len() >= 3 {
+            let _ = self.mesh.add_face(&self.poly);
+        } else {
+            self.skipped += 1;
+        }
+        Ok(())
+    }
+
+    /// Triangle strips: v0 v1 v2 v3 … make (v0 v1 v2), (v2 v1 v3), …, alternating to keep
+    /// the winding; −1 restarts.
+    fn tristrips(&mut self, r: &Record) -> Result<(), String> {
+        self.strip.clear();
+        for &i in r.list.iter().chain(std::iter::once(&-1.0)) {
+            if i >= 0.0 {
+                self.strip.push(index(i, &self.mesh)?);
+                continue;
+            }
+            let s = &self.strip;
+            for t in 2..s.len() {
+                let (a, b, c) = if t % 2 == 0 {
+                    (s[t - 2], s[t - 1], s[t])
+                } else {
+                    (s[t - 1], s[t - 2], s[t])
+                };
+                if a != b && b != c && a != c {
+                    let _ = self.mesh.add_face(&[a, b, c]);
+                }
+            }
+            self.strip.clear();
+        }
+        Ok(())
+    }
+
+    /// The model, or why there is none.
+    fn finish(mut self, path: &Path) -> Result<Loaded, LoadError> {
+        let skipped = self.skipped;
+        if self.mesh.face_count() == 0 {
+            let message = if skipped > 0 {
+                format!("no faces: all {skipped} faces have fewer than 3 vertices")
+            } else {
+                "no faces: expected a `face` or `tristrips` element with vertex_indices".into()
+            };
+            return Err(LoadError::Invalid {
+                path: path.to_path_buf(),
+                message,
+            });
+        }
+        self.mesh.shrink_to_fit();
+        let warnings = if skipped > 0 {
+            vec![format!(
+                "{}: skipped {skipped} faces with fewer than 3 vertices",
+                path.display()
+            )]
+        } else {
+            Vec::new()
+        };
+        Ok(Loaded {
+            mesh: self.mesh,
+            warnings,
+        })
+    }
 }
 
 fn index(i: f64, mesh: &Mesh) -> Result<u32, String> {
