@@ -151,33 +151,7 @@ impl ObjParser<'_> {
             return Ok(());
         };
         match keyword {
-            b"v" => {
-                let xyz = parse_xyz(&mut tokens, "v")?;
-                let v = self
-                    .mesh
-                    .add_vertex(Vec3::from(xyz))
-                    .map_err(|e| e.to_string())?;
-                // `v x y z w` has a weight (unused); `v x y z r g b` a colour, in 0..1 or 0..255.
-                let rest: Vec<&[u8]> = tokens.collect();
-                if rest.len() == 3 {
-                    let mut rgb = [0.0f32; 3];
-                    for (name, (slot, tok)) in ["red", "green", "blue"]
-                        .iter()
-                        .zip(rgb.iter_mut().zip(&rest))
-                    {
-                        *slot = parse_finite(tok, name)?;
-                    }
-                    let scale = if rgb.iter().any(|&c| c > 1.0) {
-                        1.0 / 255.0
-                    } else {
-                        1.0
-                    };
-                    let [r, g, b] = rgb.map(|c| unit_to_byte(c * scale));
-                    self.mesh
-                        .set_vertex_colour(v, Rgb::new(r, g, b))
-                        .map_err(|e| e.to_string())?;
-                }
-            }
+            b"v" => self.vertex(tokens)?,
             b"vn" => {
                 let xyz = parse_xyz(&mut tokens, "vn")?;
                 self.mesh
@@ -185,74 +159,14 @@ impl ObjParser<'_> {
                     .map_err(|e| e.to_string())?;
                 self.normal_count += 1;
             }
-            b"f" => {
-                self.face.clear();
-                self.face_normals.clear();
-                for tok in tokens {
-                    let (v, n) = self.corner(tok)?;
-                    self.face.push(v);
-                    self.face_normals.push(n);
-                }
-                if self.face.len() < 3 {
-                    return Err(format!(
-                        "expected at least 3 vertices after `f`, found {}",
-                        self.face.len()
-                    ));
-                }
-                let added = if self.face_normals.iter().all(|&n| n == NO_NORMAL) {
-                    self.mesh
-                        .add_face_with_material(&self.face, self.current_material)
-                } else {
-                    self.mesh.add_face_with_normals(
-                        &self.face,
-                        &self.face_normals,
-                        self.current_material,
-                    )
-                };
-                added.map_err(|e| e.to_string())?;
-            }
-            b"l" => {
-                self.face.clear();
-                for tok in tokens {
-                    let (v, _) = self.corner(tok)?;
-                    self.face.push(v);
-                }
-                if self.face.len() < 2 {
-                    return Err(format!(
-                        "expected at least 2 vertices after `l`, found {}",
-                        self.face.len()
-                    ));
-                }
-                for w in self.face.windows(2) {
-                    self.mesh
-                        .add_segment(w[0], w[1])
-                        .map_err(|e| e.to_string())?;
-                }
-            }
+            b"f" => self.face(tokens)?,
+            b"l" => self.polyline(tokens)?,
             b"mtllib" => {
                 for name in tokens {
                     self.material_library(name, line_no);
                 }
             }
-            b"usemtl" => {
-                let name = tokens.next().unwrap_or_default();
-                self.current_material = match self.materials.get(name) {
-                    Some(&m) => m,
-                    None => {
-                        if !self.missing_library && self.unknown_materials.insert(name.to_vec()) {
-                            let n = self.unknown_materials.len();
-                            if n <= MAX_MATERIAL_WARNINGS {
-                                self.warnings.push(format!(
-                                    "{}:{line_no}: unknown material `{}`; its faces get the default colour",
-                                    self.path.display(),
-                                    shown(name)
-                                ));
-                            }
-                        }
-                        0
-                    }
-                };
-            }
+            b"usemtl" => self.use_material(tokens.next().unwrap_or_default(), line_no),
             k if IGNORED.contains(&k) => {}
             k => {
                 return Err(format!(
@@ -262,6 +176,112 @@ impl ObjParser<'_> {
             }
         }
         Ok(())
+    }
+
+    /// `v x y z [w]`, or `v x y z r g b` with a colour in 0..1 or 0..255.
+    #[inline]
+    fn vertex<'t>(&mut self, mut tokens: impl Iterator<Item = &'t [u8]>) -> Result<(), String> {
+        let xyz = parse_xyz(&mut tokens, "v")?;
+        let v = self
+            .mesh
+            .add_vertex(Vec3::from(xyz))
+            .map_err(|e| e.to_string())?;
+        // What follows: nothing, a weight (unused), or three colour channels.
+        let mut rest = [&b""[..]; 3];
+        let mut n = 0;
+        for tok in tokens {
+            if n < 3 {
+                rest[n] = tok;
+            }
+            n += 1;
+        }
+        if n != 3 {
+            return Ok(());
+        }
+        let mut rgb = [0.0f32; 3];
+        for (name, (slot, tok)) in ["red", "green", "blue"]
+            .iter()
+            .zip(rgb.iter_mut().zip(rest))
+        {
+            *slot = parse_finite(tok, name)?;
+        }
+        let scale = if rgb.iter().any(|&c| c > 1.0) {
+            1.0 / 255.0
+        } else {
+            1.0
+        };
+        let [r, g, b] = rgb.map(|c| unit_to_byte(c * scale));
+        self.mesh
+            .set_vertex_colour(v, Rgb::new(r, g, b))
+            .map_err(|e| e.to_string())
+    }
+
+    /// `f` with three or more corners, in the current material.
+    #[inline]
+    fn face<'t>(&mut self, tokens: impl Iterator<Item = &'t [u8]>) -> Result<(), String> {
+        self.face.clear();
+        self.face_normals.clear();
+        for tok in tokens {
+            let (v, n) = self.corner(tok)?;
+            self.face.push(v);
+            self.face_normals.push(n);
+        }
+        if self.face.len() < 3 {
+            return Err(format!(
+                "expected at least 3 vertices after `f`, found {}",
+                self.face.len()
+            ));
+        }
+        let added = if self.face_normals.iter().all(|&n| n == NO_NORMAL) {
+            self.mesh
+                .add_face_with_material(&self.face, self.current_material)
+        } else {
+            self.mesh
+                .add_face_with_normals(&self.face, &self.face_normals, self.current_material)
+        };
+        added.map_err(|e| e.to_string())
+    }
+
+    /// `l` with two or more vertices: a segment between each pair in turn.
+    fn polyline<'t>(&mut self, tokens: impl Iterator<Item = &'t [u8]>) -> Result<(), String> {
+        self.face.clear();
+        for tok in tokens {
+            let (v, _) = self.corner(tok)?;
+            self.face.push(v);
+        }
+        if self.face.len() < 2 {
+            return Err(format!(
+                "expected at least 2 vertices after `l`, found {}",
+                self.face.len()
+            ));
+        }
+        for w in self.face.windows(2) {
+            self.mesh
+                .add_segment(w[0], w[1])
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+
+    /// `usemtl NAME`: the faces that follow take that material; an unknown one is a
+    /// warning (once a name, and only the first few by name) and the default colour.
+    fn use_material(&mut self, name: &[u8], line_no: usize) {
+        self.current_material = match self.materials.get(name) {
+            Some(&m) => m,
+            None => {
+                if !self.missing_library && self.unknown_materials.insert(name.to_vec()) {
+                    let n = self.unknown_materials.len();
+                    if n <= MAX_MATERIAL_WARNINGS {
+                        self.warnings.push(format!(
+                            "{}:{line_no}: unknown material `{}`; its faces get the default colour",
+                            self.path.display(),
+                            shown(name)
+                        ));
+                    }
+                }
+                0
+            }
+        };
     }
 
     /// The zero-based vertex index and normal index ([`NO_NORMAL`] when none) of one
