@@ -7,6 +7,8 @@
 
 use glam::{Vec2, Vec3};
 
+use crate::camera::Projection;
+
 /// Clips a camera-space polygon to the half-space in front of the near plane (z ≤ −near).
 ///
 /// `out` is cleared and receives the clipped polygon (possibly empty). No output vertex
@@ -154,6 +156,18 @@ pub fn clip_segment_rect(a: Vec2, b: Vec2, rect: Rect) -> Option<(f32, f32)> {
         }
     }
     (t0 <= t1).then_some((t0, t1))
+}
+
+/// How far outside the image, in pixels, a projected vertex may lie before its polygon
+/// is clipped in screen space. Keeps fixed-point coordinates far below overflow.
+const GUARD: f32 = 16384.0;
+
+/// The rectangle outside which a polygon is clipped in screen space.
+pub(crate) fn guard_band(proj: &Projection) -> Rect {
+    Rect {
+        min: Vec2::splat(-GUARD),
+        max: Vec2::new(proj.width as f32 + GUARD, proj.height as f32 + GUARD),
+    }
 }
 
 #[cfg(test)]

@@ -1,20 +1,22 @@
-//! The whole pipeline for one frame, top to bottom.
+//! The whole pipeline for one frame, top to bottom. Each stage lives in its own module;
+//! this one runs them in order:
 //!
-//! mesh (world) → camera space → near clip → projection → guard-band clip → fixed point
-//! → fill / lines with depth test → flat shading → framebuffer.
+//! mesh (world) → camera space (`camera`) → near clip (`clip`) → projection →
+//! guard-band clip → fixed point → polygon spans and lines with their depth (`raster`)
+//! → colour, flat or per pixel (`shade`) → framebuffer; with anti-aliasing, at aa × the
+//! size and resolved down.
 
 use glam::{Vec2, Vec3};
 
 use crate::camera::{Camera, Projection, View};
 use crate::clip::{
-    Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect,
+    Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect, guard_band,
 };
 use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
-use crate::raster::{Fixed, PolygonFiller, line_pixels};
+use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
 use crate::shade::{
-    Light, Lighting, Shading, blinn_phong, flat_colour, linear_to_srgb, newell_normal,
-    srgb_to_linear,
+    FaceShading, LightSetup, Lighting, flat_colour, linear_to_srgb, newell_normal, srgb_to_linear,
 };
 
 /// How faces are drawn.
@@ -75,18 +77,6 @@ impl Default for PixelAspect {
         PixelAspect(1.0)
     }
 }
-
-impl Eq for PixelAspect {}
-
-impl std::hash::Hash for PixelAspect {
-    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
-        self.0.to_bits().hash(state);
-    }
-}
-
-/// How far outside the image, in pixels, a projected vertex may lie before its polygon
-/// is clipped in screen space. Keeps fixed-point coordinates far below overflow.
-const GUARD: f32 = 16384.0;
 
 /// Renders meshes into framebuffers; keeps its working buffers between frames, so that
 /// a frame allocates nothing once the buffers have grown to the model's size.
@@ -425,262 +415,6 @@ impl Renderer {
                 fb.plot(x as u32, y as u32, za + (zb - za) * t, colour);
             }
         });
-    }
-}
-
-/// What lighting needs for one frame.
-#[derive(Clone, Copy, Debug)]
-struct LightSetup {
-    /// The frame contract's shading: one sRGB colour a face, no per-pixel work.
-    classic: bool,
-    lighting: Lighting,
-    /// Toward the light in camera space; `None` for the headlight (toward the eye).
-    to_light: Option<Vec3>,
-    /// The nearest and farthest distance (s = −z) of the model's vertices in front.
-    depth_range: (f32, f32),
-    /// Linear colour the depth cue fades to (black when there is no background).
-    fog_to: [f32; 3],
-}
-
-impl LightSetup {
-    fn new(
-        lighting: &Lighting,
-        view: &View,
-        camera_space: &[Vec3],
-        background: Option<Rgb>,
-    ) -> Self {
-        let to_light = match lighting.light {
-            Light::Headlight => None,
-            Light::Direction(d) => Some(view.direction_to_camera(d).normalize_or(Vec3::Z)),
-        };
-        let near = view.near();
-        let depth_range = if lighting.fog > 0.0 {
-            camera_space
-                .iter()
-                .filter(|c| c.z <= -near)
-                .fold((f32::INFINITY, 0.0f32), |(lo, hi), c| {
-                    (lo.min(-c.z), hi.max(-c.z))
-                })
-        } else {
-            (0.0, 0.0)
-        };
-        LightSetup {
-            classic: lighting.is_classic(),
-            lighting: *lighting,
-            to_light,
-            depth_range,
-            fog_to: background.map_or([0.0; 3], |c| [c.r, c.g, c.b].map(srgb_to_linear)),
-        }
-    }
-}
-
-/// One face's constants for per-pixel lighting.
-struct FaceShading {
-    albedo: [f32; 3],
-    ks: f32,
-    ns: f32,
-    /// The face normal in camera space (unit).
-    normal: Vec3,
-    smooth: bool,
-    /// The two axes of the face's dominant plane, for barycentric coordinates.
-    axes: (usize, usize),
-}
-
-impl FaceShading {
-    /// Also fills `corner_normals` with the face's vertex normals in camera space (smooth).
-    fn new(
-        mesh: &Mesh,
-        i: usize,
-        poly: &[Vec3],
-        normal: Vec3,
-        view: &View,
-        light: &LightSetup,
-        corner_normals: &mut Vec<Vec3>,
-    ) -> Self {
-        let material = &mesh.materials()[mesh.face_material(i) as usize];
-        let c = mesh.face_colour(i);
-        let normal = normal.normalize_or(Vec3::Z);
-        let smooth = light.lighting.shading == Shading::Smooth && poly.len() >= 3;
-        corner_normals.clear();
-        if smooth {
-            let corners = mesh.face_normals(i);
-            for k in 0..poly.len() {
-                let n = corners
-                    .and_then(|c| c.get(k))
-                    .filter(|&&n| n != crate::mesh::NO_NORMAL)
-                    .map(|&n| {
-                        view.direction_to_camera(mesh.normals()[n as usize])
-                            .normalize_or(normal)
-                    })
-                    .unwrap_or(normal);
-                corner_normals.push(n);
-            }
-        }
-        // Barycentrics are taken in the plane of the two axes the face is least edge-on to.
-        let a = normal.abs();
-        let axes = if a.x >= a.y && a.x >= a.z {
-            (1, 2)
-        } else if a.y >= a.z {
-            (0, 2)
-        } else {
-            (0, 1)
-        };
-        FaceShading {
-            albedo: [c.r, c.g, c.b].map(srgb_to_linear),
-            // What the caller asks for wins over the material's own.
-            ks: light.lighting.specular.or(material.specular).unwrap_or(0.0),
-            ns: light
-                .lighting
-                .shininess
-                .or(material.shininess)
-                .unwrap_or(32.0)
-                .max(1.0),
-            normal,
-            smooth,
-            axes,
-        }
-    }
-
-    /// The normal at camera-space point `p` of the face: interpolated from the corners of
-    /// the fan triangle that holds it (perspective-correct, since `p` is on the face itself).
-    fn normal_at(&self, p: Vec3, poly: &[Vec3], corner_normals: &[Vec3]) -> Vec3 {
-        if !self.smooth {
-            return self.normal;
-        }
-        let (u, v) = self.axes;
-        let flat = |q: Vec3| glam::Vec2::new(q[u], q[v]);
-        let p2 = flat(p);
-        let mut best = (f32::NEG_INFINITY, Vec3::ZERO);
-        for k in 1..poly.len() - 1 {
-            let (a, b, c) = (flat(poly[0]), flat(poly[k]), flat(poly[k + 1]));
-            let area = (b - a).perp_dot(c - a);
-            if area == 0.0 {
-                continue;
-            }
-            let wb = (c - b).perp_dot(p2 - b) / area; // weight of a
-            let wc = (a - c).perp_dot(p2 - c) / area; // weight of b
-            let wa = 1.0 - wb - wc; // weight of c
-            let lowest = wb.min(wc).min(wa);
-            if lowest > best.0 {
-                let n =
-                    corner_normals[0] * wb + corner_normals[k] * wc + corner_normals[k + 1] * wa;
-                best = (lowest, n);
-                if lowest >= 0.0 {
-                    break;
-                }
-            }
-        }
-        best.1.normalize_or(self.normal)
-    }
-
-    fn colour_at(
-        &self,
-        p: Vec3,
-        poly: &[Vec3],
-        corner_normals: &[Vec3],
-        light: &LightSetup,
-    ) -> Rgb {
-        let to_eye = (-p).normalize_or(Vec3::Z);
-        let n = self.normal_at(p, poly, corner_normals);
-        let l = light.to_light.unwrap_or(to_eye);
-        let mut c = blinn_phong(self.albedo, n, l, to_eye, self.ks, self.ns);
-        let fog = light.lighting.fog;
-        if fog > 0.0 {
-            let (lo, hi) = light.depth_range;
-            let t = if hi > lo {
-                ((-p.z - lo) / (hi - lo)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let k = fog.min(1.0) * t;
-            for (ch, to) in c.iter_mut().zip(light.fog_to) {
-                *ch = *ch * (1.0 - k) + to * k;
-            }
-        }
-        Rgb::new(
-            linear_to_srgb(c[0]),
-            linear_to_srgb(c[1]),
-            linear_to_srgb(c[2]),
-        )
-    }
-}
-
-/// The rectangle outside which a polygon is clipped in screen space.
-fn guard_band(proj: &Projection) -> Rect {
-    Rect {
-        min: Vec2::splat(-GUARD),
-        max: Vec2::new(proj.width as f32 + GUARD, proj.height as f32 + GUARD),
-    }
-}
-
-/// 1/s across a planar face as an affine function of the pixel position.
-///
-/// The face's plane is n·p = d in camera space. The eye ray through pixel (px, py) is
-/// p = s·(X, Y, −1) with X = (px − W/2)/(f·a) and Y = −(py − H/2)/f (a the pixel aspect), so
-/// n·p = s·(nx·X + ny·Y − nz) = d and 1/s = (nx·X + ny·Y − nz)/d: affine in px and py.
-/// That is why depth interpolated in screen space is perspective-correct.
-///
-/// Inside a planar polygon 1/s lies between its vertices' values, so the result is kept
-/// in that range: exact for planar faces, and sane for a face that is not flat (a folded
-/// quad), whose plane can otherwise put parts of it behind the eye.
-#[derive(Clone, Copy, Debug)]
-struct DepthPlane {
-    a: f32,
-    b: f32,
-    c: f32,
-    /// The smallest and largest 1/s of the face's vertices (as drawn, after clipping).
-    min: f32,
-    max: f32,
-}
-
-impl DepthPlane {
-    fn new(n: Vec3, centroid: Vec3, proj: &Projection, (min, max): (f32, f32)) -> Self {
-        let d = n.dot(centroid);
-        // A plane through the eye is seen edge-on: use the centroid's depth throughout.
-        if d * d <= 1e-12 * n.length_squared() * centroid.length_squared() || d == 0.0 {
-            let c = (1.0 / -centroid.z).clamp(min, max);
-            return DepthPlane {
-                a: 0.0,
-                b: 0.0,
-                c,
-                min,
-                max,
-            };
-        }
-        let (fx, fy) = (proj.focal * proj.aspect, proj.focal);
-        let (hw, hh) = (proj.width as f32 * 0.5, proj.height as f32 * 0.5);
-        // X = (px − W/2)/fx and Y = −(py − H/2)/fy in the formula above.
-        DepthPlane {
-            a: n.x / (fx * d),
-            b: -n.y / (fy * d),
-            c: (-n.x * hw / fx + n.y * hh / fy - n.z) / d,
-            min,
-            max,
-        }
-    }
-
-    /// The depth at the first pixel centre of the span `x0..x1` of row `y`, and its step
-    /// per pixel, kept within the face's depth range.
-    #[inline]
-    fn span(&self, x0: u32, x1: u32, y: u32) -> (f32, f32) {
-        let at = |x: u32| self.a * (x as f32 + 0.5) + self.b * (y as f32 + 0.5) + self.c;
-        let (first, last) = (at(x0), at(x1 - 1));
-        let inside = |v: f32| v >= self.min && v <= self.max;
-        if inside(first) && inside(last) {
-            (first, self.a)
-        } else {
-            // NaN (from a degenerate plane) takes the far end of the range.
-            let clamp = |v: f32| {
-                if v.is_nan() {
-                    self.min
-                } else {
-                    v.clamp(self.min, self.max)
-                }
-            };
-            let (first, last) = (clamp(first), clamp(last));
-            let n = (x1 - x0 - 1).max(1) as f32;
-            (first, (last - first) / n)
-        }
     }
 }
 

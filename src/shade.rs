@@ -2,8 +2,10 @@
 
 use glam::Vec3;
 
+use crate::camera::View;
 use crate::fmath::{pow01, root};
 use crate::framebuffer::Rgb;
+use crate::mesh::Mesh;
 
 /// Ambient share of the brightness: a face seen edge-on keeps 30% of its colour.
 pub const AMBIENT: f32 = 0.3;
@@ -241,6 +243,185 @@ pub fn blinn_phong(albedo: [f32; 3], n: Vec3, l: Vec3, v: Vec3, ks: f32, ns: f32
         0.0
     };
     albedo.map(|a| a * diffuse + spec)
+}
+
+/// What lighting needs for one frame.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LightSetup {
+    /// The frame contract's shading: one sRGB colour a face, no per-pixel work.
+    pub(crate) classic: bool,
+    pub(crate) lighting: Lighting,
+    /// Toward the light in camera space; `None` for the headlight (toward the eye).
+    to_light: Option<Vec3>,
+    /// The nearest and farthest distance (s = −z) of the model's vertices in front.
+    depth_range: (f32, f32),
+    /// Linear colour the depth cue fades to (black when there is no background).
+    fog_to: [f32; 3],
+}
+
+impl LightSetup {
+    /// The frame's light, in camera space, and the depth range for the depth cue.
+    pub(crate) fn new(
+        lighting: &Lighting,
+        view: &View,
+        camera_space: &[Vec3],
+        background: Option<Rgb>,
+    ) -> Self {
+        let to_light = match lighting.light {
+            Light::Headlight => None,
+            Light::Direction(d) => Some(view.direction_to_camera(d).normalize_or(Vec3::Z)),
+        };
+        let near = view.near();
+        let depth_range = if lighting.fog > 0.0 {
+            camera_space
+                .iter()
+                .filter(|c| c.z <= -near)
+                .fold((f32::INFINITY, 0.0f32), |(lo, hi), c| {
+                    (lo.min(-c.z), hi.max(-c.z))
+                })
+        } else {
+            (0.0, 0.0)
+        };
+        LightSetup {
+            classic: lighting.is_classic(),
+            lighting: *lighting,
+            to_light,
+            depth_range,
+            fog_to: background.map_or([0.0; 3], |c| [c.r, c.g, c.b].map(srgb_to_linear)),
+        }
+    }
+}
+
+/// One face's constants for per-pixel lighting.
+pub(crate) struct FaceShading {
+    albedo: [f32; 3],
+    ks: f32,
+    ns: f32,
+    /// The face normal in camera space (unit).
+    normal: Vec3,
+    smooth: bool,
+    /// The two axes of the face's dominant plane, for barycentric coordinates.
+    axes: (usize, usize),
+}
+
+impl FaceShading {
+    /// Also fills `corner_normals` with the face's vertex normals in camera space (smooth).
+    pub(crate) fn new(
+        mesh: &Mesh,
+        i: usize,
+        poly: &[Vec3],
+        normal: Vec3,
+        view: &View,
+        light: &LightSetup,
+        corner_normals: &mut Vec<Vec3>,
+    ) -> Self {
+        let material = &mesh.materials()[mesh.face_material(i) as usize];
+        let c = mesh.face_colour(i);
+        let normal = normal.normalize_or(Vec3::Z);
+        let smooth = light.lighting.shading == Shading::Smooth && poly.len() >= 3;
+        corner_normals.clear();
+        if smooth {
+            let corners = mesh.face_normals(i);
+            for k in 0..poly.len() {
+                let n = corners
+                    .and_then(|c| c.get(k))
+                    .filter(|&&n| n != crate::mesh::NO_NORMAL)
+                    .map(|&n| {
+                        view.direction_to_camera(mesh.normals()[n as usize])
+                            .normalize_or(normal)
+                    })
+                    .unwrap_or(normal);
+                corner_normals.push(n);
+            }
+        }
+        // Barycentrics are taken in the plane of the two axes the face is least edge-on to.
+        let a = normal.abs();
+        let axes = if a.x >= a.y && a.x >= a.z {
+            (1, 2)
+        } else if a.y >= a.z {
+            (0, 2)
+        } else {
+            (0, 1)
+        };
+        FaceShading {
+            albedo: [c.r, c.g, c.b].map(srgb_to_linear),
+            // What the caller asks for wins over the material's own.
+            ks: light.lighting.specular.or(material.specular).unwrap_or(0.0),
+            ns: light
+                .lighting
+                .shininess
+                .or(material.shininess)
+                .unwrap_or(32.0)
+                .max(1.0),
+            normal,
+            smooth,
+            axes,
+        }
+    }
+
+    /// The normal at camera-space point `p` of the face: interpolated from the corners of
+    /// the fan triangle that holds it (perspective-correct, since `p` is on the face itself).
+    fn normal_at(&self, p: Vec3, poly: &[Vec3], corner_normals: &[Vec3]) -> Vec3 {
+        if !self.smooth {
+            return self.normal;
+        }
+        let (u, v) = self.axes;
+        let flat = |q: Vec3| glam::Vec2::new(q[u], q[v]);
+        let p2 = flat(p);
+        let mut best = (f32::NEG_INFINITY, Vec3::ZERO);
+        for k in 1..poly.len() - 1 {
+            let (a, b, c) = (flat(poly[0]), flat(poly[k]), flat(poly[k + 1]));
+            let area = (b - a).perp_dot(c - a);
+            if area == 0.0 {
+                continue;
+            }
+            let wb = (c - b).perp_dot(p2 - b) / area; // weight of a
+            let wc = (a - c).perp_dot(p2 - c) / area; // weight of b
+            let wa = 1.0 - wb - wc; // weight of c
+            let lowest = wb.min(wc).min(wa);
+            if lowest > best.0 {
+                let n =
+                    corner_normals[0] * wb + corner_normals[k] * wc + corner_normals[k + 1] * wa;
+                best = (lowest, n);
+                if lowest >= 0.0 {
+                    break;
+                }
+            }
+        }
+        best.1.normalize_or(self.normal)
+    }
+
+    /// The lit colour at camera-space point `p` of the face (`poly`, in camera space).
+    pub(crate) fn colour_at(
+        &self,
+        p: Vec3,
+        poly: &[Vec3],
+        corner_normals: &[Vec3],
+        light: &LightSetup,
+    ) -> Rgb {
+        let to_eye = (-p).normalize_or(Vec3::Z);
+        let n = self.normal_at(p, poly, corner_normals);
+        let l = light.to_light.unwrap_or(to_eye);
+        let mut c = blinn_phong(self.albedo, n, l, to_eye, self.ks, self.ns);
+        let fog = light.lighting.fog;
+        if fog > 0.0 {
+            let (lo, hi) = light.depth_range;
+            let t = if hi > lo {
+                ((-p.z - lo) / (hi - lo)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let k = fog.min(1.0) * t;
+            for (ch, to) in c.iter_mut().zip(light.fog_to) {
+                *ch = *ch * (1.0 - k) + to * k;
+            }
+        }
+        Rgb::new(
+            linear_to_srgb(c[0]),
+            linear_to_srgb(c[1]),
+            linear_to_srgb(c[2]),
+        )
+    }
 }
 
 #[cfg(test)]
