@@ -19,7 +19,9 @@
 //! sequence, in the form of the colour depth (`38;2;r;g;b`, `38;5;n`, or `30`–`37` /
 //! `90`–`97`), and every line ends with `ESC[0m`; without colour there is no escape at all.
 
-use super::cells::{Block, Cell, Encoding, GlyphSet};
+use super::cell::{Block, Cell};
+use super::encoder::Encoding;
+use super::glyphs::GlyphSet;
 use super::palette::{ColorDepth, Quantizer};
 use crate::framebuffer::{Framebuffer, Key, NONE_KEY, Rgb, key_of, keys_within, unkey};
 

@@ -5,13 +5,19 @@
 //! changes from one frame to the next ([`Screen`]).
 
 mod ansi;
-mod cells;
+mod cell;
+mod encoder;
+mod glyphs;
+mod grid;
 mod palette;
 mod screen;
 mod text;
 
 pub use ansi::{encode_frame, to_ansi, write_ansi, write_frame};
-pub use cells::{ASCII_RAMP, Cell, CellGrid, Encoding, GlyphSet};
+pub use cell::Cell;
+pub use encoder::Encoding;
+pub use glyphs::{ASCII_RAMP, GlyphSet};
+pub use grid::CellGrid;
 pub use palette::{ANSI16, CUBE_LEVELS, ColorDepth, Quantizer, dither, xterm256};
 pub use screen::{Quality, Screen};
 pub use text::{LUMA_RAMP, to_text};

@@ -8,7 +8,8 @@
 //! the same minimal SGR as the one-frame encoder. A frame that changes nothing is empty.
 
 use super::ansi::Pen;
-use super::cells::{Cell, CellGrid};
+use super::cell::Cell;
+use super::grid::CellGrid;
 use super::palette::{ColorDepth, Quantizer};
 use crate::framebuffer::Rgb;
 
