@@ -2,6 +2,8 @@
 
 use std::fmt;
 
+use crate::shade::{linear_to_srgb, srgb_to_linear};
+
 /// An sRGB colour, 8 bits a channel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub struct Rgb {
@@ -197,6 +199,50 @@ impl Framebuffer {
         if x < self.width && y < self.height {
             let i = (y * self.width + x) as usize;
             self.plot_index(i, inv_depth, colour);
+        }
+    }
+
+    /// Clears this framebuffer and fills it from `hi`, its supersampled version at `k` × the
+    /// size: each pixel the mean of its k × k samples in linear light. With a
+    /// `background`, every pixel is that mean, the background's samples included, so edges
+    /// blend into it; without one (the terminal's background cannot be blended with) a
+    /// pixel is drawn when at least `need` of its samples are, in the mean of those.
+    pub(crate) fn resolve(&mut self, hi: &Framebuffer, k: u32, need: u32, background: Option<Rgb>) {
+        self.clear();
+        let n = k * k;
+        let bg = background.map(|c| [c.r, c.g, c.b].map(srgb_to_linear));
+        for y in 0..self.height() {
+            for x in 0..self.width() {
+                let (mut drawn, mut sum, mut depth) = (0u32, [0.0f32; 3], 0.0f32);
+                for sy in 0..k {
+                    for sx in 0..k {
+                        let (px, py) = (x * k + sx, y * k + sy);
+                        if let Some(c) = hi.pixel(px, py) {
+                            drawn += 1;
+                            for (s, v) in sum.iter_mut().zip([c.r, c.g, c.b]) {
+                                *s += srgb_to_linear(v);
+                            }
+                            depth = depth.max(hi.depth(px, py));
+                        }
+                    }
+                }
+                let colour = match bg {
+                    Some(bg) => {
+                        let mix = |i: usize| (sum[i] + (n - drawn) as f32 * bg[i]) / n as f32;
+                        Some([mix(0), mix(1), mix(2)])
+                    }
+                    None if drawn >= need => Some(sum.map(|s| s / drawn as f32)),
+                    None => None,
+                };
+                if let Some(c) = colour {
+                    let rgb = Rgb::new(
+                        linear_to_srgb(c[0]),
+                        linear_to_srgb(c[1]),
+                        linear_to_srgb(c[2]),
+                    );
+                    self.plot(x, y, depth.max(f32::MIN_POSITIVE), rgb);
+                }
+            }
         }
     }
 

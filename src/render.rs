@@ -15,9 +15,7 @@ use crate::clip::{
 use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
-use crate::shade::{
-    FaceShading, LightSetup, Lighting, flat_colour, linear_to_srgb, newell_normal, srgb_to_linear,
-};
+use crate::shade::{FaceShading, LightSetup, Lighting, flat_colour, newell_normal};
 
 /// How faces are drawn.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -173,12 +171,9 @@ impl Renderer {
         }
     }
 
-    /// Renders at aa × the resolution and averages each aa × aa block down (in linear light).
-    ///
-    /// With a background colour every pixel is the mean of its samples, background ones
-    /// included, so edges blend into it. Without one the terminal's background cannot be
-    /// blended with: a pixel is drawn when most of its samples are (any, for wireframe
-    /// lines), in the mean colour of those samples.
+    /// Renders at aa × the resolution, then resolves each aa × aa block to one pixel
+    /// ([`Framebuffer::resolve`]): drawn when most of its samples are (any, for wireframe
+    /// lines) unless a background colour blends every edge.
     fn render_supersampled(
         &mut self,
         mesh: &Mesh,
@@ -198,49 +193,13 @@ impl Renderer {
             ..*options
         };
         self.render(mesh, camera, &inner, &mut hi);
-        fb.clear();
-        let n = k * k;
+        // Wireframe lines are thin: a pixel any of whose samples they touch is drawn.
         let need = if options.mode == Mode::Wireframe {
             1
         } else {
-            n.div_ceil(2)
+            (k * k).div_ceil(2)
         };
-        let bg = options
-            .background
-            .map(|c| [c.r, c.g, c.b].map(srgb_to_linear));
-        for y in 0..fb.height() {
-            for x in 0..fb.width() {
-                let (mut drawn, mut sum, mut depth) = (0u32, [0.0f32; 3], 0.0f32);
-                for sy in 0..k {
-                    for sx in 0..k {
-                        let (px, py) = (x * k + sx, y * k + sy);
-                        if let Some(c) = hi.pixel(px, py) {
-                            drawn += 1;
-                            for (s, v) in sum.iter_mut().zip([c.r, c.g, c.b]) {
-                                *s += srgb_to_linear(v);
-                            }
-                            depth = depth.max(hi.depth(px, py));
-                        }
-                    }
-                }
-                let colour = match bg {
-                    Some(bg) => {
-                        let mix = |i: usize| (sum[i] + (n - drawn) as f32 * bg[i]) / n as f32;
-                        Some([mix(0), mix(1), mix(2)])
-                    }
-                    None if drawn >= need => Some(sum.map(|s| s / drawn as f32)),
-                    None => None,
-                };
-                if let Some(c) = colour {
-                    let rgb = Rgb::new(
-                        linear_to_srgb(c[0]),
-                        linear_to_srgb(c[1]),
-                        linear_to_srgb(c[2]),
-                    );
-                    fb.plot(x, y, depth.max(f32::MIN_POSITIVE), rgb);
-                }
-            }
-        }
+        fb.resolve(&hi, k, need, options.background);
         self.supersampled = hi;
     }
 
