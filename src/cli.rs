@@ -13,6 +13,9 @@ use tty3d::{
 /// terminal says otherwise: the common 1:2 font.
 pub const DEFAULT_CELL_ASPECT: f32 = 2.0;
 
+/// The auto-spin speed when `--spin` is not given, in degrees per second.
+pub const DEFAULT_SPIN: f32 = 20.0;
+
 /// `--crease` when not given: edges sharper than this stay sharp in smooth shading.
 pub const DEFAULT_CREASE: f32 = 40.0;
 
@@ -21,7 +24,7 @@ const MAX_CELLS: u32 = 4096;
 
 /// Render a 3D model in the terminal: half blocks or finer glyphs, in truecolor, 256, 16 or
 /// no colours; interactive on a terminal, one frame to a pipe.
-#[derive(Debug, Parser)]
+#[derive(Clone, Debug, Parser)]
 #[command(name = "tty3d", version, allow_negative_numbers = true)]
 pub struct Args {
     /// A model file (.obj, .stl, .ply), or a built-in: cube, tetrahedron, sphere, torus.
@@ -115,7 +118,7 @@ pub struct Args {
     pub background: Option<Rgb>,
 
     /// Viewer: auto-spin speed in degrees per second; 0 starts still.
-    #[arg(long, default_value_t = crate::viewer::DEFAULT_SPIN, value_parser = finite, value_name = "DEG_PER_S")]
+    #[arg(long, default_value_t = DEFAULT_SPIN, value_parser = finite, value_name = "DEG_PER_S")]
     pub spin: f32,
 
     /// Viewer: the most frames per second, 1 to 240.
@@ -264,27 +267,6 @@ fn parse_colour(s: &str) -> Result<Rgb, String> {
     Ok(Rgb::new(byte(0)?, byte(2)?, byte(4)?))
 }
 
-/// The render options the arguments ask for, for pixels `aspect` times as tall as wide,
-/// with `shading` when `--shading` does not say.
-pub fn render_options(args: &Args, aspect: f32, shading: ShadingArg) -> RenderOptions {
-    RenderOptions {
-        mode: args.mode.into(),
-        pixel_aspect: PixelAspect(aspect),
-        lighting: Lighting {
-            shading: match args.shading.unwrap_or(shading) {
-                ShadingArg::Flat => Shading::Flat,
-                ShadingArg::Smooth => Shading::Smooth,
-            },
-            light: args.light,
-            specular: args.specular,
-            shininess: args.shininess,
-            fog: if args.fog { 0.6 } else { 0.0 },
-        },
-        antialias: Antialias::new(args.aa).unwrap_or_default(),
-        background: args.background,
-    }
-}
-
 /// `--mode` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ModeArg {
@@ -395,7 +377,7 @@ fn field_of_view(s: &str) -> Result<f32, String> {
 pub fn resolve_size(
     given: Option<Size>,
     terminal: Option<(u16, u16)>,
-    env: impl Fn(&str) -> Option<String>,
+    env: &impl Fn(&str) -> Option<String>,
 ) -> Size {
     if let Some(s) = given {
         return s;
@@ -415,26 +397,6 @@ pub fn resolve_size(
     Size {
         cols: var("COLUMNS", Size::DEFAULT.cols),
         rows: var("LINES", Size::DEFAULT.rows),
-    }
-}
-
-/// The camera the arguments describe for `mesh` (already fitted unless `--no-fit`) on an
-/// image of `pixels` (width, height) whose pixels are `aspect` times as tall as wide.
-pub fn camera_for(args: &Args, mesh: &Mesh, pixels: (u32, u32), aspect: f32) -> Camera {
-    let (target, radius) = if args.no_fit {
-        (glam::Vec3::ZERO, mesh.radius_about(glam::Vec3::ZERO))
-    } else {
-        (glam::Vec3::ZERO, 1.0)
-    };
-    let distance = args.distance.unwrap_or_else(|| {
-        Camera::framing_distance_for_aspect(radius, args.fov, pixels.0, pixels.1, aspect)
-    });
-    Camera {
-        target,
-        distance,
-        yaw: args.yaw,
-        pitch: args.pitch,
-        fov: args.fov,
     }
 }
 
@@ -459,62 +421,296 @@ pub struct TooLarge {
     finer: &'static str,
 }
 
-/// Refuses, before anything is allocated, a frame whose pixel buffers would take more than
-/// [`MAX_BUFFER_BYTES`] (`--size 4096x4096 --glyphs braille --aa 4` would take 17 GiB).
-pub fn check_buffers(args: &Args, size: Size, depth: ColorDepth) -> Result<(), TooLarge> {
-    let encoding = tty3d::Encoding::new(args.glyphs.into(), depth, args.dither);
-    let (width, height) = encoding.pixels_for(size.cols, size.rows);
-    let aa = Antialias::new(args.aa).unwrap_or_default();
-    let need = tty3d::Renderer::buffer_bytes(width, height, aa);
-    if need <= MAX_BUFFER_BYTES {
-        return Ok(());
-    }
-    let k = aa.get();
-    Err(TooLarge {
-        cols: size.cols,
-        rows: size.rows,
-        glyphs: match args.glyphs {
-            GlyphArg::Half => "half blocks",
-            GlyphArg::Quadrant => "quadrants",
-            GlyphArg::Sextant => "sextants",
-            GlyphArg::Braille => "braille",
-            GlyphArg::Ascii => "ascii",
-        },
-        width,
-        height,
-        samples: if k > 1 {
-            format!(", {} samples each (--aa {k})", k * k)
-        } else {
-            String::new()
-        },
-        need: need as f64 / (1u64 << 30) as f64,
-        aa: if k > 1 { ", --aa" } else { "" },
-        finer: if encoding.glyphs() != GlyphSet::Half {
-            " or choose coarser --glyphs"
-        } else {
-            ""
-        },
-    })
+/// What the terminal says of itself, as the binary finds it (a test gives its own).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TerminalInfo {
+    /// Whether standard input is a terminal.
+    pub stdin: bool,
+    /// Whether standard output is a terminal.
+    pub stdout: bool,
+    /// Its size in cells, when stdout is one.
+    pub size: Option<(u16, u16)>,
+    /// A cell's height over its width, when it tells its size in pixels.
+    pub cell_aspect: Option<f32>,
 }
 
-/// The colour depth `--color` asks for; `auto` reads the environment.
-pub fn color_depth(
-    arg: ColorArg,
-    env: impl Fn(&str) -> Option<String>,
-    stdout_is_terminal: bool,
-) -> ColorDepth {
-    match arg {
-        ColorArg::Auto => ColorDepth::detect(env, stdout_is_terminal),
-        ColorArg::Truecolor => ColorDepth::TrueColor,
-        ColorArg::C256 => ColorDepth::Ansi256,
-        ColorArg::C16 => ColorDepth::Ansi16,
-        ColorArg::None => ColorDepth::None,
+/// Everything the arguments, the environment and the terminal decide, resolved once;
+/// the binary and the viewer read nothing else. Its inverse, [`Settings::command_line`],
+/// is the one-frame command that draws a view as these settings would.
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// The arguments as given.
+    pub args: Args,
+    /// The viewer (stdin and stdout a terminal, no `--frame`), or one frame.
+    pub interactive: bool,
+    /// The frame's size in cells (the viewer's whole terminal, its status line included).
+    pub size: Size,
+    /// The colour depth, `auto` decided.
+    pub depth: ColorDepth,
+    /// Flat or smooth: given, else flat for one frame and smooth in the viewer.
+    pub shading: ShadingArg,
+    /// A cell's height over its width: given, else the viewer's terminal's, else 2.
+    pub cell_aspect: f32,
+}
+
+impl Settings {
+    /// Resolves `args` with the environment (`env` reads a variable) and the terminal.
+    pub fn resolve(
+        args: &Args,
+        terminal: &TerminalInfo,
+        env: impl Fn(&str) -> Option<String>,
+    ) -> Settings {
+        let interactive = !args.frame && terminal.stdout && terminal.stdin;
+        let size = resolve_size(args.size, terminal.size.filter(|_| terminal.stdout), &env);
+        let depth = match args.color {
+            ColorArg::Auto => ColorDepth::detect(&env, terminal.stdout),
+            ColorArg::Truecolor => ColorDepth::TrueColor,
+            ColorArg::C256 => ColorDepth::Ansi256,
+            ColorArg::C16 => ColorDepth::Ansi16,
+            ColorArg::None => ColorDepth::None,
+        };
+        // Flat is the one-frame contract; the viewer looks better smooth.
+        let shading = args.shading.unwrap_or(if interactive {
+            ShadingArg::Smooth
+        } else {
+            ShadingArg::Flat
+        });
+        // The shape given, else (in the viewer) the terminal's own.
+        let measured = terminal.cell_aspect.filter(|_| interactive);
+        let cell_aspect = args.cell_aspect.or(measured).unwrap_or(DEFAULT_CELL_ASPECT);
+        Settings {
+            args: args.clone(),
+            interactive,
+            size,
+            depth,
+            shading,
+            cell_aspect,
+        }
+    }
+
+    /// The colour depth as `--color` spells it (what `auto` chose, when it was `auto`).
+    pub fn color(&self) -> ColorArg {
+        match self.depth {
+            ColorDepth::TrueColor => ColorArg::Truecolor,
+            ColorDepth::Ansi256 => ColorArg::C256,
+            ColorDepth::Ansi16 => ColorArg::C16,
+            ColorDepth::None => ColorArg::None,
+        }
+    }
+
+    /// How cells are made from pixels.
+    pub fn encoding(&self) -> tty3d::Encoding {
+        tty3d::Encoding::new(self.args.glyphs.into(), self.depth, self.args.dither)
+    }
+
+    /// A pixel's height over its width on screen.
+    pub fn pixel_aspect(&self) -> f32 {
+        GlyphSet::from(self.args.glyphs).pixel_aspect(self.cell_aspect)
+    }
+
+    /// The render options the settings ask for.
+    pub fn render_options(&self) -> RenderOptions {
+        let a = &self.args;
+        RenderOptions {
+            mode: a.mode.into(),
+            pixel_aspect: PixelAspect(self.pixel_aspect()),
+            lighting: Lighting {
+                shading: match self.shading {
+                    ShadingArg::Flat => Shading::Flat,
+                    ShadingArg::Smooth => Shading::Smooth,
+                },
+                light: a.light,
+                specular: a.specular,
+                shininess: a.shininess,
+                fog: if a.fog { 0.6 } else { 0.0 },
+            },
+            antialias: Antialias::new(a.aa).unwrap_or_default(),
+            background: a.background,
+        }
+    }
+
+    /// The camera for `mesh` (already fitted unless `--no-fit`) on an image of `pixels`
+    /// (width, height).
+    pub fn camera(&self, mesh: &Mesh, pixels: (u32, u32)) -> Camera {
+        let a = &self.args;
+        let radius = if a.no_fit {
+            mesh.radius_about(glam::Vec3::ZERO)
+        } else {
+            1.0
+        };
+        let distance = a.distance.unwrap_or_else(|| {
+            Camera::framing_distance_for_aspect(
+                radius,
+                a.fov,
+                pixels.0,
+                pixels.1,
+                self.pixel_aspect(),
+            )
+        });
+        Camera {
+            target: glam::Vec3::ZERO,
+            distance,
+            yaw: a.yaw,
+            pitch: a.pitch,
+            fov: a.fov,
+        }
+    }
+
+    /// Refuses, before anything is allocated, a frame whose pixel buffers would take more
+    /// than [`MAX_BUFFER_BYTES`] (`--size 4096x4096 --glyphs braille --aa 4` would take 17 GiB).
+    pub fn check_buffers(&self) -> Result<(), TooLarge> {
+        let (args, size) = (&self.args, self.size);
+        let encoding = self.encoding();
+        let (width, height) = encoding.pixels_for(size.cols, size.rows);
+        let aa = Antialias::new(args.aa).unwrap_or_default();
+        let need = tty3d::Renderer::buffer_bytes(width, height, aa);
+        if need <= MAX_BUFFER_BYTES {
+            return Ok(());
+        }
+        let k = aa.get();
+        Err(TooLarge {
+            cols: size.cols,
+            rows: size.rows,
+            glyphs: match args.glyphs {
+                GlyphArg::Half => "half blocks",
+                GlyphArg::Quadrant => "quadrants",
+                GlyphArg::Sextant => "sextants",
+                GlyphArg::Braille => "braille",
+                GlyphArg::Ascii => "ascii",
+            },
+            width,
+            height,
+            samples: if k > 1 {
+                format!(", {} samples each (--aa {k})", k * k)
+            } else {
+                String::new()
+            },
+            need: need as f64 / (1u64 << 30) as f64,
+            aa: if k > 1 { ", --aa" } else { "" },
+            finer: if encoding.glyphs() != GlyphSet::Half {
+                " or choose coarser --glyphs"
+            } else {
+                ""
+            },
+        })
+    }
+
+    /// The one-frame command that draws `view` as these settings do, every word quoted
+    /// for a shell (`#` would start a comment, a space split a name), the flags' values
+    /// spelled as the command line takes them.
+    pub fn command_line(&self, view: &Shown) -> String {
+        let (a, c) = (&self.args, &view.camera);
+        let mut words: Vec<String> = vec!["tty3d".into(), a.model.to_string_lossy().into_owned()];
+        let mut flag = |name: &str, value: Option<String>| {
+            words.push(format!("--{name}"));
+            words.extend(value);
+        };
+        let mode = match view.mode {
+            Mode::Solid => ModeArg::Solid,
+            Mode::Wireframe => ModeArg::Wireframe,
+        };
+        flag("frame", None);
+        flag(
+            "size",
+            Some(format!("{}x{}", view.cols.max(1), view.rows.max(1))),
+        );
+        flag("yaw", Some(c.yaw.to_string()));
+        flag("pitch", Some(c.pitch.to_string()));
+        flag("distance", Some(c.distance.to_string()));
+        flag("fov", Some(c.fov.to_string()));
+        flag("mode", Some(value_name(mode)));
+        flag("glyphs", Some(value_name(a.glyphs)));
+        flag("color", Some(value_name(self.color())));
+        flag("shading", Some(value_name(self.shading)));
+        if self.shading == ShadingArg::Smooth && a.crease != DEFAULT_CREASE {
+            flag("crease", Some(a.crease.to_string()));
+        }
+        if let Light::Direction(d) = a.light {
+            flag("light", Some(format!("{},{},{}", d.x, d.y, d.z)));
+        }
+        if let Some(s) = a.specular {
+            flag("specular", Some(s.to_string()));
+        }
+        if let Some(n) = a.shininess {
+            flag("shininess", Some(n.to_string()));
+        }
+        if a.fog {
+            flag("fog", None);
+        }
+        if a.aa > 1 {
+            flag("aa", Some(a.aa.to_string()));
+        }
+        if let Some(bg) = a.background {
+            flag("background", Some(bg.to_string()));
+        }
+        if self.cell_aspect != DEFAULT_CELL_ASPECT {
+            flag("cell-aspect", Some(self.cell_aspect.to_string()));
+        }
+        if a.dither {
+            flag("dither", None);
+        }
+        if a.no_fit {
+            flag("no-fit", None);
+        }
+        if let Some(rate) = a.max_rate {
+            flag("max-rate", Some(rate.to_string()));
+        }
+        if a.quality == QualityArg::Exact {
+            flag("quality", Some(value_name(QualityArg::Exact)));
+        }
+        words
+            .iter()
+            .map(|w| shell_quote(w))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+}
+
+/// A view on screen, for [`Settings::command_line`]: the camera, the mode (`w` changes
+/// it), and the picture's size in cells.
+#[derive(Clone, Copy, Debug)]
+pub struct Shown {
+    /// The camera.
+    pub camera: Camera,
+    /// Solid or wireframe.
+    pub mode: Mode,
+    /// Columns of the picture.
+    pub cols: u16,
+    /// Rows of the picture (the status line not counted).
+    pub rows: u16,
+}
+
+/// A value as the command line spells it.
+pub fn value_name(v: impl ValueEnum) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
+}
+
+/// `s` as one shell word: as it is when plain, else in single quotes.
+pub fn shell_quote(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_./-+:@%,".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shell_words_are_quoted_only_when_needed() {
+        assert_eq!(shell_quote("models/cube.obj"), "models/cube.obj");
+        assert_eq!(shell_quote("#102030"), "'#102030'");
+        assert_eq!(shell_quote("-0.5,1,2"), "-0.5,1,2");
+        assert_eq!(shell_quote("my model.obj"), "'my model.obj'");
+        assert_eq!(shell_quote("it's.obj"), "'it'\\''s.obj'");
+    }
 
     #[test]
     fn sizes_parse_and_bad_ones_say_what_is_expected() {
@@ -575,20 +771,193 @@ mod tests {
         };
         let given = Some(Size { cols: 5, rows: 6 });
         assert_eq!(
-            resolve_size(given, Some((90, 30)), env),
+            resolve_size(given, Some((90, 30)), &env),
             Size { cols: 5, rows: 6 }
         );
         assert_eq!(
-            resolve_size(None, Some((90, 30)), env),
+            resolve_size(None, Some((90, 30)), &env),
             Size { cols: 90, rows: 30 }
         );
         assert_eq!(
-            resolve_size(None, None, env),
+            resolve_size(None, None, &env),
             Size {
                 cols: 100,
                 rows: 24
             }
         );
-        assert_eq!(resolve_size(None, None, |_| None), Size::DEFAULT);
+        assert_eq!(resolve_size(None, None, &|_| None), Size::DEFAULT);
+    }
+    fn settings(argv: &[&str], terminal: TerminalInfo, env: &[(&str, &str)]) -> Settings {
+        let args =
+            Args::try_parse_from(std::iter::once("tty3d").chain(argv.iter().copied())).unwrap();
+        Settings::resolve(&args, &terminal, |k| {
+            env.iter()
+                .find(|(name, _)| *name == k)
+                .map(|(_, v)| v.to_string())
+        })
+    }
+
+    const TTY: TerminalInfo = TerminalInfo {
+        stdin: true,
+        stdout: true,
+        size: Some((120, 40)),
+        cell_aspect: Some(2.5),
+    };
+
+    #[test]
+    fn settings_are_resolved_from_arguments_environment_and_terminal() {
+        let s = settings(&[], TTY, &[("COLORTERM", "truecolor")]);
+        assert!(s.interactive);
+        assert_eq!(
+            (s.size, s.depth, s.shading, s.cell_aspect),
+            (
+                Size {
+                    cols: 120,
+                    rows: 40
+                },
+                ColorDepth::TrueColor,
+                ShadingArg::Smooth,
+                2.5
+            )
+        );
+        // One frame: flat, the default cell shape whatever the terminal measures.
+        let s = settings(&["--frame"], TTY, &[("TERM", "xterm-256color")]);
+        assert!(!s.interactive);
+        assert_eq!(
+            (s.depth, s.shading, s.cell_aspect),
+            (ColorDepth::Ansi256, ShadingArg::Flat, 2.0)
+        );
+        // Off a terminal: its size is not asked, truecolor into a file.
+        let pipe = TerminalInfo {
+            stdout: false,
+            ..TTY
+        };
+        let s = settings(&[], pipe, &[("COLUMNS", "30")]);
+        assert_eq!(
+            (s.interactive, s.size.cols, s.depth),
+            (false, 30, ColorDepth::TrueColor)
+        );
+    }
+
+    /// The command a view prints is read back as the same settings for that view: the
+    /// inverse of resolving, every value spelled as the command line takes it.
+    #[test]
+    fn the_command_line_is_the_inverse_of_resolving() {
+        for argv in [
+            &["cube"][..],
+            &[
+                "my model.obj",
+                "--glyphs",
+                "sextant",
+                "--color",
+                "256",
+                "--dither",
+                "--crease",
+                "12",
+            ],
+            &[
+                "torus",
+                "--background",
+                "#102030",
+                "--aa",
+                "4",
+                "--light",
+                "0,1,0",
+                "--specular",
+                "0.5",
+                "--shininess",
+                "9",
+                "--fog",
+            ],
+            &[
+                "sphere",
+                "--no-fit",
+                "--cell-aspect",
+                "1.5",
+                "--max-rate",
+                "20000",
+                "--quality",
+                "exact",
+                "--shading",
+                "flat",
+            ],
+        ] {
+            let s = settings(argv, TTY, &[]);
+            let shown = Shown {
+                camera: Camera {
+                    yaw: -12.5,
+                    pitch: 33.0,
+                    distance: 3.25,
+                    fov: 40.0,
+                    ..Camera::default()
+                },
+                mode: Mode::Wireframe,
+                cols: 70,
+                rows: 21,
+            };
+            let line = s.command_line(&shown);
+            let words = shell_words(&line);
+            let back = settings(
+                &words.iter().skip(1).map(String::as_str).collect::<Vec<_>>(),
+                TTY,
+                &[],
+            );
+            assert!(!back.interactive, "{line}");
+            assert_eq!(back.size, Size { cols: 70, rows: 21 });
+            assert_eq!(
+                (back.depth, back.shading, back.cell_aspect),
+                (s.depth, s.shading, s.cell_aspect),
+                "{line}"
+            );
+            assert_eq!(
+                back.render_options(),
+                RenderOptions {
+                    mode: Mode::Wireframe,
+                    ..s.render_options()
+                },
+                "{line}"
+            );
+            let (a, b) = (&back.args, &s.args);
+            assert_eq!(
+                (a.yaw, a.pitch, a.distance, a.fov),
+                (-12.5, 33.0, Some(3.25), 40.0)
+            );
+            assert_eq!(
+                (
+                    &a.model, a.glyphs, a.dither, a.no_fit, a.max_rate, a.quality
+                ),
+                (
+                    &b.model, b.glyphs, b.dither, b.no_fit, b.max_rate, b.quality
+                ),
+                "{line}"
+            );
+        }
+    }
+
+    /// A shell's reading of a line of plain and single-quoted words.
+    fn shell_words(line: &str) -> Vec<String> {
+        let (mut words, mut word, mut quoted, mut any) = (Vec::new(), String::new(), false, false);
+        for ch in line.chars() {
+            match ch {
+                '\'' => {
+                    quoted = !quoted;
+                    any = true;
+                }
+                ' ' if !quoted => {
+                    if any {
+                        words.push(std::mem::take(&mut word));
+                    }
+                    any = false;
+                }
+                c => {
+                    word.push(c);
+                    any = true;
+                }
+            }
+        }
+        if any {
+            words.push(word);
+        }
+        words
     }
 }

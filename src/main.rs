@@ -95,17 +95,18 @@ fn terminal_cell_aspect() -> Option<f32> {
 }
 
 fn run(args: &Args) -> anyhow::Result<()> {
-    let stdout = io::stdout();
-    let interactive = !args.frame && stdout.is_terminal() && io::stdin().is_terminal();
-    let terminal = if stdout.is_terminal() {
-        crossterm::terminal::size().ok()
-    } else {
-        None
+    let stdout = io::stdout().is_terminal();
+    let viewer_wanted = !args.frame && stdout && io::stdin().is_terminal();
+    let terminal = cli::TerminalInfo {
+        stdin: io::stdin().is_terminal(),
+        stdout,
+        // Asked only of a terminal: off one, crossterm would run `tput`.
+        size: stdout.then(|| crossterm::terminal::size().ok()).flatten(),
+        cell_aspect: viewer_wanted.then(terminal_cell_aspect).flatten(),
     };
-    let size = cli::resolve_size(args.size, terminal, |k| std::env::var(k).ok());
-    let depth = cli::color_depth(args.color, |k| std::env::var(k).ok(), stdout.is_terminal());
+    let settings = cli::Settings::resolve(args, &terminal, |k| std::env::var(k).ok());
     // Before anything is read or allocated: the pixel buffers these flags ask for fit.
-    cli::check_buffers(args, size, depth)?;
+    settings.check_buffers()?;
 
     let loaded = load_showing_progress(&args.model)?;
     for w in &loaded.warnings {
@@ -115,46 +116,16 @@ fn run(args: &Args) -> anyhow::Result<()> {
     if !args.no_fit {
         mesh.fit_to_unit_sphere();
     }
-
-    // Flat is the one-frame contract; the viewer looks better smooth.
-    let shading = args.shading.unwrap_or(if interactive {
-        cli::ShadingArg::Smooth
-    } else {
-        cli::ShadingArg::Flat
-    });
-    if shading == cli::ShadingArg::Smooth {
+    if settings.shading == cli::ShadingArg::Smooth {
         mesh.compute_smooth_normals(args.crease);
     }
-    let mut encoding = tty3d::Encoding::new(args.glyphs.into(), depth, args.dither);
-    if interactive {
-        // The shape given, else the terminal's own, where it tells its size in pixels.
-        let cell_aspect = args
-            .cell_aspect
-            .or_else(terminal_cell_aspect)
-            .unwrap_or(cli::DEFAULT_CELL_ASPECT);
-        let aspect = encoding.glyphs().pixel_aspect(cell_aspect);
+    let mut encoding = settings.encoding();
+    let size = settings.size;
+    if settings.interactive {
         // The first frame keeps one row for the status line.
         let picture = encoding.pixels_for(size.cols, size.rows.saturating_sub(1).max(1));
-        let config = viewer::Config {
-            model: args.model.to_string_lossy().into_owned(),
-            no_fit: args.no_fit,
-            camera: cli::camera_for(args, &mesh, picture, aspect),
-            mode: args.mode.into(),
-            spin: args.spin,
-            fps: args.fps,
-            tolerance: args.tolerance,
-            quality: match args.quality {
-                cli::QualityArg::Auto => viewer::QualityMode::Auto,
-                cli::QualityArg::Exact => viewer::QualityMode::Exact,
-            },
-            max_rate: args.max_rate,
-            encoding,
-            cell_aspect,
-            dither: args.dither,
-            crease: args.crease,
-            options: cli::render_options(args, aspect, shading),
-        };
-        let outcome = viewer::run(&mesh, &config)?;
+        let camera = settings.camera(&mesh, picture);
+        let outcome = viewer::run(&mesh, &settings, camera)?;
         if let Some(command) = outcome.command {
             output::write_stdout(format!("{command}\n").as_bytes())
                 .context("cannot write the command to stdout")?;
@@ -166,13 +137,9 @@ fn run(args: &Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let pixels = encoding.pixels_for(size.cols, size.rows);
-    let aspect = encoding
-        .glyphs()
-        .pixel_aspect(args.cell_aspect.unwrap_or(cli::DEFAULT_CELL_ASPECT));
-    let camera = cli::camera_for(args, &mesh, pixels, aspect);
-    let options = cli::render_options(args, aspect, shading);
+    let camera = settings.camera(&mesh, pixels);
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
-    tty3d::Renderer::new().render(&mesh, &camera, &options, &mut fb);
+    tty3d::Renderer::new().render(&mesh, &camera, &settings.render_options(), &mut fb);
     let mut out = Vec::new();
     tty3d::write_frame(&fb, &mut encoding, &mut out);
     output::write_stdout(&out).context("cannot write the frame to stdout")?;

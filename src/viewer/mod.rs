@@ -25,16 +25,15 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 
 use tty3d::{
-    Camera, Cell, CellGrid, ColorDepth, Encoding, Framebuffer, GlyphSet, Mesh, Mode, PixelAspect,
-    Quality, RenderOptions, Renderer, Screen,
+    Camera, Cell, CellGrid, Encoding, Framebuffer, Mesh, Mode, PixelAspect, Quality, RenderOptions,
+    Renderer, Screen,
 };
+
+use crate::cli::{ModeArg, QualityArg, Settings, Shown, value_name};
 
 use input::Msg;
 use link::{Gate, LADDER, Link, Pacing};
 use state::{Action, ViewState};
-
-/// The auto-spin speed when `--spin` is not given, in degrees per second.
-pub const DEFAULT_SPIN: f32 = 20.0;
 
 /// Frames are held back while the terminal's output queue holds more than this.
 const BACKLOG_LIMIT: usize = 1024;
@@ -43,50 +42,6 @@ const BACKLOG_LIMIT: usize = 1024;
 /// the picture is brought to exact: longer than a held key's repeat, so that a turn
 /// with the keys is not interrupted by exact frames between its steps.
 const SETTLE: Duration = Duration::from_millis(60);
-
-/// Whether moving frames may give up colour accuracy to fit the link (`--quality`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum QualityMode {
-    /// Step down the quality ladder when the link cannot carry exact frames in time.
-    #[default]
-    Auto,
-    /// Every frame exact (within `--tolerance`); a slow link lowers the frame rate only.
-    Exact,
-}
-
-/// How the viewer opens.
-#[derive(Clone, Debug)]
-pub struct Config {
-    /// The model as named on the command line, for the status line and `p`.
-    pub model: String,
-    /// Whether `--no-fit` was given (repeated by `p`).
-    pub no_fit: bool,
-    /// The camera to open with.
-    pub camera: Camera,
-    /// Solid or wireframe.
-    pub mode: Mode,
-    /// Auto-spin in degrees per second; 0 starts still.
-    pub spin: f32,
-    /// The most frames per second.
-    pub fps: u32,
-    /// Per-channel colour difference left alone on screen while moving.
-    pub tolerance: u8,
-    /// Whether moving frames adapt to the link.
-    pub quality: QualityMode,
-    /// `--max-rate`: the most bytes a second to write.
-    pub max_rate: Option<u64>,
-    /// Glyph set and colour depth.
-    pub encoding: Encoding,
-    /// A cell's height over its width (measured, or `--cell-aspect`).
-    pub cell_aspect: f32,
-    /// Whether `--dither` was given (repeated by `p`).
-    pub dither: bool,
-    /// `--crease`, for smooth shading (repeated by `p`).
-    pub crease: f32,
-    /// Lighting, anti-aliasing and background from the command line (the mode and pixel
-    /// aspect are the viewer's own).
-    pub options: RenderOptions,
-}
 
 pub use terminal::end_by_signal;
 
@@ -99,8 +54,9 @@ pub struct Outcome {
     pub signal: Option<i32>,
 }
 
-/// Runs the viewer until the user quits, a signal ends it or the terminal goes away.
-pub fn run(mesh: &Mesh, config: &Config) -> anyhow::Result<Outcome> {
+/// Runs the viewer until the user quits, a signal ends it or the terminal goes away;
+/// it opens at `camera`.
+pub fn run(mesh: &Mesh, settings: &Settings, camera: Camera) -> anyhow::Result<Outcome> {
     let trace = match std::env::var_os("TTY3D_TRACE") {
         Some(path) => Some((
             std::fs::File::create(&path).with_context(|| {
@@ -117,7 +73,7 @@ pub fn run(mesh: &Mesh, config: &Config) -> anyhow::Result<Outcome> {
     let answering = Arc::new(AtomicBool::new(false));
     input::spawn_input(tx, answering.clone());
     let (cols, rows) = crossterm::terminal::size()?;
-    let mut viewer = Viewer::new(mesh, config, (cols, rows), answering);
+    let mut viewer = Viewer::new(mesh, settings, camera, (cols, rows), answering);
     viewer.trace = trace;
     let outcome = viewer.run(&rx, &guard);
     drop(guard);
@@ -137,7 +93,10 @@ enum Flow {
 
 struct Viewer<'a> {
     mesh: &'a Mesh,
-    config: &'a Config,
+    settings: &'a Settings,
+    /// Lighting, anti-aliasing and background from the settings (the mode and pixel
+    /// aspect are set for each frame).
+    options: RenderOptions,
     state: ViewState,
     size: (u16, u16),
     renderer: Renderer,
@@ -174,23 +133,26 @@ struct Viewer<'a> {
 impl<'a> Viewer<'a> {
     fn new(
         mesh: &'a Mesh,
-        config: &'a Config,
+        settings: &'a Settings,
+        camera: Camera,
         size: (u16, u16),
         answering: Arc<AtomicBool>,
     ) -> Self {
+        let args = &settings.args;
         Viewer {
             mesh,
-            config,
-            state: ViewState::new(config.camera, config.mode, config.spin),
+            settings,
+            options: settings.render_options(),
+            state: ViewState::new(camera, args.mode.into(), args.spin),
             size,
             renderer: Renderer::new(),
             fb: Framebuffer::new(0, 0),
             grid: CellGrid::new(0, 0),
-            screen: Screen::with_depth(config.encoding.depth()),
-            encoding: config.encoding.clone(),
+            screen: Screen::with_depth(settings.depth),
+            encoding: settings.encoding(),
             out: Vec::new(),
-            interval: Duration::from_secs_f64(1.0 / config.fps.max(1) as f64),
-            link: Link::new(config.max_rate),
+            interval: Duration::from_secs_f64(1.0 / args.fps.max(1) as f64),
+            link: Link::new(args.max_rate),
             answering,
             rung: 0,
             rough: false,
@@ -206,7 +168,7 @@ impl<'a> Viewer<'a> {
 
     /// The time between frames at `--fps`.
     fn base_interval(&self) -> Duration {
-        Duration::from_secs_f64(1.0 / self.config.fps.max(1) as f64)
+        Duration::from_secs_f64(1.0 / self.settings.args.fps.max(1) as f64)
     }
 
     fn run(&mut self, rx: &Receiver<Msg>, guard: &terminal::Guard) -> anyhow::Result<()> {
@@ -419,8 +381,8 @@ impl<'a> Viewer<'a> {
         }
         let options = RenderOptions {
             mode: self.state.mode,
-            pixel_aspect: PixelAspect(self.encoding.glyphs().pixel_aspect(self.config.cell_aspect)),
-            ..self.config.options
+            pixel_aspect: PixelAspect(self.settings.pixel_aspect()),
+            ..self.options
         };
         self.renderer
             .render(self.mesh, &self.state.camera, &options, &mut self.fb);
@@ -438,7 +400,7 @@ impl<'a> Viewer<'a> {
         if self.state.help {
             put_help(&mut self.grid);
         }
-        let tolerance = self.config.tolerance;
+        let tolerance = self.settings.args.tolerance;
         let budget = self.link.budget(self.base_interval());
         let quality = |rung: usize| Quality {
             tolerance,
@@ -456,7 +418,7 @@ impl<'a> Viewer<'a> {
         let n = if !moving {
             self.rough = false;
             plan(Quality::EXACT)
-        } else if self.config.quality == QualityMode::Exact {
+        } else if self.settings.args.quality == QualityArg::Exact {
             self.rough = tolerance > 0;
             plan(quality(0))
         } else {
@@ -534,11 +496,11 @@ impl<'a> Viewer<'a> {
         };
         format!(
             " {} │ {} triangles │ {} │ {} {} │ yaw {:.0}° pitch {:.0}° distance {:.2} fov {:.0}° │ {fps} │ {} B/frame │ {}{} │ ? keys",
-            self.config.model,
+            self.settings.args.model.to_string_lossy(),
             self.mesh.triangle_count(),
             self.mode_name(),
-            self.glyphs_name(),
-            self.color_name(),
+            value_name(self.settings.args.glyphs),
+            value_name(self.settings.color()),
             c.yaw,
             c.pitch,
             c.distance,
@@ -553,100 +515,21 @@ impl<'a> Viewer<'a> {
     }
 
     /// The drawing mode as `--mode` spells it.
-    fn mode_name(&self) -> &'static str {
-        match self.state.mode {
-            Mode::Solid => "solid",
-            Mode::Wireframe => "wireframe",
-        }
-    }
-
-    /// The glyph set as `--glyphs` spells it.
-    fn glyphs_name(&self) -> &'static str {
-        match self.encoding.glyphs() {
-            GlyphSet::Half => "half",
-            GlyphSet::Quadrant => "quadrant",
-            GlyphSet::Sextant => "sextant",
-            GlyphSet::Braille => "braille",
-            GlyphSet::Ascii => "ascii",
-        }
-    }
-
-    /// The colour depth as `--color` spells it (what `auto` chose, when it was `auto`).
-    fn color_name(&self) -> &'static str {
-        match self.encoding.depth() {
-            ColorDepth::TrueColor => "truecolor",
-            ColorDepth::Ansi256 => "256",
-            ColorDepth::Ansi16 => "16",
-            ColorDepth::None => "none",
-        }
+    fn mode_name(&self) -> String {
+        value_name(match self.state.mode {
+            Mode::Solid => ModeArg::Solid,
+            Mode::Wireframe => ModeArg::Wireframe,
+        })
     }
 
     /// The command that renders the current view as one frame, at the picture's size.
     fn command_line(&self) -> String {
-        let c = &self.state.camera;
-        let mut words: Vec<String> = vec!["tty3d".into(), self.config.model.clone()];
-        let mut flag = |name: &str, value: Option<String>| {
-            words.push(format!("--{name}"));
-            words.extend(value);
-        };
-        let size = format!("{}x{}", self.size.0.max(1), self.frame_rows().max(1));
-        flag("frame", None);
-        flag("size", Some(size));
-        flag("yaw", Some(c.yaw.to_string()));
-        flag("pitch", Some(c.pitch.to_string()));
-        flag("distance", Some(c.distance.to_string()));
-        flag("fov", Some(c.fov.to_string()));
-        flag("mode", Some(self.mode_name().into()));
-        flag("glyphs", Some(self.glyphs_name().into()));
-        flag("color", Some(self.color_name().into()));
-        let l = &self.config.options.lighting;
-        let smooth = l.shading == tty3d::Shading::Smooth;
-        flag(
-            "shading",
-            Some(if smooth { "smooth" } else { "flat" }.into()),
-        );
-        if smooth && self.config.crease != crate::cli::DEFAULT_CREASE {
-            flag("crease", Some(self.config.crease.to_string()));
-        }
-        if let tty3d::Light::Direction(d) = l.light {
-            flag("light", Some(format!("{},{},{}", d.x, d.y, d.z)));
-        }
-        if let Some(s) = l.specular {
-            flag("specular", Some(s.to_string()));
-        }
-        if let Some(n) = l.shininess {
-            flag("shininess", Some(n.to_string()));
-        }
-        if l.fog > 0.0 {
-            flag("fog", None);
-        }
-        if self.config.options.antialias.get() > 1 {
-            flag("aa", Some(self.config.options.antialias.get().to_string()));
-        }
-        if let Some(bg) = self.config.options.background {
-            flag("background", Some(bg.to_string()));
-        }
-        if self.config.cell_aspect != crate::cli::DEFAULT_CELL_ASPECT {
-            flag("cell-aspect", Some(self.config.cell_aspect.to_string()));
-        }
-        if self.config.dither {
-            flag("dither", None);
-        }
-        if self.config.no_fit {
-            flag("no-fit", None);
-        }
-        if let Some(rate) = self.config.max_rate {
-            flag("max-rate", Some(rate.to_string()));
-        }
-        if self.config.quality == QualityMode::Exact {
-            flag("quality", Some("exact".into()));
-        }
-        // Every word as one shell word: `#` would start a comment, a space split a name.
-        words
-            .iter()
-            .map(|w| shell_quote(w))
-            .collect::<Vec<_>>()
-            .join(" ")
+        self.settings.command_line(&Shown {
+            camera: self.state.camera,
+            mode: self.state.mode,
+            cols: self.size.0,
+            rows: self.frame_rows(),
+        })
     }
 }
 
@@ -690,30 +573,9 @@ fn put_help(grid: &mut CellGrid) {
     grid.put_text(x0, y0 + h - 1, &format!("└{bar}┘"));
 }
 
-/// `s` as one shell word: as it is when plain, else in single quotes.
-fn shell_quote(s: &str) -> String {
-    let plain = !s.is_empty()
-        && s.chars()
-            .all(|c| c.is_ascii_alphanumeric() || "_./-+:@%,".contains(c));
-    if plain {
-        s.to_string()
-    } else {
-        format!("'{}'", s.replace('\'', "'\\''"))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn shell_words_are_quoted_only_when_needed() {
-        assert_eq!(shell_quote("models/cube.obj"), "models/cube.obj");
-        assert_eq!(shell_quote("#102030"), "'#102030'");
-        assert_eq!(shell_quote("-0.5,1,2"), "-0.5,1,2");
-        assert_eq!(shell_quote("my model.obj"), "'my model.obj'");
-        assert_eq!(shell_quote("it's.obj"), "'it'\\''s.obj'");
-    }
 
     #[test]
     fn the_help_box_fits_and_is_clipped_without_panic() {

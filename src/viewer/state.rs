@@ -171,7 +171,7 @@ impl ViewState {
                 self.spinning = !self.spinning && self.spin_rate != 0.0;
                 if self.spin_rate == 0.0 {
                     // --spin 0: space starts a gentle spin rather than doing nothing.
-                    self.spin_rate = super::DEFAULT_SPIN;
+                    self.spin_rate = crate::cli::DEFAULT_SPIN;
                     self.spinning = true;
                 }
                 Action::Redraw
