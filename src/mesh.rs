@@ -105,6 +105,32 @@ impl Mesh {
         }
     }
 
+    /// A mesh in one call: its vertex positions, and its faces as lists of zero-based
+    /// indices into them (polygons of three or more vertices, any winding).
+    ///
+    /// ```
+    /// use tty3d::{Mesh, glam::Vec3};
+    /// let square = Mesh::from_faces(
+    ///     [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
+    ///     [[0, 1, 2, 3]],
+    /// )?;
+    /// assert_eq!((square.positions().len(), square.face_count()), (4, 1));
+    /// # Ok::<(), tty3d::MeshError>(())
+    /// ```
+    pub fn from_faces<F: AsRef<[u32]>>(
+        positions: impl IntoIterator<Item = Vec3>,
+        faces: impl IntoIterator<Item = F>,
+    ) -> Result<Mesh, MeshError> {
+        let mut mesh = Mesh::new();
+        for p in positions {
+            mesh.add_vertex(p)?;
+        }
+        for f in faces {
+            mesh.add_face(f.as_ref())?;
+        }
+        Ok(mesh)
+    }
+
     /// Adds a vertex and returns its index; refuses NaN and infinite coordinates.
     pub fn add_vertex(&mut self, p: Vec3) -> Result<u32, MeshError> {
         if !p.is_finite() {
@@ -607,5 +633,23 @@ mod tests {
         m.add_face(&[0, 1, 2]).unwrap();
         m.fit_to_unit_sphere();
         assert_eq!(m.positions()[0], Vec3::ZERO);
+    }
+    #[test]
+    fn a_mesh_from_faces_in_one_call_checks_what_it_is_given() {
+        let p = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        let m = Mesh::from_faces(p, [vec![0, 1, 2]]).unwrap();
+        assert_eq!(m.face(0), &[0, 1, 2]);
+        assert!(matches!(
+            Mesh::from_faces(p, [[0, 1, 3]]),
+            Err(MeshError::IndexOutOfRange { index: 3, count: 3 })
+        ));
+        assert!(matches!(
+            Mesh::from_faces(p, [[0u32, 1]]),
+            Err(MeshError::TooFewVertices(2))
+        ));
+        assert!(matches!(
+            Mesh::from_faces([Vec3::NAN], Vec::<[u32; 3]>::new()),
+            Err(MeshError::NonFinite(_))
+        ));
     }
 }
