@@ -7,8 +7,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use tty3d::{
-    Camera, CellGrid, ColorDepth, Encoding, Framebuffer, GlyphSet, Mesh, PixelAspect, Quality,
-    RenderOptions, Renderer, Screen,
+    Camera, ColorDepth, Encoding, GlyphSet, Mesh, PixelAspect, Presenter, Quality, RenderOptions,
 };
 
 const COLS: u16 = 160;
@@ -19,11 +18,8 @@ const DEG_PER_FRAME: f32 = 90.0 / 30.0;
 struct Spinner {
     mesh: Mesh,
     camera: Camera,
-    renderer: Renderer,
-    fb: Framebuffer,
-    grid: CellGrid,
-    screen: Screen,
-    encoding: Encoding,
+    /// What the viewer draws through.
+    presenter: Presenter,
     options: RenderOptions,
     out: Vec<u8>,
 }
@@ -51,11 +47,7 @@ impl Spinner {
                 ),
                 ..Camera::default()
             },
-            renderer: Renderer::new(),
-            fb: Framebuffer::new(w, h),
-            grid: CellGrid::new(COLS, ROWS),
-            screen: Screen::new(),
-            encoding,
+            presenter: Presenter::new(encoding),
             options: RenderOptions {
                 pixel_aspect: PixelAspect(aspect),
                 ..RenderOptions::default()
@@ -71,15 +63,15 @@ impl Spinner {
 
     fn frame_within(&mut self, full: bool, tolerance: u8) -> usize {
         self.camera.yaw += DEG_PER_FRAME;
-        self.renderer
-            .render(&self.mesh, &self.camera, &self.options, &mut self.fb);
-        self.grid.put_frame(&self.fb, 0, &mut self.encoding);
+        let p = &mut self.presenter;
+        p.render(&self.mesh, &self.camera, &self.options, (COLS, ROWS), ROWS);
         if full {
-            self.screen.invalidate();
+            p.invalidate();
         }
         self.out.clear();
-        self.screen
-            .draw(&self.grid, Quality::within(tolerance), &mut self.out)
+        let n = p.plan(Quality::within(tolerance), &mut self.out);
+        p.commit();
+        n
     }
 }
 

@@ -50,6 +50,7 @@ mod fmath;
 mod framebuffer;
 mod load;
 mod mesh;
+mod present;
 mod raster;
 mod render;
 mod shade;
@@ -68,6 +69,7 @@ pub use load::{
     open_model_with_progress, parse_model, parse_obj,
 };
 pub use mesh::{DEFAULT_COLOR, Material, Mesh, MeshError, NO_NORMAL};
+pub use present::Presenter;
 pub use raster::{Fixed, PolygonFiller, SUBPIXEL, SUBPIXEL_BITS, line_pixels};
 pub use render::{Antialias, Mode, PixelAspect, RenderOptions, Renderer, render};
 pub use shade::{

@@ -24,10 +24,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 
-use tty3d::{
-    Camera, Cell, CellGrid, Encoding, Framebuffer, Mesh, Mode, PixelAspect, Quality, RenderOptions,
-    Renderer, Screen,
-};
+use tty3d::{Camera, Cell, CellGrid, Mesh, Mode, PixelAspect, Presenter, Quality, RenderOptions};
 
 use crate::cli::{ModeArg, QualityArg, Settings, Shown, value_name};
 
@@ -99,11 +96,8 @@ struct Viewer<'a> {
     options: RenderOptions,
     state: ViewState,
     size: (u16, u16),
-    renderer: Renderer,
-    fb: Framebuffer,
-    grid: CellGrid,
-    screen: Screen,
-    encoding: Encoding,
+    /// Renderer, buffers, the screen's cells: the picture as drawn.
+    presenter: Presenter,
     out: Vec<u8>,
     /// The time between frames now: 1/fps, longer while the link is behind.
     interval: Duration,
@@ -145,11 +139,7 @@ impl<'a> Viewer<'a> {
             options: settings.render_options(),
             state: ViewState::new(camera, args.mode.into(), args.spin),
             size,
-            renderer: Renderer::new(),
-            fb: Framebuffer::new(0, 0),
-            grid: CellGrid::new(0, 0),
-            screen: Screen::with_depth(settings.depth),
-            encoding: settings.encoding(),
+            presenter: Presenter::new(settings.encoding()),
             out: Vec::new(),
             interval: Duration::from_secs_f64(1.0 / args.fps.max(1) as f64),
             link: Link::new(args.max_rate),
@@ -339,7 +329,7 @@ impl<'a> Viewer<'a> {
             Action::None => Flow::Continue,
             Action::Redraw => Flow::Draw,
             Action::Repaint => {
-                self.screen.invalidate();
+                self.presenter.invalidate();
                 Flow::Draw
             }
             Action::Quit => Flow::Quit,
@@ -354,7 +344,7 @@ impl<'a> Viewer<'a> {
                 if let Ok(size) = crossterm::terminal::size() {
                     self.size = size;
                 }
-                self.screen.invalidate();
+                self.presenter.invalidate();
                 Flow::Draw
             }
         })
@@ -375,30 +365,28 @@ impl<'a> Viewer<'a> {
     fn draw(&mut self, moving: bool) -> anyhow::Result<Duration> {
         let (cols, rows) = self.size;
         let frame_rows = self.frame_rows();
-        let (w, h) = self.encoding.pixels_for(cols as u32, frame_rows as u32);
-        if self.fb.width() != w || self.fb.height() != h {
-            self.fb.resize(w, h);
-        }
         let options = RenderOptions {
             mode: self.state.mode,
             pixel_aspect: PixelAspect(self.settings.pixel_aspect()),
             ..self.options
         };
-        self.renderer
-            .render(self.mesh, &self.state.camera, &options, &mut self.fb);
-        if self.grid.cols() != cols || self.grid.rows() != rows {
-            self.grid.resize(cols, rows);
-        }
-        self.grid.put_frame(&self.fb, 0, &mut self.encoding);
-        if frame_rows < rows {
-            let status = self.status_line(moving);
+        // Composed before the grid is borrowed for drawing over.
+        let status = (frame_rows < rows).then(|| self.status_line(moving));
+        let grid = self.presenter.render(
+            self.mesh,
+            &self.state.camera,
+            &options,
+            (cols, rows),
+            frame_rows,
+        );
+        if let Some(status) = status {
             for c in 0..cols {
-                self.grid.set(c, frame_rows, Cell::BLANK);
+                grid.set(c, frame_rows, Cell::BLANK);
             }
-            self.grid.put_text(0, frame_rows, &status);
+            grid.put_text(0, frame_rows, &status);
         }
         if self.state.help {
-            put_help(&mut self.grid);
+            put_help(grid);
         }
         let tolerance = self.settings.args.tolerance;
         let budget = self.link.budget(self.base_interval());
@@ -409,11 +397,11 @@ impl<'a> Viewer<'a> {
         // Each frame between two questions: their answers time it on the link.
         let asking = self.link.asking();
         let lead: &[u8] = if asking { link::QUESTION } else { b"" };
-        let (screen, grid, out) = (&mut self.screen, &self.grid, &mut self.out);
+        let (presenter, out) = (&mut self.presenter, &mut self.out);
         let mut plan = |q: Quality| {
             out.clear();
             out.extend_from_slice(lead);
-            screen.plan(grid, q, out)
+            presenter.plan(q, out)
         };
         let n = if !moving {
             self.rough = false;
@@ -426,7 +414,7 @@ impl<'a> Viewer<'a> {
             self.rough = self.rung > 0 || tolerance > 0;
             self.out.len() - lead.len()
         };
-        self.screen.commit();
+        self.presenter.commit();
         let start = Instant::now();
         if n > 0 {
             if asking {
