@@ -73,7 +73,7 @@ pub use present::Presenter;
 pub use raster::{Fixed, PolygonFiller, SUBPIXEL, SUBPIXEL_BITS, line_pixels};
 pub use render::{Antialias, Mode, PixelAspect, RenderOptions, Renderer, render};
 pub use shade::{
-    AMBIENT, DIFFUSE, Light, Lighting, Shading, blinn_phong, flat_colour, headlight_brightness,
+    AMBIENT, DIFFUSE, Light, Lighting, Shading, blinn_phong, flat_color, headlight_brightness,
     linear_to_srgb, newell_normal, srgb_to_linear,
 };
 pub use shapes::{BUILTIN_NAMES, builtin, cube, tetrahedron, to_obj, torus, uv_sphere};

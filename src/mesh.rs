@@ -145,7 +145,7 @@ impl Mesh {
 
     /// Gives vertex `v` its own colour; faces with coloured vertices take their average
     /// instead of their material's colour. Vertices never coloured keep the default colour.
-    pub fn set_vertex_colour(&mut self, v: u32, colour: Rgb) -> Result<(), MeshError> {
+    pub fn set_vertex_color(&mut self, v: u32, colour: Rgb) -> Result<(), MeshError> {
         self.check_indices(&[v])?;
         if self.colours.is_empty() {
             self.colours.resize(self.positions.len(), DEFAULT_COLOR);
@@ -155,7 +155,7 @@ impl Mesh {
     }
 
     /// The per-vertex colours: empty when the model has none.
-    pub fn vertex_colours(&self) -> &[Rgb] {
+    pub fn vertex_colors(&self) -> &[Rgb] {
         &self.colours
     }
 
@@ -294,7 +294,7 @@ impl Mesh {
 
     /// The colour face `i` is drawn in: the average of its vertices' colours when the model
     /// has vertex colours, else its material's diffuse colour.
-    pub fn face_colour(&self, i: usize) -> Rgb {
+    pub fn face_color(&self, i: usize) -> Rgb {
         if self.colours.is_empty() {
             return self.materials[self.face_material(i) as usize].diffuse;
         }
@@ -566,13 +566,13 @@ mod tests {
         let mut m = square();
         let red = m.add_material(Material::new("red", Rgb::new(255, 0, 0)));
         m.add_face_with_material(&[0, 1, 2], red).unwrap();
-        assert_eq!(m.face_colour(1), Rgb::new(255, 0, 0));
-        m.set_vertex_colour(0, Rgb::new(0, 0, 0)).unwrap();
-        m.set_vertex_colour(1, Rgb::new(90, 30, 3)).unwrap();
-        m.set_vertex_colour(2, Rgb::new(0, 0, 0)).unwrap();
-        assert_eq!(m.face_colour(1), Rgb::new(30, 10, 1));
+        assert_eq!(m.face_color(1), Rgb::new(255, 0, 0));
+        m.set_vertex_color(0, Rgb::new(0, 0, 0)).unwrap();
+        m.set_vertex_color(1, Rgb::new(90, 30, 3)).unwrap();
+        m.set_vertex_color(2, Rgb::new(0, 0, 0)).unwrap();
+        assert_eq!(m.face_color(1), Rgb::new(30, 10, 1));
         m.add_vertex(Vec3::ONE).unwrap();
-        assert_eq!(m.vertex_colours()[4], DEFAULT_COLOR);
+        assert_eq!(m.vertex_colors()[4], DEFAULT_COLOR);
     }
 
     #[test]

@@ -15,7 +15,7 @@ use crate::clip::{
 use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
-use crate::shade::{FaceShading, LightSetup, Lighting, flat_colour, newell_normal};
+use crate::shade::{FaceShading, LightSetup, Lighting, flat_color, newell_normal};
 
 /// How faces are drawn.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -153,7 +153,7 @@ impl Renderer {
             Mode::Wireframe => {
                 for i in 0..mesh.face_count() {
                     self.gather(mesh.face(i));
-                    let colour = flat_colour(mesh.face_colour(i), newell_normal(&self.poly));
+                    let colour = flat_color(mesh.face_color(i), newell_normal(&self.poly));
                     let f = mesh.face(i);
                     for k in 0..f.len() {
                         let (a, b) = (f[k], f[(k + 1) % f.len()]);
@@ -292,7 +292,7 @@ impl Renderer {
         if normal == Vec3::ZERO || !normal.is_finite() {
             return; // zero area in camera space
         }
-        let colour = flat_colour(mesh.face_colour(i), normal);
+        let colour = flat_color(mesh.face_color(i), normal);
         let centroid = self.poly.iter().copied().sum::<Vec3>() / self.poly.len() as f32;
         // The face's depth range, from its nearest and farthest vertex as drawn.
         let drawn = if all_simple {

@@ -53,7 +53,7 @@ pub fn headlight_brightness(normal_camera: Vec3) -> f32 {
 }
 
 /// Flat shading: the material colour times the headlight brightness, rounded per channel.
-pub fn flat_colour(material: Rgb, normal_camera: Vec3) -> Rgb {
+pub fn flat_color(material: Rgb, normal_camera: Vec3) -> Rgb {
     material.scaled(headlight_brightness(normal_camera))
 }
 
@@ -102,11 +102,11 @@ mod tests {
     #[test]
     fn flat_colour_scales_the_material() {
         assert_eq!(
-            flat_colour(Rgb::new(200, 100, 50), Vec3::Z),
+            flat_color(Rgb::new(200, 100, 50), Vec3::Z),
             Rgb::new(200, 100, 50)
         );
         assert_eq!(
-            flat_colour(Rgb::new(200, 100, 50), Vec3::X),
+            flat_color(Rgb::new(200, 100, 50), Vec3::X),
             Rgb::new(60, 30, 15)
         );
     }
@@ -316,7 +316,7 @@ impl FaceShading {
         corner_normals: &mut Vec<Vec3>,
     ) -> Self {
         let material = &mesh.materials()[mesh.face_material(i) as usize];
-        let c = mesh.face_colour(i);
+        let c = mesh.face_color(i);
         let normal = normal.normalize_or(Vec3::Z);
         let smooth = light.lighting.shading == Shading::Smooth && poly.len() >= 3;
         corner_normals.clear();

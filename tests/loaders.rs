@@ -198,7 +198,7 @@ fn ascii_ply_with_quads_and_vertex_colours() {
     );
     let m = tty3d::load(&path).unwrap().mesh;
     assert_eq!((m.face_count(), m.triangle_count()), (6, 12));
-    assert_eq!(m.face_colour(0), Rgb::new(200, 40, 10));
+    assert_eq!(m.face_color(0), Rgb::new(200, 40, 10));
 }
 
 fn binary_ply(big_endian: bool) -> Vec<u8> {
@@ -312,14 +312,14 @@ fn obj_vertex_colours_normals_points_and_tabs() {
     let path = file("obj", "features.obj", text.as_bytes());
     let m = tty3d::load(&path).unwrap().mesh;
     assert_eq!(
-        m.vertex_colours(),
+        m.vertex_colors(),
         &[
             Rgb::new(255, 0, 0),
             Rgb::new(0, 0, 255),
             Rgb::new(255, 255, 255)
         ]
     );
-    assert_eq!(m.face_colour(0), Rgb::new(170, 85, 170));
+    assert_eq!(m.face_color(0), Rgb::new(170, 85, 170));
     assert_eq!(m.normals(), &[Vec3::Z]);
     assert_eq!(m.face_normals(0), Some(&[0, 0, 0][..]));
     let path = file(

@@ -212,7 +212,7 @@ impl ObjParser<'_> {
         };
         let [r, g, b] = rgb.map(|c| unit_to_byte(c * scale));
         self.mesh
-            .set_vertex_colour(v, Rgb::new(r, g, b))
+            .set_vertex_color(v, Rgb::new(r, g, b))
             .map_err(|e| e.to_string())
     }
 

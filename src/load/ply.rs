@@ -378,7 +378,7 @@ impl Builder {
             let byte = |c: f64| (c * scale).round().clamp(0.0, 255.0) as u8;
             let _ = self
                 .mesh
-                .set_vertex_colour(v, Rgb::new(byte(red), byte(green), byte(blue)));
+                .set_vertex_color(v, Rgb::new(byte(red), byte(green), byte(blue)));
         }
         Ok(())
     }
