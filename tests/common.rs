@@ -35,10 +35,19 @@ pub fn visible_ansi(fb: &Framebuffer) -> String {
 }
 
 /// The shared real-world models folder, or `None` (with a note on stderr) when it is absent.
+///
+/// With `TTY3D_REQUIRE_SHARED_MODELS` set (as CI sets it where `../shared` is there), a
+/// missing folder fails the test instead: a checkout whose models have moved must not
+/// pass by testing nothing.
 pub fn shared_models() -> Option<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
     if dir.is_dir() {
         Some(dir)
+    } else if std::env::var_os("TTY3D_REQUIRE_SHARED_MODELS").is_some() {
+        panic!(
+            "{} is not here, and TTY3D_REQUIRE_SHARED_MODELS asks for it",
+            dir.display()
+        );
     } else {
         eprintln!("skipped: {} is not here", dir.display());
         None
