@@ -47,6 +47,7 @@ mod camera;
 mod clip;
 mod encode;
 mod fmath;
+mod frame;
 mod framebuffer;
 mod load;
 mod mesh;
@@ -63,6 +64,7 @@ pub use encode::{
     Quality, Quantizer, Screen, dither, encode_frame, to_ansi, to_text, write_ansi, write_frame,
     xterm256,
 };
+pub use frame::{CellView, Frame, Output};
 pub use framebuffer::{Framebuffer, Rgb};
 pub use load::{
     LoadError, Loaded, SUPPORTED_FORMATS, load, load_with_progress, open_model,
