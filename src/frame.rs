@@ -209,6 +209,32 @@ impl Frame {
     }
 }
 
+/// A [`Frame`] as a ratatui widget: its cells drawn into the buffer from the area's top
+/// left corner, clipped to the area (and to the buffer).
+#[cfg(feature = "ratatui")]
+impl ratatui_core::widgets::Widget for &Frame {
+    fn render(self, area: ratatui_core::layout::Rect, buf: &mut ratatui_core::buffer::Buffer) {
+        use ratatui_core::style::Color;
+        let mut palette = crate::encode::Quantizer::new(self.output.depth);
+        let mut colour = |c: Option<Rgb>| match (c, self.output.depth) {
+            (None, _) => Color::Reset,
+            (Some(c), ColorDepth::TrueColor | ColorDepth::None) => Color::Rgb(c.r, c.g, c.b),
+            (Some(c), ColorDepth::Ansi256 | ColorDepth::Ansi16) => Color::Indexed(palette.index(c)),
+        };
+        for cell in self.cells() {
+            if cell.col >= area.width || cell.row >= area.height {
+                continue;
+            }
+            let at = (area.x + cell.col, area.y + cell.row);
+            if let Some(target) = buf.cell_mut(at) {
+                target.set_char(cell.ch);
+                target.set_fg(colour(cell.fg));
+                target.set_bg(colour(cell.bg));
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
