@@ -58,6 +58,29 @@ impl Camera {
     /// The default vertical field of view.
     pub const DEFAULT_FOV: f32 = 50.0;
 
+    /// The orbit camera at `eye` looking at `target` with vertical field of view `fov`
+    /// (up is +Y): distance |eye − target|, yaw ψ = atan2(dx, dz), pitch θ = atan2(dy,
+    /// √(dx² + dz²)). Straight above or below the target the pitch is kept at
+    /// ±[`PITCH_LIMIT`], as the orbit keeps it.
+    ///
+    /// ```
+    /// use tty3d::{Camera, glam::Vec3};
+    /// let c = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 40.0);
+    /// assert_eq!((c.yaw, c.pitch, c.distance, c.fov), (0.0, 0.0, 5.0, 40.0));
+    /// assert!((c.view().eye() - Vec3::new(0.0, 0.0, 5.0)).length() < 1e-5);
+    /// ```
+    pub fn look_at(eye: Vec3, target: Vec3, fov: f32) -> Camera {
+        let d = (eye - target).as_dvec3();
+        let flat = (d.x * d.x + d.z * d.z).sqrt();
+        Camera {
+            target,
+            distance: d.length() as f32,
+            yaw: crate::fmath::atan2_deg(d.x, d.z) as f32,
+            pitch: (crate::fmath::atan2_deg(d.y, flat) as f32).clamp(-PITCH_LIMIT, PITCH_LIMIT),
+            fov,
+        }
+    }
+
     /// The distance at which a sphere of `radius` about the target just fits a
     /// `width × height` image of square pixels at vertical field of view `fov`, with a 5%
     /// margin: d = 1.05·r / sin(α), α the smaller of the vertical and horizontal half-angles.
@@ -298,5 +321,23 @@ mod tests {
         assert!((d - 2.1).abs() < 1e-5);
         // A tall, narrow image: the horizontal half-angle is smaller, so the camera backs off.
         assert!(Camera::framing_distance(1.0, 60.0, 10, 48) > 2.1 * 2.0);
+    }
+    /// `look_at` puts the eye where it was asked, from every side and height.
+    #[test]
+    fn look_at_puts_the_eye_where_it_was_asked() {
+        let target = Vec3::new(1.0, -2.0, 0.5);
+        for eye in [
+            Vec3::new(3.0, 1.0, -4.0),
+            Vec3::new(-7.0, 0.0, 0.0),
+            Vec3::new(0.0, 5.0, 0.1),
+            Vec3::new(-2.0, -3.0, -6.0),
+        ] {
+            let c = Camera::look_at(eye, target, 50.0);
+            let got = c.view().eye();
+            assert!(
+                (got - eye).length() < 1e-4 * (eye - target).length(),
+                "{eye}: {got}"
+            );
+        }
     }
 }

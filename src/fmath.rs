@@ -153,6 +153,43 @@ pub(crate) fn sin_cos_deg(degrees: f64) -> (f64, f64) {
     (s + 0.0, c + 0.0)
 }
 
+/// The angle of the point (x, y) from the +x axis, in degrees in (−180°, 180°]: atan2.
+///
+/// With +, −, ×, ÷ and √ only. |y/x| is brought to at most 1 (atan t = 90° − atan 1/t),
+/// then twice halved by atan t = 2·atan(t / (1 + √(1 + t²))) to |t| ≤ tan(π/16) < 0.2,
+/// where atan t = Σ (−1)ᵏ t²ᵏ⁺¹/(2k + 1) reaches f64's precision within twelve terms.
+pub(crate) fn atan2_deg(y: f64, x: f64) -> f64 {
+    if !(x.is_finite() && y.is_finite()) {
+        return f64::NAN;
+    }
+    if x == 0.0 && y == 0.0 {
+        return 0.0;
+    }
+    let (ax, ay) = (x.abs(), y.abs());
+    // The angle in the first octant, of t = small/large ≤ 1.
+    let swapped = ay > ax;
+    let mut t = if swapped { ax / ay } else { ay / ax };
+    for _ in 0..2 {
+        t /= 1.0 + (1.0 + t * t).sqrt();
+    }
+    let t2 = t * t;
+    let mut sum = 0.0;
+    let mut k = 12;
+    while k > 0 {
+        k -= 1;
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        sum = sum * t2 + sign / (2 * k + 1) as f64;
+    }
+    let mut a = 4.0 * sum * t * (180.0 / std::f64::consts::PI);
+    if swapped {
+        a = 90.0 - a;
+    }
+    if x < 0.0 {
+        a = 180.0 - a;
+    }
+    if y < 0.0 { -a } else { a }
+}
+
 /// 2ᵏ exactly (as far as f64 holds it), from the bits.
 fn pow2(k: i32) -> f64 {
     if k < -1022 {
@@ -257,5 +294,25 @@ mod tests {
         assert!(close(log2(1e-310), 1e-310f64.log2(), 1e-14));
         assert_eq!(pow01(0.0, 2.0), 0.0);
         assert_eq!(pow01(1.0, 2.0), 1.0);
+    }
+    #[test]
+    fn arctangents_agree_with_the_platforms() {
+        for i in -400..=400 {
+            for j in -40..=40 {
+                let (y, x) = (i as f64 * 0.0731, j as f64 * 0.917 + 0.003);
+                let ours = atan2_deg(y, x);
+                let theirs = y.atan2(x).to_degrees();
+                assert!(
+                    (ours - theirs).abs() < 1e-12,
+                    "atan2({y}, {x}): {ours} vs {theirs}"
+                );
+            }
+        }
+        assert_eq!(atan2_deg(0.0, 1.0), 0.0);
+        assert_eq!(atan2_deg(1.0, 0.0), 90.0);
+        assert_eq!(atan2_deg(0.0, -1.0), 180.0);
+        assert_eq!(atan2_deg(-1.0, 0.0), -90.0);
+        assert!((atan2_deg(1.0, 1.0) - 45.0).abs() < 1e-13);
+        assert_eq!(atan2_deg(0.0, 0.0), 0.0);
     }
 }
