@@ -6,7 +6,7 @@
 //! → colour, flat or per pixel (`shade`) → framebuffer; with anti-aliasing, at aa × the
 //! size and resolved down.
 
-use glam::{Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 
 use crate::camera::{Camera, Projection, View};
 use crate::clip::{
@@ -126,9 +126,22 @@ impl Renderer {
         options: &RenderOptions,
         fb: &mut Framebuffer,
     ) {
+        self.render_scene(&[(mesh, Mat4::IDENTITY)], camera, options, fb);
+    }
+
+    /// Clears `fb` and draws every mesh of `scene`, each placed in the world by its
+    /// transform (model → world), into one frame: the nearest surface wins across them
+    /// as within one, and the depth cue spans them all.
+    pub fn render_scene(
+        &mut self,
+        scene: &[(&Mesh, Mat4)],
+        camera: &Camera,
+        options: &RenderOptions,
+        fb: &mut Framebuffer,
+    ) {
         let k = options.antialias.get();
         if k > 1 {
-            return self.render_supersampled(mesh, camera, options, fb, k);
+            return self.render_supersampled(scene, camera, options, fb, k);
         }
         fb.clear();
         if fb.width() == 0 || fb.height() == 0 {
@@ -137,34 +150,37 @@ impl Renderer {
         let view = camera.view();
         let proj =
             Projection::new(camera, fb.width(), fb.height()).with_aspect(options.pixel_aspect.0);
-        self.transform_vertices(mesh, &view, &proj);
-        let light = LightSetup::new(
-            &options.lighting,
-            &view,
-            &self.camera_space,
-            options.background,
-        );
-        match options.mode {
-            Mode::Solid => {
-                for i in 0..mesh.face_count() {
-                    self.fill_face(mesh, i, &view, &proj, &light, fb);
+        let depth_range = if options.lighting.fog > 0.0 {
+            depth_range(scene, &view)
+        } else {
+            (0.0, 0.0)
+        };
+        let light = LightSetup::new(&options.lighting, &view, depth_range, options.background);
+        for &(mesh, transform) in scene {
+            let placed = Placement::of(transform);
+            self.transform_vertices(mesh, &placed, &view, &proj);
+            match options.mode {
+                Mode::Solid => {
+                    for i in 0..mesh.face_count() {
+                        self.fill_face(mesh, i, &placed, &view, &proj, &light, fb);
+                    }
                 }
-            }
-            Mode::Wireframe => {
-                for i in 0..mesh.face_count() {
-                    self.gather(mesh.face(i));
-                    let colour = flat_color(mesh.face_color(i), newell_normal(&self.poly));
-                    let f = mesh.face(i);
-                    for k in 0..f.len() {
-                        let (a, b) = (f[k], f[(k + 1) % f.len()]);
-                        self.segment(a, b, colour, &view, &proj, fb);
+                Mode::Wireframe => {
+                    for i in 0..mesh.face_count() {
+                        self.gather(mesh.face(i));
+                        let colour = flat_color(mesh.face_color(i), newell_normal(&self.poly));
+                        let f = mesh.face(i);
+                        for k in 0..f.len() {
+                            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+                            self.segment(a, b, colour, &view, &proj, fb);
+                        }
                     }
                 }
             }
-        }
-        let segment_colour = mesh.materials()[0].diffuse;
-        for &[a, b] in mesh.segments() {
-            self.segment(a, b, segment_colour, &view, &proj, fb);
+            let segment_colour = mesh.materials()[0].diffuse;
+            for &[a, b] in mesh.segments() {
+                self.segment(a, b, segment_colour, &view, &proj, fb);
+            }
         }
         if let Some(bg) = options.background {
             fb.fill_background(bg);
@@ -176,7 +192,7 @@ impl Renderer {
     /// lines) unless a background colour blends every edge.
     fn render_supersampled(
         &mut self,
-        mesh: &Mesh,
+        scene: &[(&Mesh, Mat4)],
         camera: &Camera,
         options: &RenderOptions,
         fb: &mut Framebuffer,
@@ -192,7 +208,7 @@ impl Renderer {
             background: None,
             ..*options
         };
-        self.render(mesh, camera, &inner, &mut hi);
+        self.render_scene(scene, camera, &inner, &mut hi);
         // Wireframe lines are thin: a pixel any of whose samples they touch is drawn.
         let need = if options.mode == Mode::Wireframe {
             1
@@ -204,14 +220,20 @@ impl Renderer {
     }
 
     /// Camera space for every vertex, and fixed-point pixels for those that need no clipping.
-    fn transform_vertices(&mut self, mesh: &Mesh, view: &View, proj: &Projection) {
+    fn transform_vertices(
+        &mut self,
+        mesh: &Mesh,
+        placed: &Placement,
+        view: &View,
+        proj: &Projection,
+    ) {
         let near = view.near();
         let guard = guard_band(proj);
         self.camera_space.clear();
         self.fixed.clear();
         self.simple.clear();
         for &p in mesh.positions() {
-            let c = view.to_camera(p);
+            let c = view.to_camera(placed.point(p));
             self.camera_space.push(c);
             let s = if c.z <= -near {
                 proj.project(c)
@@ -236,10 +258,12 @@ impl Renderer {
     }
 
     /// Fills face `i`, flat-shaded, with a perspective-correct depth test.
+    #[allow(clippy::too_many_arguments)]
     fn fill_face(
         &mut self,
         mesh: &Mesh,
         i: usize,
+        placed: &Placement,
         view: &View,
         proj: &Projection,
         light: &LightSetup,
@@ -320,7 +344,7 @@ impl Renderer {
             i,
             &self.poly,
             normal,
-            view,
+            &|n| view.direction_to_camera(placed.normal(n)),
             light,
             &mut self.corner_normals,
         );
@@ -375,6 +399,60 @@ impl Renderer {
             }
         });
     }
+}
+
+/// Where a mesh of a scene is: its model-to-world transform, and the matrix that turns
+/// its normals (the inverse transpose), both skipped for the identity so that a mesh on
+/// its own draws exactly as it always has.
+pub(crate) struct Placement {
+    transform: Option<Mat4>,
+    normals: Option<glam::Mat3>,
+}
+
+impl Placement {
+    fn of(transform: Mat4) -> Placement {
+        if transform == Mat4::IDENTITY {
+            return Placement {
+                transform: None,
+                normals: None,
+            };
+        }
+        let normals = glam::Mat3::from_mat4(transform).inverse().transpose();
+        Placement {
+            transform: Some(transform),
+            normals: normals.is_finite().then_some(normals),
+        }
+    }
+
+    /// A model-space point in the world.
+    #[inline]
+    fn point(&self, p: Vec3) -> Vec3 {
+        self.transform.map_or(p, |t| t.transform_point3(p))
+    }
+
+    /// A model-space normal in the world (not unit).
+    #[inline]
+    pub(crate) fn normal(&self, n: Vec3) -> Vec3 {
+        self.normals.map_or(n, |m| m * n)
+    }
+}
+
+/// The nearest and farthest distance (s = −z) of the vertices of `scene` in front of the
+/// camera, for the depth cue.
+fn depth_range(scene: &[(&Mesh, Mat4)], view: &View) -> (f32, f32) {
+    let near = view.near();
+    scene
+        .iter()
+        .flat_map(|&(mesh, transform)| {
+            let placed = Placement::of(transform);
+            mesh.positions()
+                .iter()
+                .map(move |&p| view.to_camera(placed.point(p)))
+        })
+        .filter(|c| c.z <= -near)
+        .fold((f32::INFINITY, 0.0f32), |(lo, hi), c| {
+            (lo.min(-c.z), hi.max(-c.z))
+        })
 }
 
 /// Renders `mesh` into a new `width × height` pixel framebuffer (a convenience for one frame).
@@ -575,5 +653,91 @@ mod tests {
             0,
         );
         assert_eq!(fb.width(), 0);
+    }
+    /// Two placed copies of a mesh draw exactly as one mesh holding both copies' moved
+    /// vertices; one at the identity as the mesh on its own.
+    #[test]
+    fn a_scene_draws_as_its_meshes_merged() {
+        let cube = shapes::cube();
+        let camera = Camera {
+            distance: 9.0,
+            ..Camera::default()
+        };
+        let options = RenderOptions::default();
+        let draw_scene = |scene: &[(&Mesh, Mat4)]| {
+            let mut fb = Framebuffer::new(60, 40);
+            Renderer::new().render_scene(scene, &camera, &options, &mut fb);
+            fb
+        };
+        let draw = |m: &Mesh| render(m, &camera, &options, 60, 40);
+        assert_eq!(draw_scene(&[(&cube, Mat4::IDENTITY)]), draw(&cube));
+        let (left, right) = (Vec3::new(-1.5, 0.25, 0.0), Vec3::new(1.5, -0.5, 0.0));
+        let scene = [
+            (&cube, Mat4::from_translation(left)),
+            (&cube, Mat4::from_translation(right)),
+        ];
+        let n = cube.positions().len() as u32;
+        let positions = cube
+            .positions()
+            .iter()
+            .map(|&p| p + left)
+            .chain(cube.positions().iter().map(|&p| p + right));
+        let faces = cube
+            .faces()
+            .map(<[u32]>::to_vec)
+            .chain(cube.faces().map(|f| f.iter().map(|i| i + n).collect()))
+            .collect::<Vec<Vec<u32>>>();
+        let merged = Mesh::from_faces(positions, faces).unwrap();
+        let (a, b) = (draw_scene(&scene), draw(&merged));
+        assert_eq!(a, b);
+        assert!(a.to_string().matches(|c| c != ' ' && c != '\n').count() > 200);
+    }
+
+    /// A rotated mesh in smooth shading: its normals turn with it, so it looks as the
+    /// same mesh rotated by hand (within a level or two of rounding).
+    #[test]
+    fn a_placed_mesh_turns_its_normals_with_it() {
+        let mut sphere = shapes::uv_sphere(24, 16);
+        sphere.compute_smooth_normals(40.0);
+        let turn = Mat4::from_rotation_y(0.7) * Mat4::from_rotation_x(-0.4);
+        let options = RenderOptions {
+            lighting: crate::shade::Lighting {
+                shading: crate::shade::Shading::Smooth,
+                light: crate::shade::Light::Direction(Vec3::new(1.0, 2.0, 0.5)),
+                ..Default::default()
+            },
+            ..RenderOptions::default()
+        };
+        let camera = Camera {
+            distance: 3.5,
+            ..Camera::default()
+        };
+        let mut placed = Framebuffer::new(50, 40);
+        Renderer::new().render_scene(&[(&sphere, turn)], &camera, &options, &mut placed);
+        // The sphere turned by hand, its normals worked out again from the turned faces.
+        let mut turned = Mesh::from_faces(
+            sphere.positions().iter().map(|&p| turn.transform_point3(p)),
+            sphere.faces().map(<[u32]>::to_vec).collect::<Vec<_>>(),
+        )
+        .unwrap();
+        turned.compute_smooth_normals(40.0);
+        let by_hand = render(&turned, &camera, &options, 50, 40);
+        let (mut compared, mut off) = (0, 0);
+        for y in 0..40 {
+            for x in 0..50 {
+                if let (Some(a), Some(b)) = (placed.pixel(x, y), by_hand.pixel(x, y)) {
+                    compared += 1;
+                    let d =
+                        a.r.abs_diff(b.r)
+                            .max(a.g.abs_diff(b.g))
+                            .max(a.b.abs_diff(b.b));
+                    off += (d > 2) as usize;
+                }
+            }
+        }
+        assert!(
+            compared > 500 && off == 0,
+            "{off} of {compared} pixels differ"
+        );
     }
 }

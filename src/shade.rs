@@ -260,27 +260,16 @@ pub(crate) struct LightSetup {
 }
 
 impl LightSetup {
-    /// The frame's light, in camera space, and the depth range for the depth cue.
+    /// The frame's light in camera space, with the depth range the depth cue spans.
     pub(crate) fn new(
         lighting: &Lighting,
         view: &View,
-        camera_space: &[Vec3],
+        depth_range: (f32, f32),
         background: Option<Rgb>,
     ) -> Self {
         let to_light = match lighting.light {
             Light::Headlight => None,
             Light::Direction(d) => Some(view.direction_to_camera(d).normalize_or(Vec3::Z)),
-        };
-        let near = view.near();
-        let depth_range = if lighting.fog > 0.0 {
-            camera_space
-                .iter()
-                .filter(|c| c.z <= -near)
-                .fold((f32::INFINITY, 0.0f32), |(lo, hi), c| {
-                    (lo.min(-c.z), hi.max(-c.z))
-                })
-        } else {
-            (0.0, 0.0)
         };
         LightSetup {
             classic: lighting.is_classic(),
@@ -305,13 +294,15 @@ pub(crate) struct FaceShading {
 }
 
 impl FaceShading {
-    /// Also fills `corner_normals` with the face's vertex normals in camera space (smooth).
+    /// Also fills `corner_normals` with the face's vertex normals in camera space
+    /// (smooth), each turned there from the mesh's by `to_camera`.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         mesh: &Mesh,
         i: usize,
         poly: &[Vec3],
         normal: Vec3,
-        view: &View,
+        to_camera: &dyn Fn(Vec3) -> Vec3,
         light: &LightSetup,
         corner_normals: &mut Vec<Vec3>,
     ) -> Self {
@@ -326,10 +317,7 @@ impl FaceShading {
                 let n = corners
                     .and_then(|c| c.get(k))
                     .filter(|&&n| n != crate::mesh::NO_NORMAL)
-                    .map(|&n| {
-                        view.direction_to_camera(mesh.normals()[n as usize])
-                            .normalize_or(normal)
-                    })
+                    .map(|&n| to_camera(mesh.normals()[n as usize]).normalize_or(normal))
                     .unwrap_or(normal);
                 corner_normals.push(n);
             }
