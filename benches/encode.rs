@@ -112,7 +112,7 @@ fn encode(c: &mut Criterion) {
     group.finish();
 }
 
-/// Times `write_frame` of `fb` with `enc` (buffers reused) as `SET/name`; returns the
+/// Times `Encoding::encode_into` of `fb` with `enc` (buffers reused) as `SET/name`; returns the
 /// bytes of one frame.
 fn bench_encoding(
     group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
@@ -121,13 +121,13 @@ fn bench_encoding(
     name: &str,
 ) -> usize {
     let mut out = Vec::new();
-    tty3d::write_frame(fb, &mut enc, &mut out);
+    enc.encode_into(fb, &mut out);
     let bytes = out.len();
     let id = BenchmarkId::new(format!("{:?}", enc.glyphs()), name);
     group.bench_function(id, |b| {
         b.iter(|| {
             out.clear();
-            tty3d::write_frame(fb, &mut enc, &mut out);
+            enc.encode_into(fb, &mut out);
             black_box(out.len())
         })
     });

@@ -37,7 +37,12 @@ fn bench_model(c: &mut Criterion, name: &str, mesh: &Mesh, sizes: &[(u32, u32)])
 
 fn frames(c: &mut Criterion) {
     let sizes = [(80, 24), (200, 60), (400, 120)];
-    bench_model(c, "cube", &fitted(tty3d::cube()), &sizes);
+    bench_model(
+        c,
+        "cube",
+        &fitted(tty3d::builtin("cube").expect("a built-in")),
+        &sizes,
+    );
     // 2 · 250 · 200 = 100,000 triangles.
     let sphere = tty3d::uv_sphere(250, 201);
     assert!(sphere.triangle_count() >= 100_000);

@@ -223,7 +223,10 @@ fn candidates() -> Vec<(&'static str, Quality, Coarse)> {
 }
 
 fn models() -> Vec<(String, Mesh)> {
-    let mut models = vec![("cube".to_string(), tty3d::cube())];
+    let mut models = vec![(
+        "cube".to_string(),
+        tty3d::builtin("cube").expect("a built-in"),
+    )];
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
     for name in ["teapot.obj", "spot.obj"] {
         match tty3d::load(&shared.join(name)) {
@@ -254,7 +257,7 @@ fn table() {
 
 fn planning(c: &mut Criterion) {
     table();
-    let mut t = Turntable::new(tty3d::cube());
+    let mut t = Turntable::new(tty3d::builtin("cube").expect("a built-in"));
     let mut screen = Screen::new();
     let mut out = Vec::new();
     screen.draw(t.turn(0.0), Quality::EXACT, &mut out);

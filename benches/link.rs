@@ -473,7 +473,10 @@ fn idle_bytes(model: &str) -> usize {
 
 fn main() {
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/teapot.obj");
-    let mut models = vec![("cube".to_string(), tty3d::cube())];
+    let mut models = vec![(
+        "cube".to_string(),
+        tty3d::builtin("cube").expect("a built-in"),
+    )];
     match tty3d::load(&shared) {
         Ok(l) => models.push((shared.to_string_lossy().into_owned(), l.mesh)),
         Err(e) => eprintln!("skipped the teapot: {e}"),

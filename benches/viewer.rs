@@ -30,7 +30,7 @@ impl Spinner {
     }
 
     fn in_set(set: GlyphSet) -> Self {
-        let mut mesh = tty3d::cube();
+        let mut mesh = tty3d::builtin("cube").expect("a built-in");
         mesh.fit_to_unit_sphere();
         let encoding = Encoding::new(set, ColorDepth::TrueColor, false);
         let (w, h) = encoding.pixels_for(COLS as u32, ROWS as u32);

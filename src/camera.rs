@@ -19,9 +19,6 @@ use glam::{DVec3, Vec2, Vec3};
 
 use crate::fmath::sin_cos_deg;
 
-/// The pitch is kept within ±`PITCH_LIMIT` degrees, just under straight up or down.
-pub const PITCH_LIMIT: f32 = 89.9;
-
 /// An orbit camera: where it looks, from how far, from which direction, how wide.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
@@ -31,7 +28,7 @@ pub struct Camera {
     pub distance: f32,
     /// Yaw ψ in degrees, about +Y; 0 puts the eye on +Z of the target.
     pub yaw: f32,
-    /// Pitch θ in degrees, clamped to ±[`PITCH_LIMIT`]; positive looks down from above.
+    /// Pitch θ in degrees, clamped to ±[`Camera::PITCH_LIMIT`]; positive looks down from above.
     pub pitch: f32,
     /// Vertical field of view in degrees, in (0, 180).
     pub fov: f32,
@@ -51,6 +48,8 @@ impl Default for Camera {
 }
 
 impl Camera {
+    /// The pitch is kept within ±`PITCH_LIMIT` degrees, just under straight up or down.
+    pub const PITCH_LIMIT: f32 = 89.9;
     /// The default yaw: a three-quarter view, so a cube shows three faces.
     pub const DEFAULT_YAW: f32 = 35.0;
     /// The default pitch: looking slightly down.
@@ -61,7 +60,7 @@ impl Camera {
     /// The orbit camera at `eye` looking at `target` with vertical field of view `fov`
     /// (up is +Y): distance |eye − target|, yaw ψ = atan2(dx, dz), pitch θ = atan2(dy,
     /// √(dx² + dz²)). Straight above or below the target the pitch is kept at
-    /// ±[`PITCH_LIMIT`], as the orbit keeps it.
+    /// ±[`Camera::PITCH_LIMIT`], as the orbit keeps it.
     ///
     /// ```
     /// use tty3d::{Camera, glam::Vec3};
@@ -76,7 +75,8 @@ impl Camera {
             target,
             distance: d.length() as f32,
             yaw: crate::fmath::atan2_deg(d.x, d.z) as f32,
-            pitch: (crate::fmath::atan2_deg(d.y, flat) as f32).clamp(-PITCH_LIMIT, PITCH_LIMIT),
+            pitch: (crate::fmath::atan2_deg(d.y, flat) as f32)
+                .clamp(-Camera::PITCH_LIMIT, Camera::PITCH_LIMIT),
             fov,
         }
     }
@@ -119,7 +119,7 @@ impl Camera {
         // not move when only the last bit of a sine would.
         let (sin_yaw, cos_yaw) = sin_cos_deg(self.yaw as f64);
         let (sin_pitch, cos_pitch) =
-            sin_cos_deg(self.pitch.clamp(-PITCH_LIMIT, PITCH_LIMIT) as f64);
+            sin_cos_deg(self.pitch.clamp(-Camera::PITCH_LIMIT, Camera::PITCH_LIMIT) as f64);
         let dir = DVec3::new(cos_pitch * sin_yaw, sin_pitch, cos_pitch * cos_yaw);
         let target = self.target.as_dvec3();
         let eye = target + dir * self.distance as f64;

@@ -15,7 +15,7 @@
 //! ```
 
 use crate::camera::Camera;
-use crate::encode::{Cell, CellGrid, ColorDepth, Encoding, GlyphSet, encode_frame, to_text};
+use crate::encode::{Cell, CellGrid, ColorDepth, Encoding, GlyphSet, to_text};
 use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::render::{PixelAspect, RenderOptions, Renderer};
@@ -185,7 +185,7 @@ impl Frame {
     /// The text a terminal shows: one line a row, each ending in `ESC[0m` (just a line
     /// feed without colour), exactly as `tty3d --frame` prints it.
     pub fn ansi(&self) -> String {
-        encode_frame(&self.fb, &mut self.output.encoding())
+        self.output.encoding().encode(&self.fb)
     }
 
     /// [`Frame::ansi`] with every escape made visible (`ESC` as `␛`), for a snapshot file

@@ -57,25 +57,18 @@ mod render;
 mod shade;
 mod shapes;
 
-pub use camera::{Camera, PITCH_LIMIT, Projection, View};
-pub use clip::{Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect};
+pub use camera::{Camera, Projection, View};
 pub use encode::{
-    ANSI16, ASCII_RAMP, CUBE_LEVELS, Cell, CellGrid, ColorDepth, Encoding, GlyphSet, LUMA_RAMP,
-    Quality, Quantizer, Screen, dither, encode_frame, to_ansi, to_text, write_ansi, write_frame,
-    xterm256,
+    Cell, CellGrid, ColorDepth, Encoding, GlyphSet, Quality, Quantizer, Screen, to_ansi, to_text,
+    write_ansi,
 };
 pub use frame::{CellView, Frame, Output};
 pub use framebuffer::{Framebuffer, Rgb};
 pub use load::{
-    LoadError, Loaded, SUPPORTED_FORMATS, load, load_with_progress, open_model,
-    open_model_with_progress, parse_model, parse_obj,
+    LoadError, Loaded, SUPPORTED_FORMATS, load, open_model, open_model_with_progress, parse_model,
 };
-pub use mesh::{DEFAULT_COLOR, Material, Mesh, MeshError, NO_NORMAL};
+pub use mesh::{Material, Mesh, MeshError};
 pub use present::Presenter;
-pub use raster::{Fixed, PolygonFiller, SUBPIXEL, SUBPIXEL_BITS, line_pixels};
 pub use render::{Antialias, Mode, PixelAspect, RenderOptions, Renderer, render};
-pub use shade::{
-    AMBIENT, DIFFUSE, Light, Lighting, Shading, blinn_phong, flat_color, headlight_brightness,
-    linear_to_srgb, newell_normal, srgb_to_linear,
-};
-pub use shapes::{BUILTIN_NAMES, builtin, cube, tetrahedron, to_obj, torus, uv_sphere};
+pub use shade::{Light, Lighting, Shading};
+pub use shapes::{BUILTIN_NAMES, builtin, to_obj, uv_sphere};

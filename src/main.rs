@@ -141,7 +141,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
     tty3d::Renderer::new().render(&mesh, &camera, &settings.render_options(), &mut fb);
     let mut out = Vec::new();
-    tty3d::write_frame(&fb, &mut encoding, &mut out);
+    encoding.encode_into(&fb, &mut out);
     output::write_stdout(&out).context("cannot write the frame to stdout")?;
     Ok(())
 }

@@ -74,14 +74,14 @@ pub struct Mesh {
     material_runs: Vec<(u32, u32)>,
     /// Vertex normals as read (OBJ `vn`), for smooth shading.
     normals: Vec<Vec3>,
-    /// Empty, or one per entry of `indices`: the normal of that face corner, or [`NO_NORMAL`].
+    /// Empty, or one per entry of `indices`: the normal of that face corner, or [`Mesh::NO_NORMAL`].
     normal_indices: Vec<u32>,
     segments: Vec<[u32; 2]>,
     materials: Vec<Material>,
 }
 
 /// A face corner without a normal, in [`Mesh::face_normals`].
-pub const NO_NORMAL: u32 = u32::MAX;
+pub(crate) const NO_NORMAL: u32 = u32::MAX;
 
 impl Default for Mesh {
     fn default() -> Self {
@@ -90,6 +90,10 @@ impl Default for Mesh {
 }
 
 impl Mesh {
+    /// A face corner without a normal, in [`Mesh::face_normals`] and
+    /// [`Mesh::add_face_with_normals`].
+    pub const NO_NORMAL: u32 = NO_NORMAL;
+
     /// An empty mesh whose only material is the default colour.
     pub fn new() -> Self {
         Mesh {
@@ -174,7 +178,7 @@ impl Mesh {
         &self.normals
     }
 
-    /// The normal index of each corner of face `i` ([`NO_NORMAL`] where it has none), or
+    /// The normal index of each corner of face `i` ([`Mesh::NO_NORMAL`] where it has none), or
     /// `None` when the model has no normals at all.
     pub fn face_normals(&self, i: usize) -> Option<&[u32]> {
         if self.normal_indices.is_empty() {
@@ -187,7 +191,7 @@ impl Mesh {
         Some(&self.normal_indices[a..b])
     }
 
-    /// Adds a polygon whose corners have the given normals (one per vertex, [`NO_NORMAL`] for none).
+    /// Adds a polygon whose corners have the given normals (one per vertex, [`Mesh::NO_NORMAL`] for none).
     pub fn add_face_with_normals(
         &mut self,
         vertices: &[u32],

@@ -20,7 +20,7 @@ use crate::shade::{FaceShading, LightSetup, Lighting, flat_color, newell_normal}
 /// How faces are drawn.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Mode {
-    /// Filled polygons with hidden surfaces removed, shaded as [`Shading`] says.
+    /// Filled polygons with hidden surfaces removed, shaded as [`crate::Shading`] says.
     #[default]
     Solid,
     /// The edges of every face, depth-tested against each other.
@@ -593,7 +593,7 @@ mod tests {
             .map(|&c| Fixed::from_pixels(proj.project(c)))
             .collect();
         let mut covered = 0;
-        PolygonFiller::new().fill(&fixed, 60, 40, |y, x0, x1| {
+        PolygonFiller::default().fill(&fixed, 60, 40, |y, x0, x1| {
             for x in x0..x1 {
                 covered += 1;
                 assert!(fb.pixel(x, y).is_some(), "({x}, {y}) covered but not drawn");

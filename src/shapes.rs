@@ -199,7 +199,7 @@ mod tests {
     fn obj_text_round_trips() {
         let m = builtin("torus").unwrap();
         let text = to_obj(&m, "torus");
-        let back = crate::load::parse_obj(text.as_bytes(), std::path::Path::new("torus.obj"))
+        let back = crate::load::parse_model(text.as_bytes(), std::path::Path::new("torus.obj"))
             .unwrap()
             .mesh;
         assert_eq!(back.positions(), m.positions());

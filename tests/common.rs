@@ -193,7 +193,7 @@ pub fn parsed_colour(c: vt100::Color) -> Option<tty3d::Rgb> {
     match c {
         vt100::Color::Default => None,
         vt100::Color::Rgb(r, g, b) => Some(tty3d::Rgb::new(r, g, b)),
-        vt100::Color::Idx(i) => Some(tty3d::xterm256(i)),
+        vt100::Color::Idx(i) => Some(tty3d::Rgb::from_xterm256(i)),
     }
 }
 

@@ -122,7 +122,7 @@ fn intersecting_surfaces() {
         (Vec3::ZERO, Vec3::new(1.0, 0.4, 0.4), 0),
         (Vec3::ZERO, Vec3::new(0.4, 1.0, 0.6), red),
     ] {
-        let cube = tty3d::cube();
+        let cube = tty3d::builtin("cube").expect("a built-in");
         let base = m.positions().len() as u32;
         for &p in cube.positions() {
             m.add_vertex(p * scale + offset).unwrap();

@@ -92,7 +92,7 @@ fn each_depth_emits_only_its_own_sgr_forms_and_keeps_the_text_contract() {
         for depth in DEPTHS {
             let mut enc = Encoding::new(set, depth, true);
             let fb = frame_in("torus", enc.glyphs(), 30, 10, Mode::Solid);
-            let text = tty3d::encode_frame(&fb, &mut enc);
+            let text = enc.encode(&fb);
             let lines: Vec<&str> = text.split_terminator('\n').collect();
             assert_eq!(lines.len(), 10, "{set:?} {depth:?}");
             for params in sgr_params(&text) {
@@ -116,7 +116,7 @@ fn each_depth_emits_only_its_own_sgr_forms_and_keeps_the_text_contract() {
                     assert!(!text.contains('\x1b'), "no escape at all without colour");
                     assert!(
                         text.chars()
-                            .all(|c| c == '\n' || tty3d::ASCII_RAMP.contains(&(c as u8)))
+                            .all(|c| c == '\n' || tty3d::GlyphSet::ASCII_RAMP.contains(&(c as u8)))
                     );
                 }
                 _ => {
@@ -143,7 +143,7 @@ fn assert_decodes(fb: &Framebuffer, set: GlyphSet, depth: ColorDepth) {
     );
     let mut grid = tty3d::CellGrid::new(cols, rows);
     grid.put_frame(fb, 0, &mut enc);
-    let text = tty3d::encode_frame(fb, &mut enc);
+    let text = enc.encode(fb);
     let nz = |n: u16| std::num::NonZeroU16::new(n).unwrap();
     let mut parser = vt100::Parser::new(nz(rows + 1), nz(cols), 0);
     parser.process(text.replace('\n', "\r\n").as_bytes());
@@ -244,7 +244,7 @@ fn snapshots_of_every_set_and_depth() {
             for depth in DEPTHS {
                 let mut enc = Encoding::new(set, depth, false);
                 let fb = frame_in(name, enc.glyphs(), 24, 7, Mode::Solid);
-                let text = tty3d::encode_frame(&fb, &mut enc);
+                let text = enc.encode(&fb);
                 all += &format!("--- {set:?} {depth:?}\n{}", text.replace('\x1b', "\\x1b"));
             }
         }
@@ -258,10 +258,7 @@ fn snapshots_of_every_set_and_depth() {
 fn dithering_is_deterministic_and_uses_more_palette_entries() {
     let fb = frame_in("sphere", GlyphSet::Half, 40, 12, Mode::Solid);
     let count = |dither: bool| {
-        let text = tty3d::encode_frame(
-            &fb,
-            &mut Encoding::new(GlyphSet::Half, ColorDepth::Ansi16, dither),
-        );
+        let text = Encoding::new(GlyphSet::Half, ColorDepth::Ansi16, dither).encode(&fb);
         let mut codes: Vec<String> = sgr_params(&text)
             .iter()
             .flat_map(|p| attributes(p))

@@ -29,7 +29,7 @@ fn error(path: &Path) -> String {
 
 /// The 12 triangles of the cube, as triples of corners.
 fn cube_triangles() -> Vec<[Vec3; 3]> {
-    let cube = tty3d::cube();
+    let cube = tty3d::builtin("cube").expect("a built-in");
     let p = cube.positions();
     cube.faces()
         .flat_map(|f| {
@@ -89,7 +89,14 @@ fn binary_stl_loads_and_merges_shared_corners() {
     };
     let (a, b) = (
         frame(&m, 40, 12, 30.0, 20.0, Mode::Solid),
-        frame(&tty3d::cube(), 40, 12, 30.0, 20.0, Mode::Solid),
+        frame(
+            &tty3d::builtin("cube").expect("a built-in"),
+            40,
+            12,
+            30.0,
+            20.0,
+            Mode::Solid,
+        ),
     );
     assert!(colours(&a) == colours(&b), "\n{a}\n{b}");
 }
@@ -171,7 +178,7 @@ fn stl_with_nan_triangles_skips_them_with_a_warning() {
 const PLY_HEADER_CUBE: &str = "ply\nformat ascii 1.0\ncomment a cube\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face 6\nproperty list uchar int vertex_indices\nend_header\n";
 
 fn ply_cube_body() -> String {
-    let cube = tty3d::cube();
+    let cube = tty3d::builtin("cube").expect("a built-in");
     let mut s = String::new();
     for p in cube.positions() {
         s.push_str(&format!("{} {} {} 200 40 10\n", p.x, p.y, p.z));
@@ -202,7 +209,7 @@ fn ascii_ply_with_quads_and_vertex_colours() {
 }
 
 fn binary_ply(big_endian: bool) -> Vec<u8> {
-    let cube = tty3d::cube();
+    let cube = tty3d::builtin("cube").expect("a built-in");
     let format = if big_endian {
         "binary_big_endian"
     } else {
@@ -247,7 +254,10 @@ fn binary_ply_both_byte_orders() {
         let path = file("ply", &format!("cube-{be}.ply"), &binary_ply(be));
         let m = tty3d::load(&path).unwrap().mesh;
         assert_eq!(m.face_count(), 6, "big endian: {be}");
-        assert_eq!(m.positions(), tty3d::cube().positions());
+        assert_eq!(
+            m.positions(),
+            tty3d::builtin("cube").expect("a built-in").positions()
+        );
     }
 }
 

@@ -30,26 +30,34 @@ const RESET: &[u8] = b"\x1b[0m";
 /// The one-frame text of `fb` in half blocks and truecolor: ⌈H/2⌉ lines of W cells, each
 /// line ending in `ESC[0m\n`.
 pub fn to_ansi(fb: &Framebuffer) -> String {
-    encode_frame(fb, &mut Encoding::default())
-}
-
-/// The one-frame text of `fb` as `encoding` makes it.
-pub fn encode_frame(fb: &Framebuffer, encoding: &mut Encoding) -> String {
-    let mut out = Vec::with_capacity(fb.width() as usize * fb.height() as usize * 8);
-    write_frame(fb, encoding, &mut out);
-    // Only ASCII, whole UTF-8 glyphs and escape sequences are ever written.
-    String::from_utf8(out).unwrap_or_default()
+    Encoding::default().encode(fb)
 }
 
 /// Appends the one-frame text of `fb` in half blocks and truecolor (see [`to_ansi`]);
 /// allocates only if `out` must grow.
 pub fn write_ansi(fb: &Framebuffer, out: &mut Vec<u8>) {
-    write_frame(fb, &mut Encoding::default(), out);
+    Encoding::default().encode_into(fb, out);
 }
 
-/// Appends the one-frame text of `fb` as `encoding` makes it: one line per cell row,
-/// each of `W / cell width` cells, ending in `ESC[0m\n` (just `\n` without colour).
-pub fn write_frame(fb: &Framebuffer, encoding: &mut Encoding, out: &mut Vec<u8>) {
+impl Encoding {
+    /// The one-frame text of `fb` as this encoding makes it (see [`Encoding::encode_into`]).
+    pub fn encode(&mut self, fb: &Framebuffer) -> String {
+        let mut out = Vec::with_capacity(fb.width() as usize * fb.height() as usize * 8);
+        self.encode_into(fb, &mut out);
+        // Only ASCII, whole UTF-8 glyphs and escape sequences are ever written.
+        String::from_utf8(out).unwrap_or_default()
+    }
+
+    /// Appends the one-frame text of `fb` as this encoding makes it: one line per cell
+    /// row, each of `W / cell width` cells, ending in `ESC[0m\n` (just `\n` without
+    /// colour); allocates only if `out` must grow.
+    pub fn encode_into(&mut self, fb: &Framebuffer, out: &mut Vec<u8>) {
+        write_frame(fb, self, out);
+    }
+}
+
+/// The body of [`Encoding::encode_into`].
+fn write_frame(fb: &Framebuffer, encoding: &mut Encoding, out: &mut Vec<u8>) {
     let set = encoding.glyphs();
     let (w, h) = set.cell_size();
     let (cols, rows) = (fb.width().div_ceil(w), fb.height().div_ceil(h));
@@ -468,20 +476,13 @@ mod tests {
         fb.set_pixel(0, 0, Some(Rgb::new(255, 0, 0)));
         fb.set_pixel(0, 1, Some(Rgb::new(0, 0, 255)));
         fb.set_pixel(1, 0, Some(Rgb::new(250, 250, 250)));
-        let e256 = encode_frame(
-            &fb,
-            &mut Encoding::new(super::super::GlyphSet::Half, ColorDepth::Ansi256, false),
-        );
+        let e256 =
+            Encoding::new(super::super::GlyphSet::Half, ColorDepth::Ansi256, false).encode(&fb);
         assert_eq!(e256, "\x1b[48;5;21;38;5;196m▀\x1b[49;38;5;231m▀\x1b[0m\n");
-        let e16 = encode_frame(
-            &fb,
-            &mut Encoding::new(super::super::GlyphSet::Half, ColorDepth::Ansi16, false),
-        );
+        let e16 =
+            Encoding::new(super::super::GlyphSet::Half, ColorDepth::Ansi16, false).encode(&fb);
         assert_eq!(e16, "\x1b[44;91m▀\x1b[49;97m▀\x1b[0m\n");
-        let none = encode_frame(
-            &fb,
-            &mut Encoding::new(super::super::GlyphSet::Half, ColorDepth::None, false),
-        );
+        let none = Encoding::new(super::super::GlyphSet::Half, ColorDepth::None, false).encode(&fb);
         assert_eq!(none, ":@\n");
     }
 

@@ -5,7 +5,7 @@
 //! A `None` colour is the terminal's own background.
 
 use super::cell::{Block, Cell};
-use super::glyphs::{ASCII_RAMP, GlyphSet};
+use super::glyphs::GlyphSet;
 use super::palette::{ColorDepth, Quantizer, dither};
 use crate::framebuffer::{Framebuffer, Key, NONE_KEY, Rgb, key_of, unkey};
 
@@ -160,7 +160,7 @@ impl Encoding {
             return Cell::BLANK;
         };
         // Luma 0..=255 → ramp index 1..=9: a drawn cell is never a space.
-        let ch = ASCII_RAMP[1 + mean.luma() as usize * 9 / 256] as char;
+        let ch = GlyphSet::ASCII_RAMP[1 + mean.luma() as usize * 9 / 256] as char;
         let fg = (self.depth() != ColorDepth::None).then(|| self.quantizer.nearest(mean));
         Cell::Char { ch, fg }
     }

@@ -32,10 +32,10 @@ const QUADRANTS: [char; 16] = [
     ' ', '▘', '▝', '▀', '▖', '▌', '▞', '▛', '▗', '▚', '▐', '▜', '▄', '▙', '▟', '█',
 ];
 
-/// The ramp of [`GlyphSet::Ascii`], dark to bright.
-pub const ASCII_RAMP: &[u8; 10] = b" .:-=+*#%@";
-
 impl GlyphSet {
+    /// The ramp of [`GlyphSet::Ascii`], dark to bright.
+    pub const ASCII_RAMP: &[u8; 10] = b" .:-=+*#%@";
+
     /// Pixels per cell: (columns, rows).
     pub fn cell_size(self) -> (u32, u32) {
         match self {

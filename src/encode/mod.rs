@@ -13,11 +13,11 @@ mod palette;
 mod screen;
 mod text;
 
-pub use ansi::{encode_frame, to_ansi, write_ansi, write_frame};
+pub use ansi::{to_ansi, write_ansi};
 pub use cell::Cell;
 pub use encoder::Encoding;
-pub use glyphs::{ASCII_RAMP, GlyphSet};
+pub use glyphs::GlyphSet;
 pub use grid::CellGrid;
-pub use palette::{ANSI16, CUBE_LEVELS, ColorDepth, Quantizer, dither, xterm256};
+pub use palette::{ColorDepth, Quantizer};
 pub use screen::{Quality, Screen};
-pub use text::{LUMA_RAMP, to_text};
+pub use text::to_text;

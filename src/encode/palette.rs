@@ -76,8 +76,16 @@ pub const ANSI16: [Rgb; 16] = [
     Rgb::new(255, 255, 255),
 ];
 
+impl Rgb {
+    /// The colour of xterm palette entry `i` (16–255: the 6×6×6 cube and the grey ramp;
+    /// 0–15: the 16 ANSI colours as xterm shows them), for reading indexed colours back.
+    pub fn from_xterm256(i: u8) -> Rgb {
+        xterm256(i)
+    }
+}
+
 /// The colour of xterm palette entry `i` (16–255: cube and grey ramp; 0–15: [`ANSI16`]).
-pub fn xterm256(i: u8) -> Rgb {
+pub(crate) fn xterm256(i: u8) -> Rgb {
     match i {
         0..=15 => ANSI16[i as usize],
         16..=231 => {

@@ -8,7 +8,7 @@ use crate::framebuffer::{Framebuffer, unkey};
 pub const LUMA_RAMP: &[u8; 10] = b" .:-=+*#%@";
 
 /// One line per pixel row, one character per pixel: a space for background, else the
-/// [`LUMA_RAMP`] character for the pixel's luma (`.` darkest to `@` brightest).
+/// character of the ramp ` .:-=+*#%@` for the pixel's luma (`.` darkest to `@` brightest).
 ///
 /// A row of pixels reads as a row of text, so the picture looks twice as tall as the
 /// terminal shows it; every pixel is visible in a diff.

@@ -11,8 +11,6 @@ use std::path::{Path, PathBuf};
 
 use crate::mesh::Mesh;
 
-pub use obj::parse_obj;
-
 /// The formats [`load`] reads, by extension.
 pub const SUPPORTED_FORMATS: &[&str] = &["obj", "stl", "ply"];
 
@@ -234,7 +232,8 @@ pub fn open_model(spec: impl AsRef<std::ffi::OsStr>) -> Result<Loaded, LoadError
     open_model_with_progress(spec, &mut |_, _| {})
 }
 
-/// [`open_model`], reporting progress as [`load_with_progress`] does.
+/// [`open_model`], calling `progress(bytes_read, file_size)` now and then while it reads
+/// a file (never for a built-in).
 pub fn open_model_with_progress(
     spec: impl AsRef<std::ffi::OsStr>,
     progress: &mut dyn FnMut(u64, u64),

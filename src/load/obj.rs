@@ -57,7 +57,8 @@ const IGNORED: &[&[u8]] = &[
 ];
 
 /// Parses OBJ text; `path` names the file in errors and locates its `mtllib` files.
-pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
+#[cfg(test)]
+fn parse_obj(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
     read_obj(bytes, path, &mut |_| {})
 }
 

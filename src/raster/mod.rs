@@ -10,5 +10,5 @@ mod polygon;
 
 pub(crate) use depth::DepthPlane;
 
-pub use line::line_pixels;
-pub use polygon::{Fixed, PolygonFiller, SUBPIXEL, SUBPIXEL_BITS};
+pub(crate) use line::line_pixels;
+pub(crate) use polygon::{Fixed, PolygonFiller};

@@ -117,11 +117,6 @@ pub struct PolygonFiller {
 }
 
 impl PolygonFiller {
-    /// A filler with empty scratch buffers.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
     /// Calls `span(y, x0, x1)` for every run of covered pixels `x0..x1` (x1 exclusive) of
     /// row `y`, clipped to a `width × height` image, rows in increasing order.
     ///
@@ -224,7 +219,7 @@ mod tests {
     /// Coverage counts of a set of polygons on a w × h grid.
     fn coverage(polys: &[Vec<Fixed>], w: u32, h: u32) -> Vec<u32> {
         let mut counts = vec![0u32; (w * h) as usize];
-        let mut filler = PolygonFiller::new();
+        let mut filler = PolygonFiller::default();
         for p in polys {
             filler.fill(p, w, h, |y, x0, x1| {
                 for x in x0..x1 {

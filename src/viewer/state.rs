@@ -3,7 +3,7 @@
 use crossterm::event::{
     Event, KeyCode, KeyEvent, KeyEventKind, KeyModifiers, MouseButton, MouseEventKind,
 };
-use tty3d::{Camera, Mode, PITCH_LIMIT};
+use tty3d::{Camera, Mode};
 
 /// Degrees per arrow key press.
 const TURN_STEP: f32 = 5.0;
@@ -79,7 +79,8 @@ impl ViewState {
         } else {
             yaw
         };
-        self.camera.pitch = (self.camera.pitch + dpitch).clamp(-PITCH_LIMIT, PITCH_LIMIT);
+        self.camera.pitch =
+            (self.camera.pitch + dpitch).clamp(-Camera::PITCH_LIMIT, Camera::PITCH_LIMIT);
     }
 
     fn zoom(&mut self, steps: i32) {
@@ -245,7 +246,7 @@ mod tests {
         for _ in 0..100 {
             s.on_event(&key(KeyCode::Up));
         }
-        assert_eq!(s.camera.pitch, PITCH_LIMIT);
+        assert_eq!(s.camera.pitch, Camera::PITCH_LIMIT);
         s.turn(400.0, 0.0);
         assert!(s.camera.yaw > -180.0 && s.camera.yaw <= 180.0);
     }
