@@ -35,14 +35,9 @@ fn frame_shaded(set: GlyphSet, shading: tty3d::Shading) -> Framebuffer {
         ..Camera::default()
     };
     let mut fb = Framebuffer::new(COLS * w, ROWS * h);
-    let options = RenderOptions {
-        pixel_aspect: PixelAspect(aspect),
-        lighting: tty3d::Lighting {
-            shading,
-            ..Default::default()
-        },
-        ..RenderOptions::default()
-    };
+    let options = RenderOptions::default()
+        .with_pixel_aspect(PixelAspect(aspect))
+        .with_lighting(tty3d::Lighting::default().with_shading(shading));
     Renderer::new().render(&mesh, &camera, &options, &mut fb);
     fb
 }

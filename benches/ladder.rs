@@ -44,14 +44,9 @@ impl Turntable {
                 distance: Camera::framing_distance_for_aspect(1.0, Camera::DEFAULT_FOV, w, h, 1.0),
                 ..Camera::default()
             },
-            options: RenderOptions {
-                pixel_aspect: PixelAspect(1.0),
-                lighting: Lighting {
-                    shading: Shading::Smooth,
-                    ..Lighting::default()
-                },
-                ..RenderOptions::default()
-            },
+            options: RenderOptions::default()
+                .with_pixel_aspect(PixelAspect(1.0))
+                .with_lighting(Lighting::default().with_shading(Shading::Smooth)),
             renderer: Renderer::new(),
             fb: Framebuffer::new(w, h),
             grid: CellGrid::new(COLS, ROWS),

@@ -16,52 +16,29 @@ fn modes(c: &mut Criterion) {
         distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, 200, 120),
         ..Camera::default()
     };
-    let smooth = Lighting {
-        shading: Shading::Smooth,
-        ..Lighting::default()
-    };
+    let smooth = Lighting::default().with_shading(Shading::Smooth);
     let cases = [
         ("flat", RenderOptions::default()),
-        (
-            "smooth",
-            RenderOptions {
-                lighting: smooth,
-                ..RenderOptions::default()
-            },
-        ),
+        ("smooth", RenderOptions::default().with_lighting(smooth)),
         (
             "smooth+specular",
-            RenderOptions {
-                lighting: Lighting {
-                    specular: Some(0.5),
-                    light: Light::Headlight,
-                    ..smooth
-                },
-                ..RenderOptions::default()
-            },
+            RenderOptions::default()
+                .with_lighting(smooth.with_specular(Some(0.5)).with_light(Light::Headlight)),
         ),
         (
             "flat aa2",
-            RenderOptions {
-                antialias: Antialias::new(2).unwrap(),
-                ..RenderOptions::default()
-            },
+            RenderOptions::default().with_antialias(Antialias::new(2).unwrap()),
         ),
         (
             "flat aa4",
-            RenderOptions {
-                antialias: Antialias::new(4).unwrap(),
-                ..RenderOptions::default()
-            },
+            RenderOptions::default().with_antialias(Antialias::new(4).unwrap()),
         ),
         (
             "smooth aa2 background",
-            RenderOptions {
-                lighting: smooth,
-                antialias: Antialias::new(2).unwrap(),
-                background: Some(Rgb::new(16, 16, 32)),
-                ..RenderOptions::default()
-            },
+            RenderOptions::default()
+                .with_lighting(smooth)
+                .with_antialias(Antialias::new(2).unwrap())
+                .with_background(Some(Rgb::new(16, 16, 32))),
         ),
     ];
     let mut group = c.benchmark_group("sphere-100k-200x60");

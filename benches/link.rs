@@ -318,14 +318,9 @@ impl Exact {
     /// Per-channel differences between `shown` and the exact frame of `camera`:
     /// (sum, channels, worst, pixels drawn in one and not the other).
     fn error(&mut self, camera: &Camera, shown: &[Option<Rgb>]) -> (u64, u64, u8, usize) {
-        let options = RenderOptions {
-            pixel_aspect: PixelAspect(1.0),
-            lighting: Lighting {
-                shading: tty3d::Shading::Smooth,
-                ..Lighting::default()
-            },
-            ..RenderOptions::default()
-        };
+        let options = RenderOptions::default()
+            .with_pixel_aspect(PixelAspect(1.0))
+            .with_lighting(Lighting::default().with_shading(tty3d::Shading::Smooth));
         self.renderer
             .render(&self.mesh, camera, &options, &mut self.fb);
         let (mut sum, mut n, mut worst, mut coverage) = (0u64, 0u64, 0u8, 0usize);

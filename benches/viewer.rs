@@ -48,10 +48,7 @@ impl Spinner {
                 ..Camera::default()
             },
             presenter: Presenter::new(encoding),
-            options: RenderOptions {
-                pixel_aspect: PixelAspect(aspect),
-                ..RenderOptions::default()
-            },
+            options: RenderOptions::default().with_pixel_aspect(PixelAspect(aspect)),
             out: Vec::new(),
         }
     }

@@ -511,22 +511,22 @@ impl Settings {
     /// The render options the settings ask for.
     pub fn render_options(&self) -> RenderOptions {
         let a = &self.args;
-        RenderOptions {
-            mode: a.mode.into(),
-            pixel_aspect: PixelAspect(self.pixel_aspect()),
-            lighting: Lighting {
-                shading: match self.shading {
-                    ShadingArg::Flat => Shading::Flat,
-                    ShadingArg::Smooth => Shading::Smooth,
-                },
-                light: a.light,
-                specular: a.specular,
-                shininess: a.shininess,
-                fog: if a.fog { 0.6 } else { 0.0 },
-            },
-            antialias: Antialias::new(a.aa).unwrap_or_default(),
-            background: a.background,
-        }
+        let shading = match self.shading {
+            ShadingArg::Flat => Shading::Flat,
+            ShadingArg::Smooth => Shading::Smooth,
+        };
+        let lighting = Lighting::default()
+            .with_shading(shading)
+            .with_light(a.light)
+            .with_specular(a.specular)
+            .with_shininess(a.shininess)
+            .with_fog(if a.fog { 0.6 } else { 0.0 });
+        RenderOptions::default()
+            .with_mode(a.mode.into())
+            .with_pixel_aspect(PixelAspect(self.pixel_aspect()))
+            .with_lighting(lighting)
+            .with_antialias(Antialias::new(a.aa).unwrap_or_default())
+            .with_background(a.background)
     }
 
     /// The camera for `mesh` (already fitted unless `--no-fit`) on an image of `pixels`
@@ -911,10 +911,7 @@ mod tests {
             );
             assert_eq!(
                 back.render_options(),
-                RenderOptions {
-                    mode: Mode::Wireframe,
-                    ..s.render_options()
-                },
+                s.render_options().with_mode(Mode::Wireframe),
                 "{line}"
             );
             let (a, b) = (&back.args, &s.args);

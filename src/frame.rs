@@ -22,7 +22,11 @@ use crate::render::{PixelAspect, RenderOptions, Renderer};
 
 /// How a frame is written as text: the glyph set, the colour depth, the shape of a cell
 /// and dithering. The pixel size and shape of a frame of cells follow from it.
+///
+/// It will grow, so it is built from [`Output::default`] and the `with_` methods, or
+/// changed field by field.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Output {
     /// The characters that draw the pixels.
     pub glyphs: GlyphSet,
@@ -47,6 +51,30 @@ impl Default for Output {
 }
 
 impl Output {
+    /// This output drawn with `glyphs`.
+    pub fn with_glyphs(mut self, glyphs: GlyphSet) -> Self {
+        self.glyphs = glyphs;
+        self
+    }
+
+    /// This output in colour depth `depth`.
+    pub fn with_depth(mut self, depth: ColorDepth) -> Self {
+        self.depth = depth;
+        self
+    }
+
+    /// This output on cells `cell_aspect` times as tall as wide.
+    pub fn with_cell_aspect(mut self, cell_aspect: f32) -> Self {
+        self.cell_aspect = cell_aspect;
+        self
+    }
+
+    /// This output with ordered dithering on or off.
+    pub fn with_dither(mut self, dither: bool) -> Self {
+        self.dither = dither;
+        self
+    }
+
     /// The pixels of a frame of `cols × rows` cells: (width, height).
     pub fn pixels(&self, cols: u32, rows: u32) -> (u32, u32) {
         let (w, h) = self.glyphs.cell_size();

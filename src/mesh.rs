@@ -8,7 +8,10 @@ use crate::framebuffer::Rgb;
 pub const DEFAULT_COLOR: Rgb = Rgb::new(120, 180, 240);
 
 /// A named surface colour, as read from an MTL `newmtl` / `Kd` pair.
+///
+/// It will grow (textures), so it is built by [`Material::new`] and the `with_` methods.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Material {
     /// The material's name (`newmtl NAME`).
     pub name: String,
@@ -30,10 +33,23 @@ impl Material {
             shininess: None,
         }
     }
+
+    /// This material with specular strength `specular` (0 to 1).
+    pub fn with_specular(mut self, specular: f32) -> Self {
+        self.specular = Some(specular);
+        self
+    }
+
+    /// This material with specular exponent `shininess`.
+    pub fn with_shininess(mut self, shininess: f32) -> Self {
+        self.shininess = Some(shininess);
+        self
+    }
 }
 
 /// Why a face or a segment could not be added to a [`Mesh`].
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum MeshError {
     /// A face needs at least three vertices.
     #[error("a face needs at least 3 vertices, got {0}")]

@@ -28,7 +28,27 @@ pub enum Mode {
 }
 
 /// What to draw, beyond where the camera is.
+///
+/// It will grow, so it is built from [`RenderOptions::default`] and the `with_` methods,
+/// or changed field by field:
+///
+/// ```
+/// use tty3d::{Lighting, Mode, RenderOptions, Shading};
+///
+/// let mut options = RenderOptions::default()
+///     .with_mode(Mode::Wireframe)
+///     .with_lighting(Lighting::default().with_shading(Shading::Smooth));
+/// options.mode = Mode::Solid;
+/// assert_eq!(options.lighting.shading, Shading::Smooth);
+/// ```
+///
+/// A struct literal is refused outside the crate, so a new field breaks no one:
+///
+/// ```compile_fail
+/// let options = tty3d::RenderOptions { mode: tty3d::Mode::Solid, ..Default::default() };
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
 pub struct RenderOptions {
     /// Solid or wireframe.
     pub mode: Mode,
@@ -42,6 +62,38 @@ pub struct RenderOptions {
     /// A colour painted behind the model, and blended into its anti-aliased edges;
     /// `None` leaves the terminal's own background (edges keep hard coverage).
     pub background: Option<Rgb>,
+}
+
+impl RenderOptions {
+    /// These options drawing faces as `mode` says.
+    pub fn with_mode(mut self, mode: Mode) -> Self {
+        self.mode = mode;
+        self
+    }
+
+    /// These options for pixels of shape `pixel_aspect` (height over width).
+    pub fn with_pixel_aspect(mut self, pixel_aspect: PixelAspect) -> Self {
+        self.pixel_aspect = pixel_aspect;
+        self
+    }
+
+    /// These options lit as `lighting` says.
+    pub fn with_lighting(mut self, lighting: Lighting) -> Self {
+        self.lighting = lighting;
+        self
+    }
+
+    /// These options with `antialias` × `antialias` samples a pixel.
+    pub fn with_antialias(mut self, antialias: Antialias) -> Self {
+        self.antialias = antialias;
+        self
+    }
+
+    /// These options painting `background` behind the model (`None`: the terminal's own).
+    pub fn with_background(mut self, background: Option<Rgb>) -> Self {
+        self.background = background;
+        self
+    }
 }
 
 /// Samples per pixel along each axis: 1 (off), 2 or 4.

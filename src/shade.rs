@@ -133,7 +133,11 @@ pub enum Light {
 }
 
 /// How surfaces are lit: shading, light, the specular part of Blinn–Phong, depth cue.
+///
+/// It will grow, so it is built from [`Lighting::default`] and the `with_` methods, or
+/// changed field by field.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Lighting {
     /// Flat or smooth.
     pub shading: Shading,
@@ -162,6 +166,38 @@ impl Default for Lighting {
 }
 
 impl Lighting {
+    /// This lighting with `shading` (flat or smooth).
+    pub fn with_shading(mut self, shading: Shading) -> Self {
+        self.shading = shading;
+        self
+    }
+
+    /// This lighting with `light`.
+    pub fn with_light(mut self, light: Light) -> Self {
+        self.light = light;
+        self
+    }
+
+    /// This lighting with specular strength `specular` for every face (`None`: each
+    /// material's own).
+    pub fn with_specular(mut self, specular: Option<f32>) -> Self {
+        self.specular = specular;
+        self
+    }
+
+    /// This lighting with specular exponent `shininess` for every face (`None`: each
+    /// material's own, else 32).
+    pub fn with_shininess(mut self, shininess: Option<f32>) -> Self {
+        self.shininess = shininess;
+        self
+    }
+
+    /// This lighting darkening the farthest point by `fog` (0: none, 1: to black).
+    pub fn with_fog(mut self, fog: f32) -> Self {
+        self.fog = fog;
+        self
+    }
+
     /// Whether this is the frame contract's shading, 0.3 + 0.7·|cos α| on sRGB bytes,
     /// which is kept exactly as it was; everything else is computed in linear light.
     pub fn is_classic(&self) -> bool {

@@ -21,10 +21,7 @@ pub fn frame(mesh: &Mesh, cols: u32, rows: u32, yaw: f32, pitch: f32, mode: Mode
 /// Renders `mesh` as it is with `camera` at `cols × rows` cells.
 pub fn render_with(mesh: &Mesh, camera: &Camera, cols: u32, rows: u32, mode: Mode) -> Framebuffer {
     let mut fb = Framebuffer::new(cols, 2 * rows);
-    let options = RenderOptions {
-        mode,
-        ..RenderOptions::default()
-    };
+    let options = RenderOptions::default().with_mode(mode);
     Renderer::new().render(mesh, camera, &options, &mut fb);
     fb
 }

@@ -37,11 +37,9 @@ fn frame_in(name: &str, set: GlyphSet, cols: u32, rows: u32, mode: Mode) -> Fram
         ..Camera::default()
     };
     let mut fb = Framebuffer::new(pw, ph);
-    let options = RenderOptions {
-        mode,
-        pixel_aspect: PixelAspect(aspect),
-        ..RenderOptions::default()
-    };
+    let options = RenderOptions::default()
+        .with_mode(mode)
+        .with_pixel_aspect(PixelAspect(aspect));
     Renderer::new().render(&mesh, &camera, &options, &mut fb);
     fb
 }

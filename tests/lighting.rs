@@ -32,16 +32,14 @@ fn draw(mesh: &Mesh, options: &RenderOptions, cols: u32, rows: u32) -> Framebuff
 }
 
 fn lit(shading: Shading, specular: f32, light: Light, fog: f32) -> RenderOptions {
-    RenderOptions {
-        lighting: Lighting {
-            shading,
-            light,
-            specular: Some(specular),
-            shininess: Some(24.0),
-            fog,
-        },
-        ..RenderOptions::default()
-    }
+    RenderOptions::default().with_lighting(
+        Lighting::default()
+            .with_shading(shading)
+            .with_light(light)
+            .with_specular(Some(specular))
+            .with_shininess(Some(24.0))
+            .with_fog(fog),
+    )
 }
 
 /// A square facing the camera straight on, white, at distance 2.
@@ -144,11 +142,9 @@ fn anti_aliased_coverage_of_a_half_covered_pixel_is_half() {
     // A white square whose right edge runs down the middle of pixel column 6 (x = 6.5).
     // fov 90°, H = 8 → f = 4; distance 2 puts x = 1 at 4 + 4·1/2 = 6: so half = 1.25 → 6.5.
     let sq = facing_square(1.25);
-    let options = RenderOptions {
-        antialias: Antialias::new(4).unwrap(),
-        background: Some(Rgb::new(0, 0, 0)),
-        ..RenderOptions::default()
-    };
+    let options = RenderOptions::default()
+        .with_antialias(Antialias::new(4).unwrap())
+        .with_background(Some(Rgb::new(0, 0, 0)));
     let fb = tty3d::render(&sq, &front(2.0), &options, 8, 8);
     // Half white, half black, averaged in linear light: 0.5 → sRGB 188.
     assert_eq!(fb.pixel(6, 4), Some(Rgb::new(188, 188, 188)));
@@ -159,10 +155,7 @@ fn anti_aliased_coverage_of_a_half_covered_pixel_is_half() {
         "the background is painted"
     );
     // Without a background the edge keeps hard coverage: drawn where most samples are.
-    let hard = RenderOptions {
-        antialias: Antialias::new(4).unwrap(),
-        ..RenderOptions::default()
-    };
+    let hard = RenderOptions::default().with_antialias(Antialias::new(4).unwrap());
     let fb = tty3d::render(&sq, &front(2.0), &hard, 8, 8);
     assert_eq!(
         fb.pixel(6, 4),
@@ -172,10 +165,7 @@ fn anti_aliased_coverage_of_a_half_covered_pixel_is_half() {
     assert_eq!(fb.pixel(7, 4), None);
     // --aa 1 is exactly the plain frame.
     let plain = tty3d::render(&sq, &front(2.0), &RenderOptions::default(), 8, 8);
-    let one = RenderOptions {
-        antialias: Antialias::new(1).unwrap(),
-        ..RenderOptions::default()
-    };
+    let one = RenderOptions::default().with_antialias(Antialias::new(1).unwrap());
     assert_eq!(tty3d::render(&sq, &front(2.0), &one, 8, 8), plain);
 }
 
@@ -241,11 +231,9 @@ fn snapshots_in_each_mode() {
             ),
             (
                 "aa4_background",
-                RenderOptions {
-                    antialias: Antialias::new(4).unwrap(),
-                    background: Some(Rgb::new(16, 16, 32)),
-                    ..lit(Shading::Smooth, 0.0, Light::Headlight, 0.0)
-                },
+                lit(Shading::Smooth, 0.0, Light::Headlight, 0.0)
+                    .with_antialias(Antialias::new(4).unwrap())
+                    .with_background(Some(Rgb::new(16, 16, 32))),
                 true,
             ),
         ];
@@ -296,14 +284,13 @@ fn the_options_specular_wins_over_the_materials() {
         m
     };
     let (shiny, plain) = (load("shiny.obj"), load("plain.obj"));
-    let with = |specular: Option<f32>, shininess: Option<f32>| RenderOptions {
-        lighting: Lighting {
-            shading: Shading::Smooth,
-            specular,
-            shininess,
-            ..Lighting::default()
-        },
-        ..RenderOptions::default()
+    let with = |specular: Option<f32>, shininess: Option<f32>| {
+        RenderOptions::default().with_lighting(
+            Lighting::default()
+                .with_shading(Shading::Smooth)
+                .with_specular(specular)
+                .with_shininess(shininess),
+        )
     };
     let frame = |m: &Mesh, o: RenderOptions| {
         picture(&draw(m, &o, 40, 12)) + &tty3d::to_ansi(&draw(m, &o, 40, 12))

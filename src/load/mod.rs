@@ -16,6 +16,7 @@ pub const SUPPORTED_FORMATS: &[&str] = &["obj", "stl", "ply"];
 
 /// A model read from a file, with the problems that did not stop it from loading.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct Loaded {
     /// The model.
     pub mesh: Mesh,
@@ -25,6 +26,7 @@ pub struct Loaded {
 
 /// Why a model could not be loaded.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum LoadError {
     /// The file could not be read.
     #[error("{path}: cannot read the file")]

@@ -365,11 +365,10 @@ impl<'a> Viewer<'a> {
     fn draw(&mut self, moving: bool) -> anyhow::Result<Duration> {
         let (cols, rows) = self.size;
         let frame_rows = self.frame_rows();
-        let options = RenderOptions {
-            mode: self.state.mode,
-            pixel_aspect: PixelAspect(self.settings.pixel_aspect()),
-            ..self.options
-        };
+        let options = self
+            .options
+            .with_mode(self.state.mode)
+            .with_pixel_aspect(PixelAspect(self.settings.pixel_aspect()));
         // Composed before the grid is borrowed for drawing over.
         let status = (frame_rows < rows).then(|| self.status_line(moving));
         let grid = self.presenter.render(
