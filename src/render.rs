@@ -15,7 +15,9 @@ use crate::clip::{
 use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
-use crate::shade::{FaceShading, LightSetup, Lighting, flat_color, newell_normal};
+use crate::shade::{
+    FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, flat_color, newell_normal,
+};
 
 /// How faces are drawn.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -309,7 +311,8 @@ impl Renderer {
             .extend(f.iter().map(|&i| self.camera_space[i as usize]));
     }
 
-    /// Fills face `i`, flat-shaded, with a perspective-correct depth test.
+    /// Fills face `i` with a perspective-correct depth test: coverage by the filler, then
+    /// colour span by span from the flat or the lit [`SpanShader`].
     #[allow(clippy::too_many_arguments)]
     fn fill_face(
         &mut self,
@@ -383,14 +386,8 @@ impl Renderer {
             });
         let plane = DepthPlane::new(normal, centroid, proj, (1.0 / -far_z, 1.0 / -near_z));
         if light.classic {
-            for &(y, x0, x1) in &self.spans {
-                let (start, step) = plane.span(x0, x1, y);
-                fb.plot_span(y, x0, x1, start, step, colour);
-            }
-            return;
+            return shade_spans(&self.spans, &plane, &FlatShader(colour), fb);
         }
-        // Lit per pixel, in linear light: the point on the face under each pixel centre
-        // gives the view direction, the depth cue and (smooth) the interpolated normal.
         let face = FaceShading::new(
             mesh,
             i,
@@ -400,20 +397,14 @@ impl Renderer {
             light,
             &mut self.corner_normals,
         );
-        for &(y, x0, x1) in &self.spans {
-            let (start, step) = plane.span(x0, x1, y);
-            let mut inv = start;
-            for x in x0..x1 {
-                let p = proj.unproject(x as f32 + 0.5, y as f32 + 0.5, inv);
-                fb.plot(
-                    x,
-                    y,
-                    inv,
-                    face.colour_at(p, &self.poly, &self.corner_normals, light),
-                );
-                inv += step;
-            }
-        }
+        let shader = LitShader {
+            face,
+            poly: &self.poly,
+            corner_normals: &self.corner_normals,
+            light,
+            proj,
+        };
+        shade_spans(&self.spans, &plane, &shader, fb);
     }
 
     /// Draws the edge from vertex `a` to vertex `b`: near-clipped, depth-tested, exact endpoints.
@@ -486,6 +477,20 @@ impl Placement {
     #[inline]
     pub(crate) fn normal(&self, n: Vec3) -> Vec3 {
         self.normals.map_or(n, |m| m * n)
+    }
+}
+
+/// Hands each covered span `(y, x0, x1)` of a face to `shader`, with the face's inverse
+/// depth along it from `plane`.
+fn shade_spans(
+    spans: &[(u32, u32, u32)],
+    plane: &DepthPlane,
+    shader: &impl SpanShader,
+    fb: &mut Framebuffer,
+) {
+    for &(y, x0, x1) in spans {
+        let (inv, step) = plane.span(x0, x1, y);
+        shader.shade_span(fb, y, x0, x1, inv, step);
     }
 }
 

@@ -2,9 +2,9 @@
 
 use glam::Vec3;
 
-use crate::camera::View;
+use crate::camera::{Projection, View};
 use crate::fmath::{pow01, root};
-use crate::framebuffer::Rgb;
+use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 
 /// Ambient share of the brightness: a face seen edge-on keeps 30% of its colour.
@@ -445,6 +445,53 @@ impl FaceShading {
             linear_to_srgb(c[1]),
             linear_to_srgb(c[2]),
         )
+    }
+}
+
+/// The seam between coverage and colour: the rasterizer finds which pixels of a row a
+/// face covers and how its inverse depth runs along them; a shader colours those pixels.
+pub(crate) trait SpanShader {
+    /// Colours pixels `x0..x1` of row `y` (depth-tested in `fb`), whose inverse depth is
+    /// `inv` at the centre of x0 and grows by `step` a pixel.
+    fn shade_span(&self, fb: &mut Framebuffer, y: u32, x0: u32, x1: u32, inv: f32, step: f32);
+}
+
+/// One colour for the whole face: the frame contract's flat headlight, on sRGB bytes.
+pub(crate) struct FlatShader(pub(crate) Rgb);
+
+impl SpanShader for FlatShader {
+    fn shade_span(&self, fb: &mut Framebuffer, y: u32, x0: u32, x1: u32, inv: f32, step: f32) {
+        fb.plot_span(y, x0, x1, inv, step, self.0);
+    }
+}
+
+/// Blinn–Phong per pixel, in linear light: the point of the face under each pixel centre
+/// gives the view direction, the depth cue and (smooth) the interpolated normal.
+pub(crate) struct LitShader<'a> {
+    /// The face's constants.
+    pub(crate) face: FaceShading,
+    /// The face in camera space.
+    pub(crate) poly: &'a [Vec3],
+    /// Its corner normals in camera space (smooth shading), as [`FaceShading::new`] made them.
+    pub(crate) corner_normals: &'a [Vec3],
+    /// The frame's light.
+    pub(crate) light: &'a LightSetup,
+    /// The projection, to take each pixel centre back onto the face.
+    pub(crate) proj: &'a Projection,
+}
+
+impl SpanShader for LitShader<'_> {
+    fn shade_span(&self, fb: &mut Framebuffer, y: u32, x0: u32, x1: u32, inv: f32, step: f32) {
+        let mut inv = inv;
+        for x in x0..x1 {
+            // The camera-space point of the face seen through this pixel's centre.
+            let p = self.proj.unproject(x as f32 + 0.5, y as f32 + 0.5, inv);
+            let colour = self
+                .face
+                .colour_at(p, self.poly, self.corner_normals, self.light);
+            fb.plot(x, y, inv, colour);
+            inv += step;
+        }
     }
 }
 
