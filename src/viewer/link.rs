@@ -39,6 +39,16 @@ const FIRST_ANSWER_WAIT: Duration = Duration::from_secs(1);
 /// shell while the viewer was suspended), so that a lost answer cannot stop the viewer.
 const WRITE_OFF: Duration = Duration::from_secs(3);
 
+/// The longest the viewer waits, when it quits, for the answers still owed. Waiting costs
+/// the user nothing they can see: the bytes that give the screen back travel behind the
+/// frames on their way, and the answers come right after those; an answer not waited
+/// for reaches the shell as typed text.
+pub const QUIT_WAIT: Duration = Duration::from_secs(2);
+
+/// The rate assumed for the answers owed before the link has been measured: a slow one,
+/// so that a quit soon after the first frame still waits for its answer.
+const UNMEASURED_RATE: f64 = 8_000.0;
+
 /// Frames written while this many are unanswered wait.
 const MAX_UNANSWERED: usize = 2;
 
@@ -295,13 +305,21 @@ impl Link {
         }
     }
 
-    /// How long the answers owed should take to come: the bytes on their way at the
-    /// measured rate, a round trip and a margin; at most half a second.
-    pub fn answers_due(&self) -> Duration {
+    /// How long from `now` the answers owed should take to come: the bytes on their way
+    /// at the measured rate (a slow link's before there is one), a round trip and a
+    /// margin; at most [`QUIT_WAIT`], and while the terminal has not answered yet, no
+    /// longer than its first answer may take.
+    pub fn answers_due(&self, now: Instant) -> Duration {
         let bytes: usize = self.asked.iter().filter_map(|q| q.after).sum();
-        let carry = self.rate().map_or(0.25, |r| bytes as f64 / r);
+        let carry = bytes as f64 / self.rate().unwrap_or(UNMEASURED_RATE);
         let secs = carry + self.rtt().unwrap_or(0.1) + 0.05;
-        Duration::from_secs_f64(secs.min(0.5))
+        let due = Duration::from_secs_f64(secs).min(QUIT_WAIT);
+        match (self.pacing, self.probe) {
+            (Pacing::Probing, Some(t)) => {
+                due.min((t + FIRST_ANSWER_WAIT).saturating_duration_since(now))
+            }
+            _ => due,
+        }
     }
 
     /// The bytes the link carries a second: measured, and never above `--max-rate`.

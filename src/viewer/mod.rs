@@ -10,16 +10,22 @@
 //! within the frame interval; once the scene is still, the picture is brought to the
 //! exact frame. A terminal that does not answer is paced as before: frames are dropped
 //! while the tty's output queue is not empty, and the interval grows while writes block.
+//!
+//! The loop reaches the terminal and the time only through [`host`]'s two traits, so its
+//! tests (in `tests.rs`) run it against a simulated link, with no pseudo-terminal or sleep.
 
+mod host;
 mod input;
 mod keys;
 mod link;
 mod state;
 mod terminal;
+#[cfg(test)]
+mod tests;
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -28,6 +34,7 @@ use tty3d::{Camera, Cell, CellGrid, Mesh, Mode, PixelAspect, Presenter, Quality,
 
 use crate::cli::{ModeArg, QualityArg, Settings, Shown, value_name};
 
+use host::{Clock, Terminal, Tty};
 use input::Msg;
 use link::{Gate, LADDER, Link, Pacing};
 use state::{Action, ViewState};
@@ -69,11 +76,12 @@ pub fn run(mesh: &Mesh, settings: &Settings, camera: Camera) -> anyhow::Result<O
     let guard = terminal::enter()?;
     let answering = Arc::new(AtomicBool::new(false));
     input::spawn_input(tx, answering.clone());
-    let (cols, rows) = crossterm::terminal::size()?;
-    let mut viewer = Viewer::new(mesh, settings, camera, (cols, rows), answering);
+    let tty = Tty::new(rx, guard);
+    let size = tty.size()?;
+    let mut viewer = Viewer::new(tty, mesh, settings, camera, size, answering);
     viewer.trace = trace;
-    let outcome = viewer.run(&rx, &guard);
-    drop(guard);
+    let outcome = viewer.run();
+    terminal::restore();
     outcome?;
     Ok(Outcome {
         command: viewer.state.print_on_exit.then(|| viewer.command_line()),
@@ -88,7 +96,9 @@ enum Flow {
     Quit,
 }
 
-struct Viewer<'a> {
+struct Viewer<'a, T: Terminal + Clock> {
+    /// The terminal and the clock.
+    io: T,
     mesh: &'a Mesh,
     settings: &'a Settings,
     /// Lighting, anti-aliasing and background from the settings (the mode and pixel
@@ -124,8 +134,9 @@ struct Viewer<'a> {
     trace: Option<(std::fs::File, Instant)>,
 }
 
-impl<'a> Viewer<'a> {
+impl<'a, T: Terminal + Clock> Viewer<'a, T> {
     fn new(
+        io: T,
         mesh: &'a Mesh,
         settings: &'a Settings,
         camera: Camera,
@@ -133,7 +144,9 @@ impl<'a> Viewer<'a> {
         answering: Arc<AtomicBool>,
     ) -> Self {
         let args = &settings.args;
+        let now = io.now();
         Viewer {
+            io,
             mesh,
             settings,
             options: settings.render_options(),
@@ -146,7 +159,7 @@ impl<'a> Viewer<'a> {
             answering,
             rung: 0,
             rough: false,
-            spun_at: Instant::now(),
+            spun_at: now,
             drawn_at: None,
             fps: 0.0,
             bytes: 0,
@@ -161,16 +174,16 @@ impl<'a> Viewer<'a> {
         Duration::from_secs_f64(1.0 / self.settings.args.fps.max(1) as f64)
     }
 
-    fn run(&mut self, rx: &Receiver<Msg>, guard: &terminal::Guard) -> anyhow::Result<()> {
+    fn run(&mut self) -> anyhow::Result<()> {
         // The first question goes before any frame, so that its answer comes at once
         // however large the first frame is.
         self.ask_alone()?;
         let mut dirty = true;
-        let mut earliest = Instant::now();
-        let mut still_from = Instant::now();
+        let mut earliest = self.io.now();
+        let mut still_from = earliest;
         let mut was_spinning = self.state.spinning;
         loop {
-            let now = Instant::now();
+            let now = self.io.now();
             self.link.tick(now);
             self.answering
                 .store(self.link.owed() > 0, Ordering::Relaxed);
@@ -190,28 +203,20 @@ impl<'a> Viewer<'a> {
                 Gate::Until(t) => Some(due.max(t)),
                 Gate::Answer(deadline) => deadline,
             });
-            let first = match wake {
-                Some(t) => match rx.recv_timeout(t.saturating_duration_since(now)) {
-                    Ok(m) => Some(m),
-                    Err(RecvTimeoutError::Timeout) => None,
-                    Err(RecvTimeoutError::Disconnected) => return Ok(()),
-                },
-                None => match rx.recv() {
-                    Ok(m) => Some(m),
-                    Err(_) => return Ok(()),
-                },
+            let Ok(first) = self.io.recv(wake) else {
+                return Ok(());
             };
             // Apply everything that is waiting before drawing once.
             let mut next = first;
             while let Some(msg) = next {
-                match self.handle(msg, guard, rx)? {
-                    Flow::Quit => return self.quit(rx),
+                match self.handle(msg)? {
+                    Flow::Quit => return self.quit(),
                     Flow::Draw => dirty = true,
                     Flow::Continue => {}
                 }
-                next = rx.try_recv().ok();
+                next = self.io.try_recv();
             }
-            let now = Instant::now();
+            let now = self.io.now();
             self.link.tick(now);
             if self.state.spinning && !was_spinning {
                 self.spun_at = now; // start from here, without a jump
@@ -225,7 +230,7 @@ impl<'a> Viewer<'a> {
             if !(moving || refine) || now < earliest || self.link.gate(now) != Gate::Open {
                 continue;
             }
-            if terminal::output_backlog() > BACKLOG_LIMIT {
+            if self.io.backlog() > BACKLOG_LIMIT {
                 // The terminal has not taken the last frame: skip this one.
                 earliest = now + self.interval;
                 continue;
@@ -247,61 +252,63 @@ impl<'a> Viewer<'a> {
         if self.link.asking() {
             // Before the answer can come: its `ESC` must not be taken for the key.
             self.answering.store(true, Ordering::Relaxed);
-            terminal::write_all(link::QUESTION)?;
-            self.link.wrote(Instant::now(), link::QUESTION.len(), false);
+            self.io.write_all(link::QUESTION)?;
+            self.link.wrote(self.io.now(), link::QUESTION.len(), false);
         }
         Ok(())
     }
 
     /// Leaves the viewer: gives the screen back at once, then waits a little for the
     /// answers still owed, so that they do not reach the shell as typed text.
-    fn quit(&mut self, rx: &Receiver<Msg>) -> anyhow::Result<()> {
-        terminal::leave_screen();
-        self.settle_answers(rx);
+    fn quit(&mut self) -> anyhow::Result<()> {
+        self.io.leave_screen();
+        self.settle_answers();
         Ok(())
     }
 
     /// Reads the answers owed, for at most the time they should take to come.
-    fn settle_answers(&mut self, rx: &Receiver<Msg>) {
-        // No answers come from a terminal that does not answer, or that has gone.
+    fn settle_answers(&mut self) {
+        // No answers come from a terminal that does not answer, or that has gone; one
+        // still being probed may answer yet (a regression left the first answers of a
+        // slow link to the shell when the viewer quit before they came).
         let gone = self.input_closed || self.signal == Some(signal_hook::consts::SIGHUP);
-        if self.link.pacing() != Pacing::Answers || gone {
+        if self.link.pacing() == Pacing::Local || gone {
             return;
         }
-        let until = Instant::now() + self.link.answers_due();
+        let start = self.io.now();
+        let latest = start + link::QUIT_WAIT;
+        let mut until = start + self.link.answers_due(start);
         while self.link.owed() > 0 {
-            let now = Instant::now();
-            if now >= until {
-                break;
-            }
-            match rx.recv_timeout(until - now) {
-                Ok(Msg::Answer(t)) => self.link.answer(t),
-                Ok(Msg::Terminate(sig)) => {
+            match self.io.recv(Some(until)) {
+                Ok(Some(Msg::Answer(t))) => {
+                    // The first answer says the terminal answers; each one, how much is
+                    // still on the way.
+                    self.link.answer(t);
+                    let now = self.io.now();
+                    until = (now + self.link.answers_due(now)).min(latest);
+                }
+                Ok(Some(Msg::Terminate(sig))) => {
                     self.signal = Some(sig);
                     break;
                 }
-                Ok(Msg::InputClosed) | Err(_) => {
+                Ok(Some(Msg::InputClosed)) | Err(_) => {
                     self.input_closed = true;
                     break;
                 }
-                Ok(_) => {}
+                Ok(Some(_)) => {}
+                Ok(None) => break,
             }
         }
     }
 
-    fn handle(
-        &mut self,
-        msg: Msg,
-        guard: &terminal::Guard,
-        rx: &Receiver<Msg>,
-    ) -> anyhow::Result<Flow> {
+    fn handle(&mut self, msg: Msg) -> anyhow::Result<Flow> {
         let action = match msg {
             Msg::Answer(at) => {
                 self.link.answer(at);
                 Action::None
             }
             Msg::Resize => {
-                if let Ok(size) = crossterm::terminal::size() {
+                if let Ok(size) = self.io.size() {
                     self.size = size;
                 }
                 Action::Repaint
@@ -319,7 +326,7 @@ impl<'a> Viewer<'a> {
             Msg::Continued => {
                 // Stopped from outside: the shell may have reset the terminal meanwhile,
                 // and read the answers owed.
-                guard.suspend_and_resume(|| {})?;
+                self.io.suspend(false)?;
                 self.link.forget();
                 self.ask_alone()?;
                 Action::Repaint
@@ -334,14 +341,12 @@ impl<'a> Viewer<'a> {
             }
             Action::Quit => Flow::Quit,
             Action::Suspend => {
-                terminal::leave_screen();
-                self.settle_answers(rx);
-                guard.suspend_and_resume(|| {
-                    let _ = signal_hook::low_level::raise(signal_hook::consts::SIGSTOP);
-                })?;
+                self.io.leave_screen();
+                self.settle_answers();
+                self.io.suspend(true)?;
                 self.link.forget();
                 self.ask_alone()?;
-                if let Ok(size) = crossterm::terminal::size() {
+                if let Ok(size) = self.io.size() {
                     self.size = size;
                 }
                 self.presenter.invalidate();
@@ -414,18 +419,18 @@ impl<'a> Viewer<'a> {
             self.out.len() - lead.len()
         };
         self.presenter.commit();
-        let start = Instant::now();
+        let start = self.io.now();
         if n > 0 {
             if asking {
                 self.answering.store(true, Ordering::Relaxed);
                 self.out.extend_from_slice(link::QUESTION);
             }
-            terminal::write_all(&self.out)?;
+            self.io.write_all(&self.out)?;
             self.bytes = self.out.len();
             self.link.wrote(start, self.bytes, asking);
             self.trace_frame(start);
         }
-        let now = Instant::now();
+        let now = self.io.now();
         if let Some(prev) = self.drawn_at {
             let rate = 1.0 / now.duration_since(prev).as_secs_f32().max(1e-3);
             self.fps = if self.fps == 0.0 {
@@ -558,19 +563,4 @@ fn put_help(grid: &mut CellGrid) {
         );
     }
     grid.put_text(x0, y0 + h - 1, &format!("└{bar}┘"));
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_help_box_fits_and_is_clipped_without_panic() {
-        let mut g = CellGrid::new(80, 24);
-        put_help(&mut g);
-        assert_ne!(g.get(40, 12), Cell::BLANK);
-        for (c, r) in [(3, 3), (1, 1), (0, 0)] {
-            put_help(&mut CellGrid::new(c, r));
-        }
-    }
 }

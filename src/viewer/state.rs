@@ -6,7 +6,7 @@ use crossterm::event::{
 use tty3d::{Camera, Mode};
 
 /// Degrees per arrow key press.
-const TURN_STEP: f32 = 5.0;
+pub(super) const TURN_STEP: f32 = 5.0;
 /// Distance factor per zoom step.
 const ZOOM_STEP: f32 = 1.1;
 /// Field-of-view change per `[` or `]`, and its limits.
