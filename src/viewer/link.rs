@@ -133,7 +133,7 @@ pub struct Link {
     /// When the first question was asked, while probing.
     probe: Option<Instant>,
     /// When the answer to the question before the frame on its way now came, and
-    /// whether the link was busy then (see [`Sample::busy`]).
+    /// whether the link was busy then (see [`Link::busy`]).
     lead: Option<(Instant, bool)>,
     /// When the last answer after a frame came.
     last_end: Option<Instant>,
