@@ -72,6 +72,12 @@ impl Presenter {
         self.screen.invalidate();
     }
 
+    /// Shows the picture with its top-left cell at terminal column `col`, row `row`
+    /// ([`Screen::set_origin`]).
+    pub fn set_origin(&mut self, col: u16, row: u16) {
+        self.screen.set_origin(col, row);
+    }
+
     /// The grid as last rendered and drawn over.
     pub fn grid(&self) -> &CellGrid {
         &self.grid

@@ -122,6 +122,47 @@ proptest! {
         }
     }
 
+    /// A grid shown at an origin inside a larger terminal: each diff leaves the grid's
+    /// cells at the offset and every cell around it as it was.
+    #[test]
+    fn a_grid_at_an_origin_leaves_the_rest_of_the_terminal_alone(
+        (first, edits) in edited(9, 3),
+        (ox, oy) in (0u16..6, 0u16..4),
+    ) {
+        let (cols, rows, tcols, trows) = (9u16, 3u16, 16u16, 8u16);
+        let nonzero = |n: u16| std::num::NonZeroU16::new(n).unwrap();
+        let mut parser = vt100::Parser::new(nonzero(trows), nonzero(tcols), 0);
+        // The terminal is full of text that is not the grid's.
+        let filler: Vec<String> = (0..trows).map(|r| ((b'a' + r as u8) as char).to_string().repeat(tcols as usize)).collect();
+        parser.process(filler.join("\r\n").as_bytes());
+        let mut screen = Screen::new();
+        screen.set_origin(ox, oy);
+        let mut frame = first;
+        for step in std::iter::once(Vec::new()).chain(edits) {
+            for (c, r, cell) in step {
+                frame.set(c, r, cell);
+            }
+            let mut out = Vec::new();
+            screen.draw(&frame, Quality::EXACT, &mut out);
+            parser.process(&out);
+            for r in 0..trows {
+                for c in 0..tcols {
+                    let cell = parser.screen().cell(r, c).unwrap();
+                    let inside = (ox..ox + cols).contains(&c) && (oy..oy + rows).contains(&r);
+                    if inside {
+                        prop_assert_eq!(
+                            crate::common::parsed_cell(cell, GlyphSet::Half),
+                            frame.get(c - ox, r - oy),
+                            "grid cell ({}, {})", c - ox, r - oy
+                        );
+                    } else {
+                        prop_assert_eq!(cell.contents(), &filler[r as usize][..1], "terminal cell ({}, {})", c, r);
+                    }
+                }
+            }
+        }
+    }
+
     /// With a tolerance, what is on screen never strays more than N per channel from the
     /// latest frame, however many frames drift by a little each.
     #[test]

@@ -71,6 +71,8 @@ pub struct Screen {
     planned_size: Option<(u16, u16)>,
     /// Palette indices for the colour depth the cells are written in.
     quantizer: Quantizer,
+    /// The terminal cell (column, row) where the grid's top-left cell is shown.
+    origin: (u16, u16),
 }
 
 impl Default for Screen {
@@ -100,7 +102,33 @@ impl Screen {
             planned_other: Vec::new(),
             planned_size: None,
             quantizer: Quantizer::new(depth),
+            origin: (0, 0),
         }
+    }
+
+    /// Shows the grid with its top-left cell at terminal column `col`, row `row` (both
+    /// from 0) instead of the terminal's corner, leaving the cells around it alone: a
+    /// live picture under a header or beside a panel. A new origin repaints the grid.
+    pub fn set_origin(&mut self, col: u16, row: u16) {
+        if self.origin != (col, row) {
+            self.origin = (col, row);
+            self.known = false;
+        }
+    }
+
+    /// The terminal cell where the grid's top-left cell is shown.
+    pub fn origin(&self) -> (u16, u16) {
+        self.origin
+    }
+
+    /// Moves the cursor from grid cell `from` (`None`: unknown) to grid cell (`row`,
+    /// `col`), in terminal coordinates, so that a carriage return and an absolute move
+    /// land where the grid is.
+    fn move_to(&self, out: &mut Vec<u8>, from: Option<(u16, u16)>, row: u16, col: u16) {
+        let (ox, oy) = self.origin;
+        let at = |r: u16, c: u16| (r.saturating_add(oy), c.saturating_add(ox));
+        let (r, c) = at(row, col);
+        move_cursor(out, from.map(|(fr, fc)| at(fr, fc)), r, c);
     }
 
     /// Forgets what the terminal shows (after a resize, Ctrl-L, a suspend): the next frame repaints every cell.
@@ -235,7 +263,7 @@ impl Screen {
                         cursor_forward(out, c - at);
                     }
                 }
-                _ => move_cursor(out, cursor, r, c),
+                _ => self.move_to(out, cursor, r, c),
             }
             let shown = pen.cell_within(out, target.get(c, r), reuse, &mut self.quantizer);
             self.planned.push((r, c, shown));
@@ -254,7 +282,7 @@ impl Screen {
         let mut cursor: Option<(u16, u16)> = None;
         for &(_, r, c) in &self.changed {
             if cursor != Some((r, c)) {
-                move_cursor(out, cursor, r, c);
+                self.move_to(out, cursor, r, c);
             }
             let shown = pen.cell_within(out, target.get(c, r), reuse, &mut self.quantizer);
             self.planned_other.push((r, c, shown));
@@ -439,6 +467,35 @@ mod tests {
         let mut again = Vec::new();
         assert_eq!(s.draw(&g, Quality::EXACT, &mut again), 0);
         assert!(again.is_empty());
+    }
+
+    /// Regression: the screen took its grid for the whole terminal, so a live picture
+    /// could not sit under a header. At an origin, every move lands inside the grid: an
+    /// absolute one offset, a carriage return followed by the origin's columns.
+    #[test]
+    fn a_grid_at_an_origin_is_drawn_there() {
+        let g = grid(
+            &[
+                Cell::pixels(Some(A), None),
+                Cell::BLANK,
+                Cell::text('x'),
+                Cell::pixels(Some(B), Some(B)),
+            ],
+            2,
+        );
+        let mut s = Screen::new();
+        s.set_origin(4, 2);
+        let mut out = Vec::new();
+        s.draw(&g, Quality::EXACT, &mut out);
+        assert_eq!(
+            String::from_utf8(out).unwrap(),
+            "\x1b[?2026h\x1b[?25l\x1b[0m\x1b[3;5H\x1b[38;2;200;10;10m▀ \x1b[4;5H\x1b[0mx\x1b[48;2;10;200;10m \x1b[0m\x1b[?2026l"
+        );
+        // The same origin again changes nothing; a new one repaints.
+        s.set_origin(4, 2);
+        assert_eq!(s.draw(&g, Quality::EXACT, &mut Vec::new()), 0);
+        s.set_origin(0, 0);
+        assert!(s.draw(&g, Quality::EXACT, &mut Vec::new()) > 0);
     }
 
     #[test]
