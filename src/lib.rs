@@ -56,6 +56,7 @@ mod raster;
 mod render;
 mod shade;
 mod shapes;
+mod texture;
 
 pub use camera::{Camera, Projection, View};
 pub use encode::{
@@ -69,6 +70,7 @@ pub use load::{
 };
 pub use mesh::{Material, Mesh, MeshError};
 pub use present::Presenter;
-pub use render::{Antialias, Mode, PixelAspect, RenderOptions, Renderer, render};
+pub use render::{Antialias, Mode, PixelAspect, RenderOptions, Renderer, Textures, render};
 pub use shade::{Light, Lighting, Shading};
 pub use shapes::{BUILTIN_NAMES, builtin, to_obj, uv_sphere};
+pub use texture::{Texture, TextureError, TextureMap, Wrap};

@@ -1,8 +1,9 @@
 //! The model: world-space vertices, polygon faces of any size, line segments and materials.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::framebuffer::Rgb;
+use crate::texture::TextureMap;
 
 /// The colour given to faces that have no material: a soft sky blue.
 pub const DEFAULT_COLOR: Rgb = Rgb::new(120, 180, 240);
@@ -21,6 +22,11 @@ pub struct Material {
     pub specular: Option<f32>,
     /// Specular exponent (`Ns`), when the material gives one.
     pub shininess: Option<f32>,
+    /// The diffuse texture (`map_Kd`, glTF `baseColorTexture`), which multiplies the
+    /// diffuse colour where a face has texture coordinates.
+    pub texture: Option<TextureMap>,
+    /// Drawn in its own colours, without lighting (glTF `KHR_materials_unlit`).
+    pub unlit: bool,
 }
 
 impl Material {
@@ -31,7 +37,21 @@ impl Material {
             diffuse,
             specular: None,
             shininess: None,
+            texture: None,
+            unlit: false,
         }
+    }
+
+    /// This material with diffuse texture `texture`.
+    pub fn with_texture(mut self, texture: TextureMap) -> Self {
+        self.texture = Some(texture);
+        self
+    }
+
+    /// This material drawn without lighting (`true`) or lit as usual.
+    pub fn with_unlit(mut self, unlit: bool) -> Self {
+        self.unlit = unlit;
+        self
     }
 
     /// This material with specular strength `specular` (0 to 1).
@@ -92,6 +112,11 @@ pub struct Mesh {
     normals: Vec<Vec3>,
     /// Empty, or one per entry of `indices`: the normal of that face corner, or [`Mesh::NO_NORMAL`].
     normal_indices: Vec<u32>,
+    /// Texture coordinates as read (OBJ `vt`, glTF `TEXCOORD_n`): u right, v down.
+    texcoords: Vec<Vec2>,
+    /// Empty, or one per entry of `indices`: the texture coordinates of that face corner,
+    /// or [`Mesh::NO_NORMAL`] for none.
+    texcoord_indices: Vec<u32>,
     segments: Vec<[u32; 2]>,
     materials: Vec<Material>,
 }
@@ -120,6 +145,8 @@ impl Mesh {
             material_runs: Vec::new(),
             normals: Vec::new(),
             normal_indices: Vec::new(),
+            texcoords: Vec::new(),
+            texcoord_indices: Vec::new(),
             segments: Vec::new(),
             materials: vec![Material::new("default", DEFAULT_COLOR)],
         }
@@ -214,25 +241,77 @@ impl Mesh {
         normals: &[u32],
         material: u32,
     ) -> Result<(), MeshError> {
-        if normals.len() != vertices.len() {
-            return Err(MeshError::TooFewVertices(normals.len().min(vertices.len())));
-        }
-        if let Some(&bad) = normals
-            .iter()
-            .find(|&&n| n != NO_NORMAL && n as usize >= self.normals.len())
-        {
-            return Err(MeshError::IndexOutOfRange {
-                index: bad,
-                count: self.normals.len(),
-            });
+        self.add_face_with_corners(vertices, normals, &[], material)
+    }
+
+    /// Adds a polygon whose corners have the given normals and texture coordinates: each
+    /// list empty (none) or one index per vertex, [`Mesh::NO_NORMAL`] for a corner without.
+    pub fn add_face_with_corners(
+        &mut self,
+        vertices: &[u32],
+        normals: &[u32],
+        texcoords: &[u32],
+        material: u32,
+    ) -> Result<(), MeshError> {
+        for (list, count) in [
+            (normals, self.normals.len()),
+            (texcoords, self.texcoords.len()),
+        ] {
+            if !list.is_empty() && list.len() != vertices.len() {
+                return Err(MeshError::TooFewVertices(list.len().min(vertices.len())));
+            }
+            if let Some(&bad) = list
+                .iter()
+                .find(|&&n| n != NO_NORMAL && n as usize >= count)
+            {
+                return Err(MeshError::IndexOutOfRange { index: bad, count });
+            }
         }
         self.add_face_with_material(vertices, material)?;
-        if self.normal_indices.is_empty() {
-            self.normal_indices
-                .resize(self.indices.len() - vertices.len(), NO_NORMAL);
+        let before = self.indices.len() - vertices.len();
+        for (list, corners) in [
+            (normals, &mut self.normal_indices),
+            (texcoords, &mut self.texcoord_indices),
+        ] {
+            if list.is_empty() {
+                continue; // add_face_with_material gave it NO_NORMAL corners, if it exists
+            }
+            if corners.is_empty() {
+                corners.resize(before, NO_NORMAL);
+            } else {
+                corners.truncate(before);
+            }
+            corners.extend_from_slice(list);
         }
-        self.normal_indices.extend_from_slice(normals);
         Ok(())
+    }
+
+    /// Adds texture coordinates (u right, v down from the image's top-left corner, 1 its
+    /// width or height) and returns their index; refuses NaN and infinite ones.
+    pub fn add_texcoord(&mut self, uv: Vec2) -> Result<u32, MeshError> {
+        if !uv.is_finite() {
+            return Err(MeshError::NonFinite(uv.extend(0.0)));
+        }
+        self.texcoords.push(uv);
+        Ok((self.texcoords.len() - 1) as u32)
+    }
+
+    /// The texture coordinates read from the file.
+    pub fn texcoords(&self) -> &[Vec2] {
+        &self.texcoords
+    }
+
+    /// The texture-coordinate index of each corner of face `i` ([`Mesh::NO_NORMAL`] where
+    /// it has none), or `None` when the model has no texture coordinates at all.
+    pub fn face_texcoords(&self, i: usize) -> Option<&[u32]> {
+        if self.texcoord_indices.is_empty() {
+            return None;
+        }
+        let (a, b) = (
+            self.face_starts[i] as usize,
+            self.face_starts[i + 1] as usize,
+        );
+        Some(&self.texcoord_indices[a..b])
     }
 
     /// Gives every face corner without a normal a smooth one: the average of the normals
@@ -344,6 +423,8 @@ impl Mesh {
         self.material_runs.shrink_to_fit();
         self.normals.shrink_to_fit();
         self.normal_indices.shrink_to_fit();
+        self.texcoords.shrink_to_fit();
+        self.texcoord_indices.shrink_to_fit();
         self.segments.shrink_to_fit();
     }
 
@@ -372,9 +453,10 @@ impl Mesh {
         }
         self.check_indices(vertices)?;
         self.indices.extend_from_slice(vertices);
-        if !self.normal_indices.is_empty() {
-            self.normal_indices
-                .extend(std::iter::repeat_n(NO_NORMAL, vertices.len()));
+        for corners in [&mut self.normal_indices, &mut self.texcoord_indices] {
+            if !corners.is_empty() {
+                corners.extend(std::iter::repeat_n(NO_NORMAL, vertices.len()));
+            }
         }
         self.face_starts.push(self.indices.len() as u32);
         if self
@@ -671,5 +753,37 @@ mod tests {
             Mesh::from_faces([Vec3::NAN], Vec::<[u32; 3]>::new()),
             Err(MeshError::NonFinite(_))
         ));
+    }
+
+    /// Each face after the first used to get the normals of the face before it (its
+    /// own NO_NORMAL corners were stored and then its normals after them), so every model
+    /// with `vn` shaded smooth with its normals one face off.
+    #[test]
+    fn each_face_keeps_its_own_corner_normals_and_texcoords() {
+        let mut m = Mesh::new();
+        for p in [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z] {
+            m.add_vertex(p).unwrap();
+        }
+        for n in [Vec3::X, Vec3::Y, Vec3::Z] {
+            m.add_normal(n).unwrap();
+        }
+        m.add_face_with_normals(&[0, 1, 2], &[0, 1, 2], 0).unwrap();
+        m.add_face(&[0, 2, 3]).unwrap();
+        m.add_face_with_normals(&[1, 2, 3], &[2, 2, NO_NORMAL], 0)
+            .unwrap();
+        m.add_texcoord(Vec2::new(0.5, 0.25)).unwrap();
+        m.add_face_with_corners(&[0, 1, 3], &[1, 0, 2], &[0, NO_NORMAL, 0], 0)
+            .unwrap();
+        assert_eq!(m.face_normals(0), Some(&[0, 1, 2][..]));
+        assert_eq!(m.face_normals(1), Some(&[NO_NORMAL; 3][..]));
+        assert_eq!(m.face_normals(2), Some(&[2, 2, NO_NORMAL][..]));
+        assert_eq!(m.face_normals(3), Some(&[1, 0, 2][..]));
+        assert_eq!(m.face_texcoords(2), Some(&[NO_NORMAL; 3][..]));
+        assert_eq!(m.face_texcoords(3), Some(&[0, NO_NORMAL, 0][..]));
+        assert!(
+            m.add_face_with_corners(&[0, 1, 2], &[], &[1, 1, 1], 0)
+                .is_err()
+        );
+        assert!(m.add_texcoord(Vec2::NAN).is_err());
     }
 }

@@ -16,7 +16,8 @@ use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
 use crate::shade::{
-    FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, flat_color, newell_normal,
+    FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, flat_color, needs_pixels,
+    newell_normal,
 };
 
 /// How faces are drawn.
@@ -64,6 +65,18 @@ pub struct RenderOptions {
     /// A colour painted behind the model, and blended into its anti-aliased edges;
     /// `None` leaves the terminal's own background (edges keep hard coverage).
     pub background: Option<Rgb>,
+    /// Whether materials' textures are drawn, or their diffuse colours only.
+    pub textures: Textures,
+}
+
+/// Whether textured materials show their textures.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Textures {
+    /// Sampled through the faces' texture coordinates, mipmapped and filtered.
+    #[default]
+    On,
+    /// Ignored: every face takes its material's (or its vertices') colour.
+    Off,
 }
 
 impl RenderOptions {
@@ -94,6 +107,12 @@ impl RenderOptions {
     /// These options painting `background` behind the model (`None`: the terminal's own).
     pub fn with_background(mut self, background: Option<Rgb>) -> Self {
         self.background = background;
+        self
+    }
+
+    /// These options with textures on or off.
+    pub fn with_textures(mut self, textures: Textures) -> Self {
+        self.textures = textures;
         self
     }
 }
@@ -148,6 +167,8 @@ pub struct Renderer {
     poly_fixed: Vec<Fixed>,
     /// The corner normals of the face being drawn, in camera space (smooth shading).
     corner_normals: Vec<Vec3>,
+    /// The corner texture coordinates of the face being drawn (textured).
+    corner_uvs: Vec<Vec2>,
     /// The image rendered at a higher resolution when anti-aliasing.
     supersampled: Framebuffer,
     /// The covered spans (row, first, end) of the face being drawn.
@@ -209,7 +230,8 @@ impl Renderer {
         } else {
             (0.0, 0.0)
         };
-        let light = LightSetup::new(&options.lighting, &view, depth_range, options.background);
+        let mut light = LightSetup::new(&options.lighting, &view, depth_range, options.background);
+        light.textures = options.textures == Textures::On;
         for &(mesh, transform) in scene {
             let placed = Placement::of(transform);
             self.transform_vertices(mesh, &placed, &view, &proj);
@@ -385,7 +407,7 @@ impl Renderer {
                 (hi.max(p.z), lo.min(p.z))
             });
         let plane = DepthPlane::new(normal, centroid, proj, (1.0 / -far_z, 1.0 / -near_z));
-        if light.classic {
+        if light.classic && !needs_pixels(mesh, i, light.textures) {
             return shade_spans(&self.spans, &plane, &FlatShader(colour), fb);
         }
         let face = FaceShading::new(
@@ -396,11 +418,14 @@ impl Renderer {
             &|n| view.direction_to_camera(placed.normal(n)),
             light,
             &mut self.corner_normals,
+            &mut self.corner_uvs,
         );
         let shader = LitShader {
             face,
             poly: &self.poly,
             corner_normals: &self.corner_normals,
+            corner_uvs: &self.corner_uvs,
+            row_step: plane.row_step(),
             light,
             proj,
         };

@@ -1,11 +1,12 @@
 //! Shading: the colour of a face from its material and its normal.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::camera::{Projection, View};
 use crate::fmath::{pow01, root};
 use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
+use crate::texture::TextureMap;
 
 /// Ambient share of the brightness: a face seen edge-on keeps 30% of its colour.
 pub const AMBIENT: f32 = 0.3;
@@ -293,6 +294,8 @@ pub(crate) struct LightSetup {
     depth_range: (f32, f32),
     /// Linear colour the depth cue fades to (black when there is no background).
     fog_to: [f32; 3],
+    /// Whether textured materials are drawn with their textures.
+    pub(crate) textures: bool,
 }
 
 impl LightSetup {
@@ -313,12 +316,13 @@ impl LightSetup {
             to_light,
             depth_range,
             fog_to: background.map_or([0.0; 3], |c| [c.r, c.g, c.b].map(srgb_to_linear)),
+            textures: true,
         }
     }
 }
 
 /// One face's constants for per-pixel lighting.
-pub(crate) struct FaceShading {
+pub(crate) struct FaceShading<'a> {
     albedo: [f32; 3],
     ks: f32,
     ns: f32,
@@ -327,20 +331,28 @@ pub(crate) struct FaceShading {
     smooth: bool,
     /// The two axes of the face's dominant plane, for barycentric coordinates.
     axes: (usize, usize),
+    /// The texture that multiplies `albedo`, when the face has one and coordinates for it.
+    texture: Option<&'a TextureMap>,
+    /// The frame contract's headlight on sRGB bytes (a textured face under it).
+    classic: bool,
+    /// Its own colours, unlit.
+    unlit: bool,
 }
 
-impl FaceShading {
+impl<'a> FaceShading<'a> {
     /// Also fills `corner_normals` with the face's vertex normals in camera space
-    /// (smooth), each turned there from the mesh's by `to_camera`.
+    /// (smooth), each turned there from the mesh's by `to_camera`, and `corner_uvs` with
+    /// its corners' texture coordinates when it is drawn textured.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
-        mesh: &Mesh,
+        mesh: &'a Mesh,
         i: usize,
         poly: &[Vec3],
         normal: Vec3,
         to_camera: &dyn Fn(Vec3) -> Vec3,
         light: &LightSetup,
         corner_normals: &mut Vec<Vec3>,
+        corner_uvs: &mut Vec<Vec2>,
     ) -> Self {
         let material = &mesh.materials()[mesh.face_material(i) as usize];
         let c = mesh.face_color(i);
@@ -358,6 +370,7 @@ impl FaceShading {
                 corner_normals.push(n);
             }
         }
+        let texture = textured(mesh, i, light.textures, corner_uvs);
         // Barycentrics are taken in the plane of the two axes the face is least edge-on to.
         let a = normal.abs();
         let axes = if a.x >= a.y && a.x >= a.z {
@@ -380,19 +393,20 @@ impl FaceShading {
             normal,
             smooth,
             axes,
+            texture,
+            classic: light.classic,
+            unlit: material.unlit,
         }
     }
 
-    /// The normal at camera-space point `p` of the face: interpolated from the corners of
-    /// the fan triangle that holds it (perspective-correct, since `p` is on the face itself).
-    fn normal_at(&self, p: Vec3, poly: &[Vec3], corner_normals: &[Vec3]) -> Vec3 {
-        if !self.smooth {
-            return self.normal;
-        }
+    /// The fan triangle (0, k, k + 1) of `poly` that holds camera-space point `p` (or
+    /// comes nearest), and p's weights for its three corners; `None` when every fan
+    /// triangle is degenerate in the face's plane.
+    fn fan_weights(&self, p: Vec3, poly: &[Vec3]) -> Option<(usize, [f32; 3])> {
         let (u, v) = self.axes;
         let flat = |q: Vec3| glam::Vec2::new(q[u], q[v]);
         let p2 = flat(p);
-        let mut best = (f32::NEG_INFINITY, Vec3::ZERO);
+        let mut best = (f32::NEG_INFINITY, None);
         for k in 1..poly.len() - 1 {
             let (a, b, c) = (flat(poly[0]), flat(poly[k]), flat(poly[k + 1]));
             let area = (b - a).perp_dot(c - a);
@@ -404,15 +418,41 @@ impl FaceShading {
             let wa = 1.0 - wb - wc; // weight of c
             let lowest = wb.min(wc).min(wa);
             if lowest > best.0 {
-                let n =
-                    corner_normals[0] * wb + corner_normals[k] * wc + corner_normals[k + 1] * wa;
-                best = (lowest, n);
+                best = (lowest, Some((k, [wb, wc, wa])));
                 if lowest >= 0.0 {
                     break;
                 }
             }
         }
-        best.1.normalize_or(self.normal)
+        best.1
+    }
+
+    /// The weights of `p` for the corners of fan triangle (0, k, k + 1), as [`Self::fan_weights`].
+    fn weights_in(&self, p: Vec3, poly: &[Vec3], k: usize) -> [f32; 3] {
+        let (u, v) = self.axes;
+        let flat = |q: Vec3| glam::Vec2::new(q[u], q[v]);
+        let p2 = flat(p);
+        let (a, b, c) = (flat(poly[0]), flat(poly[k]), flat(poly[k + 1]));
+        let area = (b - a).perp_dot(c - a);
+        if area == 0.0 {
+            return [1.0, 0.0, 0.0];
+        }
+        let wb = (c - b).perp_dot(p2 - b) / area;
+        let wc = (a - c).perp_dot(p2 - c) / area;
+        [wb, wc, 1.0 - wb - wc]
+    }
+
+    /// The normal at camera-space point `p` of the face: interpolated from the corners of
+    /// the fan triangle that holds it (perspective-correct, since `p` is on the face itself).
+    fn normal_at(&self, p: Vec3, poly: &[Vec3], corner_normals: &[Vec3]) -> Vec3 {
+        if !self.smooth {
+            return self.normal;
+        }
+        let Some((k, [wb, wc, wa])) = self.fan_weights(p, poly) else {
+            return self.normal;
+        };
+        let n = corner_normals[0] * wb + corner_normals[k] * wc + corner_normals[k + 1] * wa;
+        n.normalize_or(self.normal)
     }
 
     /// The lit colour at camera-space point `p` of the face (`poly`, in camera space).
@@ -423,10 +463,37 @@ impl FaceShading {
         corner_normals: &[Vec3],
         light: &LightSetup,
     ) -> Rgb {
+        self.lit(self.albedo, p, poly, corner_normals, light)
+    }
+
+    /// The colour of `albedo` (linear) lit at camera-space point `p` of the face.
+    fn lit(
+        &self,
+        albedo: [f32; 3],
+        p: Vec3,
+        poly: &[Vec3],
+        corner_normals: &[Vec3],
+        light: &LightSetup,
+    ) -> Rgb {
+        if self.unlit {
+            return Rgb::new(
+                linear_to_srgb(albedo[0]),
+                linear_to_srgb(albedo[1]),
+                linear_to_srgb(albedo[2]),
+            );
+        }
+        if self.classic {
+            let c = Rgb::new(
+                linear_to_srgb(albedo[0]),
+                linear_to_srgb(albedo[1]),
+                linear_to_srgb(albedo[2]),
+            );
+            return flat_color(c, self.normal);
+        }
         let to_eye = (-p).normalize_or(Vec3::Z);
         let n = self.normal_at(p, poly, corner_normals);
         let l = light.to_light.unwrap_or(to_eye);
-        let mut c = blinn_phong(self.albedo, n, l, to_eye, self.ks, self.ns);
+        let mut c = blinn_phong(albedo, n, l, to_eye, self.ks, self.ns);
         let fog = light.lighting.fog;
         if fog > 0.0 {
             let (lo, hi) = light.depth_range;
@@ -446,6 +513,64 @@ impl FaceShading {
             linear_to_srgb(c[2]),
         )
     }
+
+    /// The textured colour at `p`, whose neighbours one pixel right and one pixel down are
+    /// `p_dx` and `p_dy` on the face's plane: the texture coordinates of all three,
+    /// interpolated in the fan triangle that holds `p`, give the texel and the footprint.
+    #[allow(clippy::too_many_arguments)]
+    fn textured_colour_at(
+        &self,
+        texture: &TextureMap,
+        (p, p_dx, p_dy): (Vec3, Vec3, Vec3),
+        poly: &[Vec3],
+        corner_normals: &[Vec3],
+        corner_uvs: &[Vec2],
+        light: &LightSetup,
+    ) -> Rgb {
+        let (k, w) = self.fan_weights(p, poly).unwrap_or((1, [1.0, 0.0, 0.0]));
+        let uv_of =
+            |w: [f32; 3]| corner_uvs[0] * w[0] + corner_uvs[k] * w[1] + corner_uvs[k + 1] * w[2];
+        let uv = uv_of(w);
+        let dx = uv_of(self.weights_in(p_dx, poly, k)) - uv;
+        let dy = uv_of(self.weights_in(p_dy, poly, k)) - uv;
+        let t = texture.texture.sample(uv, dx, dy, texture.wrap);
+        let albedo = [0, 1, 2].map(|c| self.albedo[c] * t[c]);
+        self.lit(albedo, p, poly, corner_normals, light)
+    }
+}
+
+/// The texture face `i` is drawn with, when textures are on, its material has one and
+/// every corner has texture coordinates; `corner_uvs` gets those coordinates.
+fn textured<'a>(
+    mesh: &'a Mesh,
+    i: usize,
+    on: bool,
+    corner_uvs: &mut Vec<Vec2>,
+) -> Option<&'a TextureMap> {
+    corner_uvs.clear();
+    if !on {
+        return None;
+    }
+    let map = mesh.materials()[mesh.face_material(i) as usize]
+        .texture
+        .as_ref()?;
+    let corners = mesh.face_texcoords(i)?;
+    for &t in corners {
+        corner_uvs.push(*mesh.texcoords().get(t as usize)?);
+    }
+    Some(map)
+}
+
+/// Whether face `i` of `mesh` is drawn textured (or unlit), so needs the per-pixel shader
+/// even under the frame contract's flat headlight.
+pub(crate) fn needs_pixels(mesh: &Mesh, i: usize, textures: bool) -> bool {
+    let material = &mesh.materials()[mesh.face_material(i) as usize];
+    material.unlit
+        || (textures
+            && material.texture.is_some()
+            && mesh
+                .face_texcoords(i)
+                .is_some_and(|c| c.iter().all(|&t| t != crate::mesh::NO_NORMAL)))
 }
 
 /// The seam between coverage and colour: the rasterizer finds which pixels of a row a
@@ -466,14 +591,19 @@ impl SpanShader for FlatShader {
 }
 
 /// Blinn–Phong per pixel, in linear light: the point of the face under each pixel centre
-/// gives the view direction, the depth cue and (smooth) the interpolated normal.
+/// gives the view direction, the depth cue and (smooth) the interpolated normal; on a
+/// textured face also the texture coordinates, perspective-correct for the same reason.
 pub(crate) struct LitShader<'a> {
     /// The face's constants.
-    pub(crate) face: FaceShading,
+    pub(crate) face: FaceShading<'a>,
     /// The face in camera space.
     pub(crate) poly: &'a [Vec3],
     /// Its corner normals in camera space (smooth shading), as [`FaceShading::new`] made them.
     pub(crate) corner_normals: &'a [Vec3],
+    /// Its corner texture coordinates (textured), as [`FaceShading::new`] made them.
+    pub(crate) corner_uvs: &'a [Vec2],
+    /// How the face's inverse depth grows from one pixel row to the next.
+    pub(crate) row_step: f32,
     /// The frame's light.
     pub(crate) light: &'a LightSetup,
     /// The projection, to take each pixel centre back onto the face.
@@ -483,12 +613,29 @@ pub(crate) struct LitShader<'a> {
 impl SpanShader for LitShader<'_> {
     fn shade_span(&self, fb: &mut Framebuffer, y: u32, x0: u32, x1: u32, inv: f32, step: f32) {
         let mut inv = inv;
+        let (cy, row_step) = (y as f32 + 0.5, self.row_step);
         for x in x0..x1 {
+            let cx = x as f32 + 0.5;
             // The camera-space point of the face seen through this pixel's centre.
-            let p = self.proj.unproject(x as f32 + 0.5, y as f32 + 0.5, inv);
-            let colour = self
-                .face
-                .colour_at(p, self.poly, self.corner_normals, self.light);
+            let p = self.proj.unproject(cx, cy, inv);
+            let colour = match self.face.texture {
+                None => self
+                    .face
+                    .colour_at(p, self.poly, self.corner_normals, self.light),
+                Some(texture) => {
+                    // Its neighbours on the face's plane, one pixel right and one down.
+                    let p_dx = self.proj.unproject(cx + 1.0, cy, inv + step);
+                    let p_dy = self.proj.unproject(cx, cy + 1.0, inv + row_step);
+                    self.face.textured_colour_at(
+                        texture,
+                        (p, p_dx, p_dy),
+                        self.poly,
+                        self.corner_normals,
+                        self.corner_uvs,
+                        self.light,
+                    )
+                }
+            };
             fb.plot(x, y, inv, colour);
             inv += step;
         }

@@ -52,6 +52,12 @@ impl DepthPlane {
         }
     }
 
+    /// How 1/s grows from one pixel row to the next (unclamped).
+    #[inline]
+    pub(crate) fn row_step(&self) -> f32 {
+        self.b
+    }
+
     /// The depth at the first pixel centre of the span `x0..x1` of row `y`, and its step
     /// per pixel, kept within the face's depth range.
     #[inline]
