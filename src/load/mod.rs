@@ -1,6 +1,8 @@
 //! Model loaders: one file per format, each giving a [`Mesh`] or an error that names the
 //! file, the line and what was expected.
 
+#[cfg(feature = "images")]
+mod image;
 mod lines;
 mod obj;
 mod ply;
@@ -94,6 +96,17 @@ pub(crate) fn shown(tok: &[u8]) -> String {
         s.push('…');
     }
     s
+}
+
+/// Decodes a texture image (PNG or JPEG) held in memory; the message says what is wrong.
+pub(crate) fn decode_image(bytes: &[u8]) -> Result<crate::texture::Texture, String> {
+    #[cfg(feature = "images")]
+    return image::decode_image(bytes);
+    #[cfg(not(feature = "images"))]
+    {
+        let _ = bytes;
+        Err("textures are not read: tty3d was built without the `images` feature".into())
+    }
 }
 
 /// A coordinate read as f64 as the mesh holds it, or what is wrong with it: not finite,

@@ -1,18 +1,19 @@
 //! Wavefront OBJ (with MTL materials), read from bytes in one pass.
 //!
 //! Read: `v x y z [w]` and `v x y z r g b` (vertex colours), `vn` (normals, for smooth
-//! shading), `f` with any number of vertices in the forms `v`, `v/vt`, `v//vn` and
-//! `v/vt/vn` (negative indices count back from the last vertex), `l` polylines, `mtllib`
-//! and `usemtl` (each face takes its material's `Kd`, `Ks` and `Ns`), comments, blank
-//! lines, LF, CRLF or CR line ends and `\` line continuations. Accepted and ignored:
-//! `vt`, `vp`, `o`, `g`, `s`, `p` and the free-form geometry statements. Anything else
-//! is an error naming the line. A missing `.mtl` or an unknown material is a warning.
+//! shading), `vt u [v [w]]` (texture coordinates), `f` with any number of vertices in the
+//! forms `v`, `v/vt`, `v//vn` and `v/vt/vn` (negative indices count back from the last
+//! vertex), `l` polylines, `mtllib` and `usemtl` (each face takes its material's `Kd`,
+//! `Ks`, `Ns` and `map_Kd` texture), comments, blank lines, LF, CRLF or CR line ends and
+//! `\` line continuations. Accepted and ignored: `vp`, `o`, `g`, `s`, `p` and the
+//! free-form geometry statements. Anything else is an error naming the line. A missing
+//! `.mtl`, an unknown material or a texture that cannot be read is a warning.
 
 use std::collections::{HashMap, HashSet};
 use std::io::BufRead;
 use std::path::Path;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::lines::Lines;
 use super::{LoadError, Loaded, shown};
@@ -21,7 +22,6 @@ use crate::mesh::{Material, Mesh, NO_NORMAL};
 
 /// Statements that are valid OBJ but draw nothing here.
 const IGNORED: &[&[u8]] = &[
-    b"vt",
     b"vp",
     b"o",
     b"g",
@@ -80,7 +80,10 @@ pub(super) fn read_obj(
         current_material: 0,
         face: Vec::new(),
         face_normals: Vec::new(),
+        face_texcoords: Vec::new(),
         normal_count: 0,
+        texcoord_count: 0,
+        textures: Textures::default(),
     };
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;
@@ -134,8 +137,66 @@ struct ObjParser<'a> {
     current_material: u32,
     face: Vec<u32>,
     face_normals: Vec<u32>,
+    face_texcoords: Vec<u32>,
     /// `vn` lines read so far (the numbering of normal references, zero ones included).
     normal_count: u32,
+    /// `vt` lines read so far.
+    texcoord_count: u32,
+    /// The texture images read for `map_Kd`, each decoded once however many materials use it.
+    textures: Textures,
+}
+
+/// Texture images by file, decoded once each (a failure is remembered, and warned about once).
+#[derive(Default)]
+pub(super) struct Textures {
+    by_file: HashMap<std::path::PathBuf, Option<std::sync::Arc<crate::texture::Texture>>>,
+}
+
+/// The most bytes a texture image file may have (256 MiB).
+pub(super) const MAX_IMAGE_FILE: u64 = 1 << 28;
+
+impl Textures {
+    /// The texture in `file`, decoded on first use; `None` (with a warning the first time,
+    /// naming `named_at`) when it cannot be read or decoded.
+    pub(super) fn get(
+        &mut self,
+        file: &Path,
+        named_at: &str,
+        warnings: &mut Vec<String>,
+    ) -> Option<std::sync::Arc<crate::texture::Texture>> {
+        let key = std::fs::canonicalize(file).unwrap_or_else(|_| file.to_path_buf());
+        if let Some(known) = self.by_file.get(&key) {
+            return known.clone();
+        }
+        let texture = read_image(file).map(std::sync::Arc::new);
+        let texture = match texture {
+            Ok(t) => Some(t),
+            Err(problem) => {
+                warnings.push(format!(
+                    "{named_at}: cannot use texture {}: {problem}; its faces keep their colour",
+                    file.display()
+                ));
+                None
+            }
+        };
+        self.by_file.insert(key, texture.clone());
+        texture
+    }
+}
+
+/// Reads and decodes one image file, at most [`MAX_IMAGE_FILE`] bytes of it.
+fn read_image(file: &Path) -> Result<crate::texture::Texture, String> {
+    let opened = std::fs::File::open(file).map_err(|e| e.to_string())?;
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(
+        &mut std::io::Read::take(opened, MAX_IMAGE_FILE + 1),
+        &mut bytes,
+    )
+    .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > MAX_IMAGE_FILE {
+        return Err(format!("larger than {} MiB", MAX_IMAGE_FILE >> 20));
+    }
+    super::decode_image(&bytes)
 }
 
 impl ObjParser<'_> {
@@ -159,6 +220,21 @@ impl ObjParser<'_> {
                     .add_normal(Vec3::from(xyz))
                     .map_err(|e| e.to_string())?;
                 self.normal_count += 1;
+            }
+            b"vt" => {
+                let u = tokens
+                    .next()
+                    .ok_or("expected `vt u [v [w]]`, the u coordinate is missing")?;
+                let u = parse_finite(u, "u")?;
+                let v = match tokens.next() {
+                    Some(t) => parse_finite(t, "v")?,
+                    None => 0.0,
+                };
+                // OBJ's v runs up from the image's bottom edge; ours runs down from its top.
+                self.mesh
+                    .add_texcoord(Vec2::new(u, 1.0 - v))
+                    .map_err(|e| e.to_string())?;
+                self.texcoord_count += 1;
             }
             b"f" => self.face(tokens)?,
             b"l" => self.polyline(tokens)?,
@@ -222,9 +298,11 @@ impl ObjParser<'_> {
     fn face<'t>(&mut self, tokens: impl Iterator<Item = &'t [u8]>) -> Result<(), String> {
         self.face.clear();
         self.face_normals.clear();
+        self.face_texcoords.clear();
         for tok in tokens {
-            let (v, n) = self.corner(tok)?;
+            let (v, t, n) = self.corner(tok)?;
             self.face.push(v);
+            self.face_texcoords.push(t);
             self.face_normals.push(n);
         }
         if self.face.len() < 3 {
@@ -233,12 +311,17 @@ impl ObjParser<'_> {
                 self.face.len()
             ));
         }
-        let added = if self.face_normals.iter().all(|&n| n == NO_NORMAL) {
-            self.mesh
-                .add_face_with_material(&self.face, self.current_material)
-        } else {
-            self.mesh
-                .add_face_with_normals(&self.face, &self.face_normals, self.current_material)
+        let none = |list: &[u32]| list.iter().all(|&n| n == NO_NORMAL);
+        let added = match (none(&self.face_normals), none(&self.face_texcoords)) {
+            (true, true) => self
+                .mesh
+                .add_face_with_material(&self.face, self.current_material),
+            (normals, texcoords) => self.mesh.add_face_with_corners(
+                &self.face,
+                if normals { &[] } else { &self.face_normals },
+                if texcoords { &[] } else { &self.face_texcoords },
+                self.current_material,
+            ),
         };
         added.map_err(|e| e.to_string())
     }
@@ -247,7 +330,7 @@ impl ObjParser<'_> {
     fn polyline<'t>(&mut self, tokens: impl Iterator<Item = &'t [u8]>) -> Result<(), String> {
         self.face.clear();
         for tok in tokens {
-            let (v, _) = self.corner(tok)?;
+            let (v, _, _) = self.corner(tok)?;
             self.face.push(v);
         }
         if self.face.len() < 2 {
@@ -285,9 +368,9 @@ impl ObjParser<'_> {
         };
     }
 
-    /// The zero-based vertex index and normal index ([`NO_NORMAL`] when none) of one
-    /// `f` or `l` element: `v`, `v/vt`, `v//vn` or `v/vt/vn`.
-    fn corner(&self, tok: &[u8]) -> Result<(u32, u32), String> {
+    /// The zero-based vertex, texture-coordinate and normal indices ([`NO_NORMAL`] when
+    /// none) of one `f` or `l` element: `v`, `v/vt`, `v//vn` or `v/vt/vn`.
+    fn corner(&self, tok: &[u8]) -> Result<(u32, u32, u32), String> {
         let bad = || {
             format!(
                 "expected a vertex index (v, v/vt, v//vn or v/vt/vn), found `{}`",
@@ -296,11 +379,11 @@ impl ObjParser<'_> {
         };
         let mut parts = tok.split(|&b| b == b'/');
         let v = parse_index(parts.next().unwrap_or_default()).ok_or_else(bad)?;
-        // The texture reference must be a number or empty, even if unused here.
-        let vt = parts.next();
-        if vt.is_some_and(|t| !t.is_empty() && parse_index(t).is_none()) {
-            return Err(bad());
-        }
+        // The texture reference must be a number or empty.
+        let vt = match parts.next() {
+            None | Some(b"") => None,
+            Some(t) => Some(parse_index(t).ok_or_else(bad)?),
+        };
         let vn = match parts.next() {
             None => None,
             Some(n) => Some(parse_index(n).ok_or_else(bad)?),
@@ -313,7 +396,11 @@ impl ObjParser<'_> {
             Some(n) => resolve(n, self.normal_count as usize, "normal")?,
             None => NO_NORMAL,
         };
-        Ok((v, n))
+        let t = match vt {
+            Some(t) => resolve(t, self.texcoord_count as usize, "texture coordinate")?,
+            None => NO_NORMAL,
+        };
+        Ok((v, t, n))
     }
 
     /// Reads one MTL file named by `mtllib`, relative to the OBJ file's folder, unless
@@ -330,7 +417,7 @@ impl ObjParser<'_> {
         if !self.libraries.insert(same) {
             return;
         }
-        match read_mtl(&file, &mut self.warnings) {
+        match read_mtl(&file, &mut self.warnings, &mut self.textures) {
             Ok(materials) => {
                 for (name, material) in materials {
                     let id = self.mesh.add_material(material);
@@ -357,9 +444,14 @@ const MAX_MTL: u64 = 16 << 20;
 const MAX_MATERIAL_WARNINGS: usize = 20;
 
 /// The materials of an MTL file by name: `Kd` (diffuse colour), `Ks` (specular, its luma
-/// the strength) and `Ns` (specular exponent); problems in it become warnings, and a
-/// file that cannot be read, or is larger than [`MAX_MTL`], is the error.
-fn read_mtl(file: &Path, found: &mut Vec<String>) -> Result<Vec<(Vec<u8>, Material)>, String> {
+/// the strength), `Ns` (specular exponent) and `map_Kd` (a texture, relative to the MTL's
+/// folder); problems in it become warnings, and a file that cannot be read, or is larger
+/// than [`MAX_MTL`], is the error.
+fn read_mtl(
+    file: &Path,
+    found: &mut Vec<String>,
+    textures: &mut Textures,
+) -> Result<Vec<(Vec<u8>, Material)>, String> {
     // Its warnings count only if the library is read whole.
     let mut warnings = Vec::new();
     let opened = std::fs::File::open(file).map_err(|e| e.to_string())?;
@@ -378,6 +470,35 @@ fn read_mtl(file: &Path, found: &mut Vec<String>) -> Result<Vec<(Vec<u8>, Materi
             let name = tokens.next().unwrap_or_default().to_vec();
             let shown_name = String::from_utf8_lossy(&name).into_owned();
             out.push((name, Material::new(shown_name, crate::mesh::DEFAULT_COLOR)));
+            continue;
+        }
+        if keyword == Some(b"map_Kd") {
+            let at = format!("{}:{line_no}", file.display());
+            let Some((_, m)) = out.last_mut() else {
+                warnings.push(format!("{at}: `map_Kd` before any `newmtl`; ignored"));
+                continue;
+            };
+            let rest: Vec<&[u8]> = tokens.collect();
+            match texture_statement(&rest) {
+                Ok((name, wrap, ignored)) => {
+                    if !ignored.is_empty() {
+                        warnings.push(format!(
+                            "{at}: map_Kd option {} is not read; ignored",
+                            ignored.join(", ")
+                        ));
+                    }
+                    let folder = file.parent().unwrap_or_else(|| Path::new(""));
+                    let mut image = folder.join(&name);
+                    // Files written on Windows name their folders with backslashes.
+                    if !image.exists() && name.contains('\\') {
+                        image = folder.join(name.replace('\\', "/"));
+                    }
+                    if let Some(t) = textures.get(&image, &at, &mut warnings) {
+                        m.texture = Some(crate::texture::TextureMap::new(t).with_wrap([wrap; 2]));
+                    }
+                }
+                Err(problem) => warnings.push(format!("{at}: {problem}; ignored")),
+            }
             continue;
         }
         let Some(keyword @ (b"Kd" | b"Ks" | b"Ns")) = keyword else {
@@ -430,6 +551,52 @@ fn read_mtl(file: &Path, found: &mut Vec<String>) -> Result<Vec<(Vec<u8>, Materi
     Ok(out)
 }
 
+/// The image file of a `map_Kd [options] file` statement (the rest of the line, spaces
+/// and all), its wrap mode (`-clamp on`), and the options given that are not read.
+fn texture_statement(
+    tokens: &[&[u8]],
+) -> Result<(String, crate::texture::Wrap, Vec<String>), String> {
+    use crate::texture::Wrap;
+    let mut wrap = Wrap::Repeat;
+    let mut ignored = Vec::new();
+    let mut i = 0;
+    while let Some(&opt) = tokens.get(i).filter(|t| t.starts_with(b"-")) {
+        // How many values each option takes (-o, -s and -t take up to three numbers).
+        let takes = match opt {
+            b"-blendu" | b"-blendv" | b"-cc" | b"-clamp" | b"-boost" | b"-texres" | b"-imfchan"
+            | b"-bm" => 1,
+            b"-mm" => 2,
+            b"-o" | b"-s" | b"-t" => {
+                let numbers = tokens[i + 1..]
+                    .iter()
+                    .take(3)
+                    .take_while(|t| std::str::from_utf8(t).is_ok_and(|s| s.parse::<f32>().is_ok()))
+                    .count();
+                numbers.max(1)
+            }
+            _ => return Err(format!("unknown map_Kd option `{}`", shown(opt))),
+        };
+        if opt == b"-clamp" {
+            if tokens.get(i + 1) == Some(&&b"on"[..]) {
+                wrap = Wrap::ClampToEdge;
+            }
+        } else {
+            ignored.push(String::from_utf8_lossy(opt).into_owned());
+        }
+        i += 1 + takes;
+    }
+    let name: Vec<String> = tokens
+        .get(i..)
+        .unwrap_or_default()
+        .iter()
+        .map(|t| String::from_utf8_lossy(t).into_owned())
+        .collect();
+    if name.is_empty() {
+        return Err("expected `map_Kd [options] file`, the file is missing".into());
+    }
+    Ok((name.join(" "), wrap, ignored))
+}
+
 fn unit_to_byte(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0).round() as u8
 }
@@ -439,10 +606,10 @@ fn resolve(i: i64, count: usize, what: &str) -> Result<u32, String> {
     let count = count as i64;
     let zero_based = if i > 0 { i - 1 } else { count + i };
     if zero_based < 0 || zero_based >= count {
-        let s = if what == "vertex" {
-            "vertices"
-        } else {
-            "normals"
+        let s = match what {
+            "vertex" => "vertices",
+            "normal" => "normals",
+            _ => "texture coordinates",
         };
         return Err(format!(
             "{what} index {i} is out of range: {count} {s} are defined before this line"
