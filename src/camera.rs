@@ -19,6 +19,81 @@ use glam::{DVec3, Vec2, Vec3};
 
 use crate::fmath::sin_cos_deg;
 
+/// Which of a model's axes points up: the world is +Y up, and a Z-up model (most STL
+/// and CAD files) lies on its side until it is turned.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum UpAxis {
+    /// +X up.
+    X,
+    /// −X up.
+    NegX,
+    /// +Y up: the world's own, nothing turned (glTF's by its specification, and OBJ's by habit).
+    #[default]
+    Y,
+    /// −Y up.
+    NegY,
+    /// +Z up.
+    Z,
+    /// −Z up.
+    NegZ,
+}
+
+impl UpAxis {
+    /// The order the viewer's `u` key steps through them.
+    pub const CYCLE: [UpAxis; 6] = [
+        UpAxis::Y,
+        UpAxis::Z,
+        UpAxis::NegY,
+        UpAxis::NegZ,
+        UpAxis::X,
+        UpAxis::NegX,
+    ];
+
+    /// The rotation (model → world, a quarter or half turn) that takes this axis to +Y.
+    ///
+    /// Its entries are 0 and ±1, so it moves coordinates exactly: Z up turns −90° about
+    /// X, (x, y, z) ↦ (x, z, −y), so a Z-up model's −Y front faces +Z, toward the
+    /// default camera.
+    pub fn to_world(self) -> glam::Mat4 {
+        use glam::{Mat4, Vec4};
+        let m = |x: [f32; 3], y: [f32; 3], z: [f32; 3]| {
+            // Columns: where model X, Y and Z go.
+            Mat4::from_cols(
+                Vec4::new(x[0], x[1], x[2], 0.0),
+                Vec4::new(y[0], y[1], y[2], 0.0),
+                Vec4::new(z[0], z[1], z[2], 0.0),
+                Vec4::W,
+            )
+        };
+        match self {
+            UpAxis::Y => Mat4::IDENTITY,
+            UpAxis::Z => m([1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]),
+            UpAxis::NegY => m([1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]),
+            UpAxis::NegZ => m([1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]),
+            UpAxis::X => m([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+            UpAxis::NegX => m([0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        }
+    }
+
+    /// The next axis in [`UpAxis::CYCLE`].
+    pub fn next(self) -> UpAxis {
+        let i = Self::CYCLE.iter().position(|&a| a == self).unwrap_or(0);
+        Self::CYCLE[(i + 1) % Self::CYCLE.len()]
+    }
+
+    /// The axis as `--up` spells it: `y`, `-z`, ….
+    pub fn name(self) -> &'static str {
+        match self {
+            UpAxis::X => "x",
+            UpAxis::NegX => "-x",
+            UpAxis::Y => "y",
+            UpAxis::NegY => "-y",
+            UpAxis::Z => "z",
+            UpAxis::NegZ => "-z",
+        }
+    }
+}
+
 /// An orbit camera: where it looks, from how far, from which direction, how wide.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
@@ -298,6 +373,41 @@ mod tests {
         assert!(v.eye().is_finite());
         assert!(v.eye().y < cam.distance);
         assert!(v.eye().y > cam.distance * 0.9999);
+    }
+
+    #[test]
+    fn each_up_axis_turns_exactly_onto_plus_y_without_a_mirror() {
+        let axes = [
+            (UpAxis::X, Vec3::X),
+            (UpAxis::NegX, -Vec3::X),
+            (UpAxis::Y, Vec3::Y),
+            (UpAxis::NegY, -Vec3::Y),
+            (UpAxis::Z, Vec3::Z),
+            (UpAxis::NegZ, -Vec3::Z),
+        ];
+        for (up, v) in axes {
+            let m = up.to_world();
+            assert_eq!(m.transform_vector3(v), Vec3::Y, "{up:?}");
+            assert_eq!(m.determinant(), 1.0, "{up:?} must turn, not mirror");
+            assert_eq!(
+                m.transform_point3(Vec3::new(0.25, -3.5, 7.0))
+                    .abs()
+                    .to_array()
+                    .map(|c| c.to_bits())
+                    .iter()
+                    .copied()
+                    .collect::<std::collections::BTreeSet<_>>(),
+                [0.25f32, 3.5, 7.0].map(f32::to_bits).into_iter().collect(),
+                "coordinates move exactly"
+            );
+        }
+        // A Z-up model's front (−Y) faces the default camera (+Z).
+        assert_eq!(UpAxis::Z.to_world().transform_vector3(-Vec3::Y), Vec3::Z);
+        let mut a = UpAxis::Y;
+        for _ in 0..6 {
+            a = a.next();
+        }
+        assert_eq!(a, UpAxis::Y);
     }
 
     #[test]

@@ -6,7 +6,7 @@ use std::str::FromStr;
 use clap::{Parser, ValueEnum};
 use tty3d::{
     Antialias, Camera, ColorDepth, GlyphSet, Light, Lighting, Mesh, Mode, PixelAspect,
-    RenderOptions, Rgb, Shading,
+    RenderOptions, Rgb, Shading, Textures, UpAxis,
 };
 
 /// A character cell's height over its width when neither `--cell-aspect` nor the
@@ -27,7 +27,8 @@ const MAX_CELLS: u32 = 4096;
 #[derive(Clone, Debug, Parser)]
 #[command(name = "tty3d", version, allow_negative_numbers = true)]
 pub struct Args {
-    /// A model file (.obj, .stl, .ply), or a built-in: cube, tetrahedron, sphere, torus.
+    /// A model file (.obj, .stl, .ply, .gltf, .glb), or a built-in: cube, tetrahedron,
+    /// sphere, torus.
     #[arg(default_value = "cube")]
     pub model: std::ffi::OsString,
 
@@ -60,6 +61,14 @@ pub struct Args {
     /// centring the model and scaling it to the unit sphere.
     #[arg(long)]
     pub no_fit: bool,
+
+    /// The model's up axis, turned to point up on screen (z for most STL and CAD files).
+    #[arg(long, value_enum, default_value_t = UpArg::Y, allow_hyphen_values = true, value_name = "AXIS")]
+    pub up: UpArg,
+
+    /// Draw materials in their colours only, without their textures.
+    #[arg(long)]
+    pub no_textures: bool,
 
     /// How faces are drawn.
     #[arg(long, value_enum, default_value_t = ModeArg::Solid)]
@@ -139,6 +148,39 @@ pub struct Args {
     /// still picture is always exact); exact never does, and lowers the frame rate instead.
     #[arg(long, value_enum, default_value_t = QualityArg::Auto, value_name = "MODE")]
     pub quality: QualityArg,
+}
+
+/// `--up` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum UpArg {
+    /// +Y up (the default; glTF's, and most OBJ files').
+    Y,
+    /// +Z up (most STL and CAD files).
+    Z,
+    /// −Y up.
+    #[value(name = "-y")]
+    NegY,
+    /// −Z up.
+    #[value(name = "-z")]
+    NegZ,
+    /// +X up.
+    X,
+    /// −X up.
+    #[value(name = "-x")]
+    NegX,
+}
+
+impl From<UpArg> for UpAxis {
+    fn from(u: UpArg) -> UpAxis {
+        match u {
+            UpArg::Y => UpAxis::Y,
+            UpArg::Z => UpAxis::Z,
+            UpArg::NegY => UpAxis::NegY,
+            UpArg::NegZ => UpAxis::NegZ,
+            UpArg::X => UpAxis::X,
+            UpArg::NegX => UpAxis::NegX,
+        }
+    }
 }
 
 /// `--quality` values.
@@ -527,6 +569,11 @@ impl Settings {
             .with_lighting(lighting)
             .with_antialias(Antialias::new(a.aa).unwrap_or_default())
             .with_background(a.background)
+            .with_textures(if a.no_textures {
+                Textures::Off
+            } else {
+                Textures::On
+            })
     }
 
     /// The camera for `mesh` (already fitted unless `--no-fit`) on an image of `pixels`
@@ -652,6 +699,12 @@ impl Settings {
         if a.no_fit {
             flag("no-fit", None);
         }
+        if view.up != UpAxis::Y {
+            flag("up", Some(view.up.name().to_string()));
+        }
+        if a.no_textures {
+            flag("no-textures", None);
+        }
         if let Some(rate) = a.max_rate {
             flag("max-rate", Some(rate.to_string()));
         }
@@ -674,6 +727,8 @@ pub struct Shown {
     pub camera: Camera,
     /// Solid or wireframe.
     pub mode: Mode,
+    /// The model's up axis (`u` changes it).
+    pub up: UpAxis,
     /// Columns of the picture.
     pub cols: u16,
     /// Rows of the picture (the status line not counted).
@@ -880,6 +935,7 @@ mod tests {
                 "exact",
                 "--shading",
                 "flat",
+                "--no-textures",
             ],
         ] {
             let s = settings(argv, TTY, &[]);
@@ -892,6 +948,7 @@ mod tests {
                     ..Camera::default()
                 },
                 mode: Mode::Wireframe,
+                up: UpAxis::NegZ,
                 cols: 70,
                 rows: 21,
             };
@@ -916,8 +973,8 @@ mod tests {
             );
             let (a, b) = (&back.args, &s.args);
             assert_eq!(
-                (a.yaw, a.pitch, a.distance, a.fov),
-                (-12.5, 33.0, Some(3.25), 40.0)
+                (a.yaw, a.pitch, a.distance, a.fov, a.up),
+                (-12.5, 33.0, Some(3.25), 40.0, UpArg::NegZ)
             );
             assert_eq!(
                 (

@@ -58,7 +58,7 @@ mod shade;
 mod shapes;
 mod texture;
 
-pub use camera::{Camera, Projection, View};
+pub use camera::{Camera, Projection, UpAxis, View};
 pub use encode::{
     Cell, CellGrid, ColorDepth, Encoding, GlyphSet, Quality, Quantizer, Screen, to_ansi, to_text,
     write_ansi,

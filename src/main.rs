@@ -139,7 +139,13 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let pixels = encoding.pixels_for(size.cols, size.rows);
     let camera = settings.camera(&mesh, pixels);
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
-    tty3d::Renderer::new().render(&mesh, &camera, &settings.render_options(), &mut fb);
+    let up = tty3d::UpAxis::from(args.up).to_world();
+    tty3d::Renderer::new().render_scene(
+        &[(&mesh, up)],
+        &camera,
+        &settings.render_options(),
+        &mut fb,
+    );
     let mut out = Vec::new();
     encoding.encode_into(&fb, &mut out);
     output::write_stdout(&out).context("cannot write the frame to stdout")?;

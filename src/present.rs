@@ -4,6 +4,8 @@
 //! The viewer draws through it, and so do the benchmarks that measure the viewer's
 //! frames, so that what they time is what the viewer does.
 
+use glam::Mat4;
+
 use crate::camera::Camera;
 use crate::encode::{CellGrid, Encoding, Quality, Screen};
 use crate::framebuffer::Framebuffer;
@@ -39,6 +41,25 @@ impl Presenter {
         mesh: &Mesh,
         camera: &Camera,
         options: &RenderOptions,
+        size: (u16, u16),
+        picture_rows: u16,
+    ) -> &mut CellGrid {
+        self.render_scene(
+            &[(mesh, Mat4::IDENTITY)],
+            camera,
+            options,
+            size,
+            picture_rows,
+        )
+    }
+
+    /// [`Presenter::render`] for a scene: each mesh placed by its transform, as
+    /// [`Renderer::render_scene`] draws them.
+    pub fn render_scene(
+        &mut self,
+        scene: &[(&Mesh, Mat4)],
+        camera: &Camera,
+        options: &RenderOptions,
         (cols, rows): (u16, u16),
         picture_rows: u16,
     ) -> &mut CellGrid {
@@ -46,7 +67,8 @@ impl Presenter {
         if self.fb.width() != w || self.fb.height() != h {
             self.fb.resize(w, h);
         }
-        self.renderer.render(mesh, camera, options, &mut self.fb);
+        self.renderer
+            .render_scene(scene, camera, options, &mut self.fb);
         // A new size blanks the grid; the same size keeps the rows below the picture,
         // which the caller draws anew.
         if self.grid.cols() != cols || self.grid.rows() != rows {

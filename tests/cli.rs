@@ -205,7 +205,7 @@ fn bad_input_is_one_clear_line_and_a_failure() {
         (
             vec![s(&not_obj)],
             format!(
-                "{}: unknown model format (supported: .obj, .stl, .ply)",
+                "{}: unknown model format (supported: .obj, .stl, .ply, .gltf, .glb)",
                 s(&not_obj)
             ),
         ),

@@ -358,7 +358,7 @@ fn a_model_is_recognised_by_its_content_and_an_unknown_one_is_refused() {
     assert_eq!(
         error(&path),
         format!(
-            "{}: unknown model format (supported: .obj, .stl, .ply)",
+            "{}: unknown model format (supported: .obj, .stl, .ply, .gltf, .glb)",
             path.display()
         )
     );

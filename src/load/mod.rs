@@ -1,6 +1,8 @@
 //! Model loaders: one file per format, each giving a [`Mesh`] or an error that names the
 //! file, the line and what was expected.
 
+#[cfg(feature = "gltf")]
+mod gltf;
 #[cfg(feature = "images")]
 mod image;
 mod lines;
@@ -14,6 +16,10 @@ use std::path::{Path, PathBuf};
 use crate::mesh::Mesh;
 
 /// The formats [`load`] reads, by extension.
+#[cfg(feature = "gltf")]
+pub const SUPPORTED_FORMATS: &[&str] = &["obj", "stl", "ply", "gltf", "glb"];
+/// The formats [`load`] reads, by extension.
+#[cfg(not(feature = "gltf"))]
 pub const SUPPORTED_FORMATS: &[&str] = &["obj", "stl", "ply"];
 
 /// A model read from a file, with the problems that did not stop it from loading.
@@ -174,6 +180,7 @@ fn read(
         Some(Format::StlBinary) => stl::read_binary(reader, size, path, progress),
         Some(Format::StlAscii) => stl::read_ascii(reader, path, progress),
         Some(Format::Obj) => obj::read_obj(reader, path, progress),
+        Some(Format::Gltf) => read_gltf(reader, size, path, progress),
         None => Err(LoadError::UnknownFormat {
             path: path.to_path_buf(),
         }),
@@ -187,6 +194,47 @@ enum Format {
     StlBinary,
     StlAscii,
     Ply,
+    /// glTF JSON or GLB: read whole, then parsed.
+    Gltf,
+}
+
+/// The most bytes a glTF or GLB file may have (1 GiB): it is read into memory whole.
+const MAX_GLTF: u64 = 1 << 30;
+
+/// Reads a whole glTF or GLB file, then parses it.
+fn read_gltf(
+    mut reader: impl std::io::BufRead,
+    size: Option<u64>,
+    path: &Path,
+    progress: &mut dyn FnMut(u64),
+) -> Result<Loaded, LoadError> {
+    let too_big = || LoadError::Invalid {
+        path: path.to_path_buf(),
+        message: format!(
+            "larger than {} MiB, the most a glTF file may have",
+            MAX_GLTF >> 20
+        ),
+    };
+    if size.is_some_and(|s| s > MAX_GLTF) {
+        return Err(too_big());
+    }
+    let mut bytes = Vec::with_capacity(size.unwrap_or(0) as usize);
+    std::io::Read::read_to_end(
+        &mut std::io::Read::take(&mut reader, MAX_GLTF + 1),
+        &mut bytes,
+    )
+    .map_err(|e| LoadError::io(path, e))?;
+    if bytes.len() as u64 > MAX_GLTF {
+        return Err(too_big());
+    }
+    progress(bytes.len() as u64);
+    #[cfg(feature = "gltf")]
+    return gltf::read_gltf(&bytes, path);
+    #[cfg(not(feature = "gltf"))]
+    Err(LoadError::Invalid {
+        path: path.to_path_buf(),
+        message: "glTF is not read: tty3d was built without the `gltf` feature".into(),
+    })
 }
 
 /// The format of a file from its first bytes, its size and its extension.
@@ -206,6 +254,9 @@ fn detect(raw: &[u8], size: Option<u64>, path: &Path) -> Option<Format> {
         .map(str::to_ascii_lowercase);
     if head.starts_with(b"ply\n") || head.starts_with(b"ply\r\n") {
         return Some(Format::Ply);
+    }
+    if raw.starts_with(b"glTF") || matches!(ext.as_deref(), Some("gltf" | "glb")) {
+        return Some(Format::Gltf);
     }
     if size.is_some_and(|size| stl::is_binary(raw, size)) {
         return Some(Format::StlBinary);
@@ -235,6 +286,12 @@ fn detect(raw: &[u8], size: Option<u64>, path: &Path) -> Option<Format> {
             Some(Format::Obj)
         }
         _ if size.is_none() && raw.len() >= 84 && raw.contains(&0) => Some(Format::StlBinary),
+        // JSON with an `asset` object: glTF by another name.
+        _ if head.trim_ascii_start().starts_with(b"{")
+            && head.windows(7).any(|w| w == b"\"asset\"") =>
+        {
+            Some(Format::Gltf)
+        }
         _ => None,
     }
 }

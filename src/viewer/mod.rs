@@ -150,7 +150,7 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
             mesh,
             settings,
             options: settings.render_options(),
-            state: ViewState::new(camera, args.mode.into(), args.spin),
+            state: ViewState::new(camera, args.mode.into(), args.spin).with_up(args.up.into()),
             size,
             presenter: Presenter::new(settings.encoding()),
             out: Vec::new(),
@@ -376,8 +376,8 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
             .with_pixel_aspect(PixelAspect(self.settings.pixel_aspect()));
         // Composed before the grid is borrowed for drawing over.
         let status = (frame_rows < rows).then(|| self.status_line(moving));
-        let grid = self.presenter.render(
-            self.mesh,
+        let grid = self.presenter.render_scene(
+            &[(self.mesh, self.state.up.to_world())],
             &self.state.camera,
             &options,
             (cols, rows),
@@ -487,10 +487,14 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
             "still".to_string()
         };
         format!(
-            " {} │ {} triangles │ {} │ {} {} │ yaw {:.0}° pitch {:.0}° distance {:.2} fov {:.0}° │ {fps} │ {} B/frame │ {}{} │ ? keys",
+            " {} │ {} triangles │ {}{} │ {} {} │ yaw {:.0}° pitch {:.0}° distance {:.2} fov {:.0}° │ {fps} │ {} B/frame │ {}{} │ ? keys",
             self.settings.args.model.to_string_lossy(),
             self.mesh.triangle_count(),
             self.mode_name(),
+            match self.state.up {
+                tty3d::UpAxis::Y => String::new(),
+                up => format!(" │ up {}", up.name()),
+            },
             value_name(self.settings.args.glyphs),
             value_name(self.settings.color()),
             c.yaw,
@@ -519,6 +523,7 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
         self.settings.command_line(&Shown {
             camera: self.state.camera,
             mode: self.state.mode,
+            up: self.state.up,
             cols: self.size.0,
             rows: self.frame_rows(),
         })
@@ -534,6 +539,7 @@ const HELP: &[&str] = &[
     "[ ]             field of view",
     "drag            orbit with the mouse",
     "w               solid / wireframe",
+    "u               which axis is up (y z -y -z x -x)",
     "space           spin on / off",
     "r               reset the view",
     "s               status line",

@@ -39,6 +39,8 @@ pub struct ViewState {
     pub home: Camera,
     /// Solid or wireframe.
     pub mode: Mode,
+    /// The model's axis that points up (`u` steps through them).
+    pub up: tty3d::UpAxis,
     /// Auto-spin speed in degrees of yaw per second (kept while spin is off).
     pub spin_rate: f32,
     /// Whether auto-spin is on.
@@ -60,6 +62,7 @@ impl ViewState {
             camera,
             home: camera,
             mode,
+            up: tty3d::UpAxis::Y,
             spin_rate,
             spinning: spin_rate != 0.0,
             status: true,
@@ -67,6 +70,12 @@ impl ViewState {
             print_on_exit: false,
             drag_from: None,
         }
+    }
+
+    /// This state with the model's up axis `up`.
+    pub fn with_up(mut self, up: tty3d::UpAxis) -> Self {
+        self.up = up;
+        self
     }
 
     /// Turns the camera: yaw is kept in (−180, 180], pitch just under ±90°.
@@ -166,6 +175,10 @@ impl ViewState {
                     Mode::Solid => Mode::Wireframe,
                     Mode::Wireframe => Mode::Solid,
                 };
+                Action::Redraw
+            }
+            KeyCode::Char('u') => {
+                self.up = self.up.next();
                 Action::Redraw
             }
             KeyCode::Char(' ') => {
