@@ -36,6 +36,9 @@ pub enum TextureError {
         /// Its height.
         height: u32,
     },
+    /// The file is not a PNG or JPEG image that can be decoded.
+    #[error("{0}")]
+    Decode(String),
     /// The pixel data is not width × height × channels bytes.
     #[error("{got} bytes of pixels: expected {expected}")]
     Length {
@@ -114,6 +117,12 @@ impl Texture {
             downsample(&mut texels, levels[k - 1], levels[k]);
         }
         Ok(Texture { texels, levels })
+    }
+
+    /// A texture from a PNG or JPEG file held in memory (the formats models name), checked
+    /// before decoding so that no image allocates more than its data could hold.
+    pub fn decode(bytes: &[u8]) -> Result<Texture, TextureError> {
+        crate::load::decode_image(bytes).map_err(TextureError::Decode)
     }
 
     /// The image's width in pixels.

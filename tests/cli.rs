@@ -160,6 +160,9 @@ fn help_and_version() {
         "--fov",
         "--no-fit",
         "--mode",
+        "--up",
+        "--no-textures",
+        ".gltf, .glb",
     ] {
         assert!(stdout(&o).contains(flag), "{flag} missing from --help");
     }
@@ -687,4 +690,61 @@ fn one_frame_runs_no_other_program() {
         assert!(out.status.success());
         assert!(!marker.exists(), "{args:?} ran tput");
     }
+}
+
+/// A Z-up model drawn with `--up z` is the Y-up model: the same frame, byte for byte.
+#[test]
+fn up_turns_a_z_up_model_upright() {
+    // An L of two boxes' worth of faces, written once Y-up and once Z-up ((x, y, z) of the
+    // Y-up model is (x, −z, y) in the Z-up file).
+    let y_up: Vec<[f32; 3]> = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 2.0, 0.0],
+        [0.0, 2.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+    ];
+    let faces = "f 1 2 3 4\nf 1 5 6 2\nf 2 6 3\n";
+    let obj = |f: &dyn Fn([f32; 3]) -> [f32; 3]| {
+        let mut s: String = y_up
+            .iter()
+            .map(|&p| {
+                let [x, y, z] = f(p);
+                format!("v {x} {y} {z}\n")
+            })
+            .collect();
+        s.push_str(faces);
+        s
+    };
+    let a = temp_file("up", "y.obj", &obj(&|p| p));
+    let b = temp_file("up", "z.obj", &obj(&|[x, y, z]| [x, -z, y]));
+    let frame = |path: &PathBuf, extra: &[&str]| {
+        let mut args = vec![
+            path.to_str().unwrap(),
+            "--size",
+            "40x12",
+            "--color",
+            "truecolor",
+        ];
+        args.extend(extra);
+        let o = tty3d(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stdout(&o)
+    };
+    let upright = frame(&a, &[]);
+    assert_eq!(frame(&b, &["--up", "z"]), upright);
+    assert_eq!(frame(&b, &["--up=z", "--no-textures"]), upright);
+    assert_ne!(frame(&b, &[]), upright, "lying on its side without --up");
+    for axis in ["x", "-x", "y", "-y", "-z"] {
+        let o = tty3d(&[b.to_str().unwrap(), "--size", "20x6", "--up", axis]);
+        assert!(o.status.success(), "--up {axis}: {}", stderr(&o));
+    }
+    let o = tty3d(&["cube", "--up", "w"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("invalid value 'w' for '--up <AXIS>'"),
+        "{}",
+        stderr(&o)
+    );
 }

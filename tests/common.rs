@@ -73,6 +73,15 @@ pub fn maybe_png(fb: &Framebuffer, name: &str) {
     std::fs::write(&path, png(w, h, &raw)).expect("write png");
 }
 
+/// A PNG of `w × h` RGB pixels (`rgb`, row by row), for textures made by tests.
+pub fn png_image(w: u32, h: u32, rgb: &[u8]) -> Vec<u8> {
+    let raw: Vec<u8> = rgb
+        .chunks(3 * w as usize)
+        .flat_map(|row| std::iter::once(0).chain(row.iter().copied()))
+        .collect();
+    png(w, h, &raw)
+}
+
 /// A minimal PNG: 8-bit RGB, zlib with stored (uncompressed) blocks.
 fn png(w: u32, h: u32, raw: &[u8]) -> Vec<u8> {
     fn crc32(data: &[u8]) -> u32 {

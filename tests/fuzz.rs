@@ -21,6 +21,16 @@ fn corpus() -> Vec<(PathBuf, Vec<u8>)> {
     seeds
 }
 
+/// A PNG and a JPEG of 16 × 16 pixels, the seeds of the image fuzzing.
+fn image_seeds() -> [Vec<u8>; 2] {
+    let rgb: Vec<u8> = (0..16 * 16 * 3).map(|i| (i * 7 % 256) as u8).collect();
+    let mut jpeg = Vec::new();
+    jpeg_encoder::Encoder::new(&mut jpeg, 80)
+        .encode(&rgb, 16, 16, jpeg_encoder::ColorType::Rgb)
+        .unwrap();
+    [crate::common::png_image(16, 16, &rgb), jpeg]
+}
+
 /// One edit of a seed.
 #[derive(Clone, Debug)]
 enum Edit {
@@ -71,6 +81,15 @@ fn edit() -> impl Strategy<Value = Edit> {
         b"2 0 1\n",
         b"property float w\n",
         b"mtllib x.mtl\n",
+        // glTF: numbers that overflow counts and offsets, and the JSON's own punctuation.
+        b"\"count\": 4294967295",
+        b"\"byteOffset\": 4294967290,",
+        b"{",
+        b"}",
+        b"[",
+        b"\"",
+        b"glTF",
+        b"\x02\0\0\0",
     ]);
     prop_oneof![
         (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Set(i, b)),
@@ -124,6 +143,8 @@ fn parse_every_way(bytes: &[u8], seed: &Path) {
         "x.obj",
         "x.stl",
         "x.ply",
+        "x.gltf",
+        "x.glb",
         "noext",
     ] {
         let path = seed.with_file_name(name);
@@ -149,10 +170,17 @@ proptest! {
     ))]
 
     #[test]
-    fn mutated_seeds_never_panic(seed in 0usize..5, edits in prop::collection::vec(edit(), 1..8)) {
+    fn mutated_seeds_never_panic(seed in 0usize..64, edits in prop::collection::vec(edit(), 1..8)) {
         let seeds = corpus();
         let (path, bytes) = &seeds[seed % seeds.len()];
         parse_every_way(&apply(bytes.clone(), &edits), path);
+    }
+
+    /// Texture images (PNG and JPEG, made here), mutated: an image or an error.
+    #[test]
+    fn mutated_images_never_panic(which in 0usize..2, edits in prop::collection::vec(edit(), 1..8)) {
+        let seed = &image_seeds()[which];
+        let _ = tty3d::Texture::decode(&apply(seed.clone(), &edits));
     }
 
     #[test]

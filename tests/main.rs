@@ -11,4 +11,5 @@ mod models;
 mod properties;
 mod roundtrip;
 mod screen;
+mod textures;
 mod viewer;

@@ -62,7 +62,8 @@ pub(super) fn read_gltf(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> 
     let (json_bytes, bin) = if glb {
         split_glb(bytes).map_err(invalid)?
     } else {
-        (bytes, None)
+        // A byte-order mark is not JSON, but some programs write one.
+        (bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes), None)
     };
     let mut root: json::Root = json::deserialize::from_slice(json_bytes).map_err(|e| {
         let what = format!("expected glTF JSON: {}", e.to_string().replace('\n', " "));
@@ -207,8 +208,12 @@ fn validate(root: &json::Root) -> Result<(), String> {
     use json::validation::Validate;
     let mut first = None;
     root.validate(root, json::Path::new, &mut |path, error| {
-        if first.is_none() {
-            first = Some(format!("{}: {error}", path()));
+        let path = path().to_string();
+        // POSITION's min and max are required, but many exporters leave them out, and
+        // nothing here needs them.
+        let bounds = path.ends_with(".min") || path.ends_with(".max");
+        if first.is_none() && !bounds {
+            first = Some(format!("{path}: {error}"));
         }
     });
     match first {

@@ -154,6 +154,41 @@ mod tests {
     }
 
     #[test]
+    fn a_jpeg_decodes_to_about_its_pixels() {
+        let mut rgb = Vec::new();
+        for y in 0..16 {
+            for x in 0..16 {
+                rgb.extend(if x < 8 && y < 8 {
+                    [20, 40, 220]
+                } else {
+                    [250, 160, 30]
+                });
+            }
+        }
+        let mut jpeg = Vec::new();
+        jpeg_encoder::Encoder::new(&mut jpeg, 95)
+            .encode(&rgb, 16, 16, jpeg_encoder::ColorType::Rgb)
+            .unwrap();
+        let t = decode_image(&jpeg).unwrap();
+        assert_eq!((t.width(), t.height()), (16, 16));
+        let close = |a: [u8; 3], b: [u8; 3]| a.iter().zip(b).all(|(x, y)| x.abs_diff(y) <= 12);
+        assert!(
+            close(t.texel(0, 2, 2).unwrap(), [20, 40, 220]),
+            "{:?}",
+            t.texel(0, 2, 2)
+        );
+        assert!(
+            close(t.texel(0, 13, 12).unwrap(), [250, 160, 30]),
+            "{:?}",
+            t.texel(0, 13, 12)
+        );
+        // Cut short, it is an error, not a panic.
+        for n in [3, 20, jpeg.len() / 2] {
+            let _ = decode_image(&jpeg[..n]);
+        }
+    }
+
+    #[test]
     fn bad_images_are_one_line_each() {
         let good = png_of(2, 2, &[9; 12]);
         for (bytes, expected) in [

@@ -278,7 +278,8 @@ fn exact_picture(argv: &[&str], size: (u16, u16), camera: &Camera) -> Picture {
     let (mesh, _) = scene(&settings, size);
     let mut presenter = Presenter::new(settings.encoding());
     let options = settings.render_options();
-    presenter.render(&mesh, camera, &options, size, size.1 - 1);
+    let up = tty3d::UpAxis::from(settings.args.up).to_world();
+    presenter.render_scene(&[(&mesh, up)], camera, &options, size, size.1 - 1);
     let mut out = Vec::new();
     presenter.plan(Quality::EXACT, &mut out);
     let mut screen = parser(size);
@@ -318,6 +319,34 @@ fn a_still_view_is_drawn_once_then_writes_nothing() {
     assert!(
         sim.screen.screen().contents().contains('▀'),
         "the cube is shown"
+    );
+}
+
+/// `u` steps the model's up axis (y → z → −y → …): the picture is then the one frame
+/// that `--up z` draws, and the status line says which axis is up.
+#[test]
+fn u_turns_the_models_up_axis() {
+    let mut sim = Sim::new((60, 20), FAST, Duration::from_millis(2));
+    sim.key(sim.at(500), KeyCode::Char('u'));
+    sim.key(sim.at(5_000), KeyCode::Char('q'));
+    let (sim, state) = run(sim, &["tetrahedron", "--spin", "0", "--pitch", "10"]);
+    assert_eq!(state.up, tty3d::UpAxis::Z);
+    let exact = exact_picture(
+        &["tetrahedron", "--spin", "0", "--pitch", "10", "--up", "z"],
+        (60, 20),
+        &state.camera,
+    );
+    assert_same_picture(&picture(sim.screen.screen(), 19), &exact, &sim.writes);
+    let status = sim.screen.screen().contents_between(19, 0, 19, 60);
+    assert!(status.contains("│ up z │"), "{status}");
+    let upright = exact_picture(
+        &["tetrahedron", "--spin", "0", "--pitch", "10"],
+        (60, 20),
+        &state.camera,
+    );
+    assert!(
+        exact != upright,
+        "turned over, the tetrahedron looks different"
     );
 }
 
