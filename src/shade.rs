@@ -259,10 +259,36 @@ pub fn srgb_to_linear(v: u8) -> f32 {
     SRGB_TO_LINEAR[v as usize]
 }
 
+/// `SRGB_BUCKETS[b]`: how many of [`SRGB_STEPS`] are at or below b/4096. The steps are
+/// more than 1/4096 apart (the closest, near black, 1/(255·12.92)), so a bucket holds at
+/// most one of them.
+const SRGB_BUCKETS: [u8; 4096] = {
+    let mut t = [0u8; 4096];
+    let (mut b, mut k) = (0, 0);
+    while b < 4096 {
+        let start = b as f32 / 4096.0;
+        while k < 255 && SRGB_STEPS[k] <= start {
+            k += 1;
+        }
+        t[b] = k as u8;
+        b += 1;
+    }
+    t
+};
+
 /// Linear light (clamped to 0..1) → sRGB byte, rounded: the number of steps at or below
-/// `v` (a binary search of a table, the same on every machine; NaN gives 0).
+/// `v`, found in its 1/4096 bucket and the one step that bucket may hold (the same on
+/// every machine; NaN gives 0).
 pub fn linear_to_srgb(v: f32) -> u8 {
-    SRGB_STEPS.partition_point(|&step| step <= v) as u8
+    if v.is_nan() || v <= 0.0 {
+        return 0; // below every step
+    }
+    if v >= 1.0 {
+        return 255;
+    }
+    // v·4096 is exact (a power of two), and truncation is the floor for v > 0.
+    let k = SRGB_BUCKETS[(v * 4096.0) as usize];
+    k + (k < 255 && v >= SRGB_STEPS[k as usize]) as u8
 }
 
 /// Blinn–Phong in linear light, both sides of a surface lit alike:
@@ -645,6 +671,38 @@ impl SpanShader for LitShader<'_> {
 #[cfg(test)]
 mod lighting_tests {
     use super::*;
+
+    /// The bucketed search is the plain count of steps at or below v, everywhere: at
+    /// every step, one float either side of it, and on a fine sweep.
+    #[test]
+    fn encoding_by_bucket_is_the_count_of_steps() {
+        let count = |v: f32| SRGB_STEPS.partition_point(|&step| step <= v) as u8;
+        for &step in &SRGB_STEPS {
+            for v in [
+                step,
+                f32::from_bits(step.to_bits() - 1),
+                f32::from_bits(step.to_bits() + 1),
+            ] {
+                assert_eq!(linear_to_srgb(v), count(v), "{v}");
+            }
+        }
+        for i in 0..=2_000_000 {
+            let v = i as f32 / 2_000_000.0;
+            assert_eq!(linear_to_srgb(v), count(v), "{v}");
+        }
+        for v in [
+            -0.0,
+            -1.0,
+            1.0,
+            1.5,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MIN_POSITIVE,
+        ] {
+            assert_eq!(linear_to_srgb(v), count(v), "{v}");
+        }
+    }
 
     #[test]
     fn transfer_functions_round_trip() {

@@ -429,6 +429,13 @@ fn bad_gltf_files_are_one_line_each() {
             quad_gltf(&checker_png(), TEXTURED, r#""extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"],"#).into_bytes(),
             "compressed with KHR_draco_mesh_compression, which is not read",
         ),
+        // The `gltf` crate's own validation indexed the accessors with this and panicked.
+        (
+            "bad-position.gltf",
+            quad.replace(r#""POSITION": 0"#, r#""POSITION": 9"#).into_bytes(),
+            "accessor 9 does not exist",
+        ),
+        // And its `Image::source` unwrapped a missing mimeType: now a warning, see below.
         (
             "bad-index.gltf",
             quad.replace(r#""indices": 2"#, r#""indices": 7"#).into_bytes(),
@@ -479,6 +486,24 @@ fn an_unknown_required_extension_and_a_bad_image_are_warnings() {
         loaded.warnings
     );
     assert!(loaded.mesh.materials().iter().all(|m| m.texture.is_none()));
+    // An image in a bufferView without a mimeType, or with neither uri nor bufferView.
+    for (image, problem) in [
+        (r#"{"bufferView": 0}"#, "image 0: "),
+        (
+            r#"{"name": "nothing"}"#,
+            "image 0: neither a uri nor a bufferView",
+        ),
+    ] {
+        let start = quad.find(r#"{"uri": "data:image/png"#).unwrap();
+        let end = start + quad[start..].find('}').unwrap() + 1;
+        let odd = format!("{}{image}{}", &quad[..start], &quad[end..]);
+        let loaded = load(&file("warn", "odd.gltf", odd.as_bytes()));
+        assert!(
+            loaded.warnings.iter().any(|w| w.contains(problem)),
+            "{image}: {:?}",
+            loaded.warnings
+        );
+    }
 }
 
 /// The same quad as OBJ + MTL + PNG gives the same picture as the glTF.

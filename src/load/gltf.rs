@@ -206,6 +206,23 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
 /// first problem as one line.
 fn validate(root: &json::Root) -> Result<(), String> {
     use json::validation::Validate;
+    // The crate's check of POSITION indexes the accessors without a bound: checked first.
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            for (name, index) in &primitive.attributes {
+                if index.value() >= root.accessors.len() {
+                    let name = match name {
+                        json::validation::Checked::Valid(s) => s.to_string(),
+                        json::validation::Checked::Invalid => "an attribute".into(),
+                    };
+                    return Err(format!(
+                        "not valid glTF: meshes[{m}].primitives[{p}].attributes[\"{name}\"]: accessor {} does not exist",
+                        index.value()
+                    ));
+                }
+            }
+        }
+    }
     let mut first = None;
     root.validate(root, json::Path::new, &mut |path, error| {
         let path = path().to_string();
@@ -355,7 +372,7 @@ impl Reader<'_> {
             let world = parent * local_matrix(&node);
             if let Some(mesh) = node.mesh() {
                 for primitive in mesh.primitives() {
-                    self.primitive(&primitive, world).map_err(|e| {
+                    self.primitive(document, &primitive, world).map_err(|e| {
                         format!("mesh {} primitive {}: {e}", mesh.index(), primitive.index())
                     })?;
                 }
@@ -368,7 +385,12 @@ impl Reader<'_> {
         Ok(())
     }
 
-    fn primitive(&mut self, p: &gltf::Primitive, world: Mat4) -> Result<(), String> {
+    fn primitive(
+        &mut self,
+        document: &gltf::Document,
+        p: &gltf::Primitive,
+        world: Mat4,
+    ) -> Result<(), String> {
         use gltf::mesh::Mode;
         if p.mode() == Mode::Points {
             if !std::mem::replace(&mut self.warned_points, true) {
@@ -397,7 +419,7 @@ impl Reader<'_> {
         }
         let pos = self.floats::<3>(&positions)?;
         let count = pos.len();
-        let material = self.material(&p.material());
+        let material = self.material(document, &p.material());
         let base = self.mesh.materials()[material as usize].diffuse;
         let info = p.material().pbr_metallic_roughness().base_color_texture();
         let set = info
@@ -558,7 +580,7 @@ impl Reader<'_> {
     }
 
     /// Our material for a glTF one (made on first use).
-    fn material(&mut self, m: &gltf::Material) -> u32 {
+    fn material(&mut self, document: &gltf::Document, m: &gltf::Material) -> u32 {
         if let Some(&id) = self.materials.get(&m.index()) {
             return id;
         }
@@ -578,7 +600,7 @@ impl Reader<'_> {
                 gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
                 gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
             };
-            if let Some(image) = self.image(&texture.source()) {
+            if let Some(image) = self.image(document, &texture.source()) {
                 material.texture = Some(
                     TextureMap::new(image)
                         .with_wrap([wrap(sampler.wrap_s()), wrap(sampler.wrap_t())]),
@@ -591,13 +613,19 @@ impl Reader<'_> {
     }
 
     /// Image `image`, decoded on first use; `None` with one warning if it cannot be.
-    fn image(&mut self, image: &gltf::Image) -> Option<Arc<Texture>> {
+    fn image(&mut self, document: &gltf::Document, image: &gltf::Image) -> Option<Arc<Texture>> {
         if let Some(known) = self.images.get(&image.index()) {
             return known.clone();
         }
-        let bytes = match image.source() {
-            gltf::image::Source::View { view, .. } => self.view_bytes(&view).map(<[u8]>::to_vec),
-            gltf::image::Source::Uri { uri, .. } => uri_data(uri, self.folder),
+        // From the JSON: the crate's `Image::source` unwraps a missing `mimeType` or `uri`.
+        let json = &document.as_json().images[image.index()];
+        let bytes = match (&json.buffer_view, &json.uri) {
+            (Some(view), _) => match document.views().nth(view.value()) {
+                Some(view) => self.view_bytes(&view).map(<[u8]>::to_vec),
+                None => Err(format!("bufferView {} does not exist", view.value())),
+            },
+            (None, Some(uri)) => uri_data(uri, self.folder),
+            (None, None) => Err("neither a uri nor a bufferView".into()),
         };
         let decoded = bytes.and_then(|b| super::decode_image(&b));
         let texture = match decoded {
