@@ -16,8 +16,8 @@ use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
 use crate::shade::{
-    FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, flat_color, needs_pixels,
-    newell_normal,
+    FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, face_colour, flat_color,
+    needs_pixels, newell_normal,
 };
 
 /// How faces are drawn.
@@ -244,7 +244,8 @@ impl Renderer {
                 Mode::Wireframe => {
                     for i in 0..mesh.face_count() {
                         self.gather(mesh.face(i));
-                        let colour = flat_color(mesh.face_color(i), newell_normal(&self.poly));
+                        let base = face_colour(mesh, i, light.textures);
+                        let colour = flat_color(base, newell_normal(&self.poly));
                         let f = mesh.face(i);
                         for k in 0..f.len() {
                             let (a, b) = (f[k], f[(k + 1) % f.len()]);

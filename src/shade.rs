@@ -587,6 +587,25 @@ fn textured<'a>(
     Some(map)
 }
 
+/// The one colour face `i` is drawn in where it cannot be textured pixel by pixel (a
+/// wireframe's edges): its colour times its texture's mean, in linear light.
+pub(crate) fn face_colour(mesh: &Mesh, i: usize, textures: bool) -> Rgb {
+    let c = mesh.face_color(i);
+    let material = &mesh.materials()[mesh.face_material(i) as usize];
+    match material
+        .texture
+        .as_ref()
+        .filter(|_| needs_pixels(mesh, i, textures))
+    {
+        None => c,
+        Some(map) => {
+            let m = map.texture.mean();
+            let mix = |a: u8, b: u8| linear_to_srgb(srgb_to_linear(a) * srgb_to_linear(b));
+            Rgb::new(mix(c.r, m[0]), mix(c.g, m[1]), mix(c.b, m[2]))
+        }
+    }
+}
+
 /// Whether face `i` of `mesh` is drawn textured (or unlit), so needs the per-pixel shader
 /// even under the frame contract's flat headlight.
 pub(crate) fn needs_pixels(mesh: &Mesh, i: usize, textures: bool) -> bool {

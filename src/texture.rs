@@ -147,6 +147,11 @@ impl Texture {
             .then(|| self.texels[l.start + y as usize * l.width as usize + x as usize])
     }
 
+    /// The mean colour of the whole image (its last mipmap level, one texel), sRGB.
+    pub fn mean(&self) -> [u8; 3] {
+        self.texels[self.texels.len() - 1]
+    }
+
     /// The bytes its texels take, every level included.
     pub fn byte_size(&self) -> usize {
         self.texels.len() * 3
