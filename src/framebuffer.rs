@@ -265,6 +265,14 @@ impl Framebuffer {
         }
     }
 
+    /// Whether a sample at inverse depth `inv_depth` could be drawn at (x, y) (it is not
+    /// behind what is there; a tie is settled by colour), so a shader can skip the
+    /// colours of hidden pixels.
+    #[inline]
+    pub(crate) fn may_win(&self, x: u32, y: u32, inv_depth: f32) -> bool {
+        x < self.width && y < self.height && inv_depth >= self.depth[(y * self.width + x) as usize]
+    }
+
     #[inline]
     fn plot_index(&mut self, i: usize, inv_depth: f32, colour: Rgb) {
         let old = self.depth[i];

@@ -16,8 +16,8 @@ use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
 use crate::shade::{
-    FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, face_colour, flat_color,
-    needs_pixels, newell_normal,
+    FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, UvPlane, face_colour,
+    flat_color, needs_pixels, newell_normal,
 };
 
 /// How faces are drawn.
@@ -421,12 +421,22 @@ impl Renderer {
             &mut self.corner_normals,
             &mut self.corner_uvs,
         );
+        // A textured triangle wholly in front takes its coordinates from the pixel.
+        let uv_plane = match (all_simple, &self.poly[..], &self.corner_uvs[..]) {
+            (true, &[a, b, c], &[ta, tb, tc]) => UvPlane::new(
+                [a, b, c].map(|p| proj.project(p)),
+                [a, b, c].map(|p| -p.z),
+                [ta, tb, tc],
+            ),
+            _ => None,
+        };
         let shader = LitShader {
             face,
             poly: &self.poly,
             corner_normals: &self.corner_normals,
             corner_uvs: &self.corner_uvs,
             row_step: plane.row_step(),
+            uv_plane,
             light,
             proj,
         };

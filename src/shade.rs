@@ -361,6 +361,8 @@ pub(crate) struct FaceShading<'a> {
     texture: Option<&'a TextureMap>,
     /// The frame contract's headlight on sRGB bytes (a textured face under it).
     classic: bool,
+    /// Under it, the face's brightness 0.3 + 0.7·|cos α|.
+    brightness: f32,
     /// Its own colours, unlit.
     unlit: bool,
 }
@@ -421,6 +423,7 @@ impl<'a> FaceShading<'a> {
             axes,
             texture,
             classic: light.classic,
+            brightness: headlight_brightness(normal),
             unlit: material.unlit,
         }
     }
@@ -514,7 +517,7 @@ impl<'a> FaceShading<'a> {
                 linear_to_srgb(albedo[1]),
                 linear_to_srgb(albedo[2]),
             );
-            return flat_color(c, self.normal);
+            return c.scaled(self.brightness);
         }
         let to_eye = (-p).normalize_or(Vec3::Z);
         let n = self.normal_at(p, poly, corner_normals);
@@ -559,9 +562,80 @@ impl<'a> FaceShading<'a> {
         let uv = uv_of(w);
         let dx = uv_of(self.weights_in(p_dx, poly, k)) - uv;
         let dy = uv_of(self.weights_in(p_dy, poly, k)) - uv;
+        self.with_texel(texture, (uv, dx, dy), p, poly, corner_normals, light)
+    }
+
+    /// The colour at `p` of the texel at `uv`, whose pixel spans `dx` and `dy` in
+    /// texture coordinates, lit.
+    fn with_texel(
+        &self,
+        texture: &TextureMap,
+        (uv, dx, dy): (Vec2, Vec2, Vec2),
+        p: Vec3,
+        poly: &[Vec3],
+        corner_normals: &[Vec3],
+        light: &LightSetup,
+    ) -> Rgb {
         let t = texture.texture.sample(uv, dx, dy, texture.wrap);
         let albedo = [0, 1, 2].map(|c| self.albedo[c] * t[c]);
         self.lit(albedo, p, poly, corner_normals, light)
+    }
+}
+
+/// Texture coordinates across a triangle as functions of the pixel: u/s, v/s and 1/s are
+/// affine in screen space (s the distance along the view), so each is fitted to the
+/// three projected corners, and u = (u/s)/(1/s) at every pixel: perspective-correct, and
+/// with its derivatives along x and y in closed form, ∂u/∂x = (∂(u/s)/∂x − u·∂(1/s)/∂x)·s.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct UvPlane {
+    origin: Vec2,
+    /// (value at the origin, ∂/∂x, ∂/∂y) of u/s, v/s and 1/s.
+    u: [f32; 3],
+    v: [f32; 3],
+    q: [f32; 3],
+}
+
+impl UvPlane {
+    /// The plane of a triangle whose corners are at pixels `screen` and distances
+    /// `s` (positive), with texture coordinates `uvs`; `None` when it is edge-on.
+    pub(crate) fn new(screen: [Vec2; 3], s: [f32; 3], uvs: [Vec2; 3]) -> Option<UvPlane> {
+        let (e1, e2) = (screen[1] - screen[0], screen[2] - screen[0]);
+        let det = e1.perp_dot(e2);
+        let r = 1.0 / det;
+        if det == 0.0 || !r.is_finite() {
+            return None;
+        }
+        // The affine function through (p_i, f_i): its gradient solves [e1; e2]·g = (f1 − f0, f2 − f0).
+        let fit = |f: [f32; 3]| {
+            let (d1, d2) = (f[1] - f[0], f[2] - f[0]);
+            [
+                f[0],
+                (d1 * e2.y - d2 * e1.y) * r,
+                (d2 * e1.x - d1 * e2.x) * r,
+            ]
+        };
+        let q = s.map(|s| 1.0 / s);
+        Some(UvPlane {
+            origin: screen[0],
+            u: fit([0, 1, 2].map(|k| uvs[k].x * q[k])),
+            v: fit([0, 1, 2].map(|k| uvs[k].y * q[k])),
+            q: fit(q),
+        })
+    }
+
+    /// The texture coordinates at pixel position (x, y) and their change one pixel right
+    /// and one pixel down.
+    #[inline]
+    fn at(&self, x: f32, y: f32) -> (Vec2, Vec2, Vec2) {
+        let (dx, dy) = (x - self.origin.x, y - self.origin.y);
+        let eval = |f: [f32; 3]| f[0] + f[1] * dx + f[2] * dy;
+        // Just inside an edge, rounding can take 1/s to zero or below: keep it positive.
+        let q = eval(self.q).max(f32::MIN_POSITIVE);
+        let s = 1.0 / q;
+        let uv = Vec2::new(eval(self.u) * s, eval(self.v) * s);
+        let ddx = Vec2::new(self.u[1] - uv.x * self.q[1], self.v[1] - uv.y * self.q[1]) * s;
+        let ddy = Vec2::new(self.u[2] - uv.x * self.q[2], self.v[2] - uv.y * self.q[2]) * s;
+        (uv, ddx, ddy)
     }
 }
 
@@ -649,6 +723,8 @@ pub(crate) struct LitShader<'a> {
     pub(crate) corner_uvs: &'a [Vec2],
     /// How the face's inverse depth grows from one pixel row to the next.
     pub(crate) row_step: f32,
+    /// A textured triangle's coordinates by pixel, when all of it is in front of the eye.
+    pub(crate) uv_plane: Option<UvPlane>,
     /// The frame's light.
     pub(crate) light: &'a LightSetup,
     /// The projection, to take each pixel centre back onto the face.
@@ -660,14 +736,32 @@ impl SpanShader for LitShader<'_> {
         let mut inv = inv;
         let (cy, row_step) = (y as f32 + 0.5, self.row_step);
         for x in x0..x1 {
+            if !fb.may_win(x, y, inv) {
+                inv += step;
+                continue; // hidden: its colour would not be drawn
+            }
             let cx = x as f32 + 0.5;
-            // The camera-space point of the face seen through this pixel's centre.
-            let p = self.proj.unproject(cx, cy, inv);
-            let colour = match self.face.texture {
-                None => self
+            // The camera-space point of the face seen through this pixel's centre (not
+            // needed by a textured face under the headlight contract, or an unlit one).
+            let p = || self.proj.unproject(cx, cy, inv);
+            let colour = match (self.face.texture, &self.uv_plane) {
+                (None, _) => self
                     .face
-                    .colour_at(p, self.poly, self.corner_normals, self.light),
-                Some(texture) => {
+                    .colour_at(p(), self.poly, self.corner_normals, self.light),
+                (Some(texture), Some(plane)) => self.face.with_texel(
+                    texture,
+                    plane.at(cx, cy),
+                    if self.face.classic || self.face.unlit {
+                        Vec3::ZERO
+                    } else {
+                        p()
+                    },
+                    self.poly,
+                    self.corner_normals,
+                    self.light,
+                ),
+                (Some(texture), None) => {
+                    let p = p();
                     // Its neighbours on the face's plane, one pixel right and one down.
                     let p_dx = self.proj.unproject(cx + 1.0, cy, inv + step);
                     let p_dy = self.proj.unproject(cx, cy + 1.0, inv + row_step);

@@ -8,7 +8,6 @@ use std::sync::Arc;
 
 use glam::Vec2;
 
-use crate::fmath;
 use crate::shade::{linear_to_srgb, srgb_to_linear};
 
 /// How texture coordinates outside 0..1 are brought back into the image (glTF's
@@ -171,7 +170,7 @@ impl Texture {
         let top = (self.levels.len() - 1) as f32;
         // λ = log₂ ρ = ½·log₂ ρ²; below one texel a pixel takes level 0 (magnification).
         let lambda = if rho2 > 1.0 && rho2.is_finite() {
-            (0.5 * fmath::log2(rho2 as f64) as f32).min(top)
+            (0.5 * log2_approx(rho2)).min(top)
         } else if rho2 > 1.0 {
             top
         } else {
@@ -218,6 +217,16 @@ impl Texture {
     }
 }
 
+/// log₂ x for finite x ≥ 1, within 0.01: x = m·2ᵉ with m in [1, 2), and
+/// log₂ m ≈ t·(1.3465 − 0.3465·t) with t = m − 1 (exact at m = 1 and 2). Enough to pick a
+/// mipmap level, and a few operations on the float's bits, the same on every machine.
+fn log2_approx(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let e = ((bits >> 23) & 0xff) as i32 - 127;
+    let t = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000) - 1.0;
+    e as f32 + t * (1.3465 - 0.3465 * t)
+}
+
 /// ⌊v⌋ as an integer (saturating; NaN gives 0), with no libm call.
 fn floor_i64(v: f32) -> i64 {
     let t = v as i64;
@@ -231,8 +240,12 @@ fn frac(v: f32, floor: i64) -> f32 {
 }
 
 /// Texel index `i` of a row or column of `n`, brought into 0..n by `wrap`.
+#[inline]
 fn wrap_index(i: i64, n: u32, wrap: Wrap) -> usize {
     let n = n as i64;
+    if (0..n).contains(&i) {
+        return i as usize; // inside the image: every mode leaves it
+    }
     (match wrap {
         Wrap::Repeat => i.rem_euclid(n),
         Wrap::MirroredRepeat => {
@@ -364,6 +377,17 @@ mod tests {
         // One pixel over half the image sees the mean, not one square.
         assert!((coarse[0] - srgb_to_linear(188)).abs() < 0.02, "{coarse:?}");
         assert_eq!(fine[0], 0.0);
+    }
+
+    #[test]
+    fn the_level_logarithm_is_close_and_exact_at_powers_of_two() {
+        for k in 0..30 {
+            assert_eq!(log2_approx((1u32 << k) as f32), k as f32);
+        }
+        for i in 0..10_000 {
+            let x = 1.0 + i as f32 * 0.37;
+            assert!((log2_approx(x) - x.log2()).abs() < 0.01, "{x}");
+        }
     }
 
     #[test]
