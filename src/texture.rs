@@ -260,6 +260,27 @@ fn wrap_index(i: i64, n: u32, wrap: Wrap) -> usize {
 /// linear-light mean of the 2×2 texels under it, 3 wide or high at an odd side's last
 /// one, so that every texel of `from` counts once.
 fn downsample(texels: &mut Vec<[u8; 3]>, from: Level, to: Level) {
+    if from.width == 2 * to.width && from.height == 2 * to.height {
+        // The common case, every texel the mean of a 2×2 block: by rows, without the
+        // general spans (the same result).
+        let (w, tw) = (from.width as usize, to.width as usize);
+        for y in 0..to.height as usize {
+            let top = from.start + 2 * y * w;
+            for x in 0..tw {
+                let at = top + 2 * x;
+                let q = [texels[at], texels[at + 1], texels[at + w], texels[at + w + 1]];
+                let mean = |c: usize| {
+                    let sum = srgb_to_linear(q[0][c])
+                        + srgb_to_linear(q[1][c])
+                        + srgb_to_linear(q[2][c])
+                        + srgb_to_linear(q[3][c]);
+                    linear_to_srgb(sum / 4.0)
+                };
+                texels.push([mean(0), mean(1), mean(2)]);
+            }
+        }
+        return;
+    }
     let span = |i: u32, dst: u32, src: u32| -> (u32, u32) {
         if dst == src {
             return (i, i + 1); // a side of 1 stays 1
