@@ -268,7 +268,12 @@ fn downsample(texels: &mut Vec<[u8; 3]>, from: Level, to: Level) {
             let top = from.start + 2 * y * w;
             for x in 0..tw {
                 let at = top + 2 * x;
-                let q = [texels[at], texels[at + 1], texels[at + w], texels[at + w + 1]];
+                let q = [
+                    texels[at],
+                    texels[at + 1],
+                    texels[at + w],
+                    texels[at + w + 1],
+                ];
                 let mean = |c: usize| {
                     let sum = srgb_to_linear(q[0][c])
                         + srgb_to_linear(q[1][c])

@@ -748,3 +748,67 @@ fn up_turns_a_z_up_model_upright() {
         stderr(&o)
     );
 }
+
+/// A textured model goes through every glyph set, colour depth, --aa and shading like any
+/// other, and --no-textures changes its picture.
+#[test]
+fn a_textured_model_takes_every_output_option() {
+    let dir = std::env::temp_dir().join(format!("tty3d-cli-tex-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A 2x1 PNG, red and blue, written by hand: 8-bit RGB, stored deflate blocks.
+    let png = crate::common::png_image(2, 1, &[255, 0, 0, 0, 0, 255]);
+    std::fs::write(dir.join("rb.png"), png).unwrap();
+    std::fs::write(
+        dir.join("m.mtl"),
+        "newmtl m\nKd 1 1 1\nmap_Kd -clamp on rb.png\n",
+    )
+    .unwrap();
+    let obj = dir.join("quad.obj");
+    std::fs::write(
+        &obj,
+        "mtllib m.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+         usemtl m\nf 1/1 2/2 3/3 4/4\n",
+    )
+    .unwrap();
+    let path = obj.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec![path, "--size", "30x10", "--yaw", "0", "--pitch", "0"];
+        args.extend(extra);
+        let o = tty3d(&args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        assert!(stderr(&o).is_empty(), "{extra:?}: {}", stderr(&o));
+        stdout(&o)
+    };
+    let textured = run(&["--color", "truecolor"]);
+    // Red on the left, blue on the right, clamped at the edges (a quad: the n-gon path).
+    assert!(
+        textured.contains("38;2;255;0;0") || textured.contains("48;2;255;0;0"),
+        "{textured}"
+    );
+    assert!(
+        textured.contains("38;2;0;0;255") || textured.contains("48;2;0;0;255"),
+        "{textured}"
+    );
+    assert_ne!(run(&["--color", "truecolor", "--no-textures"]), textured);
+    for extra in [
+        &["--color", "256"][..],
+        &["--color", "16", "--dither"],
+        &["--color", "none"],
+        &["--glyphs", "quadrant"],
+        &["--glyphs", "sextant"],
+        &["--glyphs", "braille", "--mode", "wireframe"],
+        &["--glyphs", "ascii"],
+        &["--aa", "4", "--background", "#203040"],
+        &[
+            "--shading",
+            "smooth",
+            "--light",
+            "1,1,1",
+            "--specular",
+            "0.5",
+            "--fog",
+        ],
+    ] {
+        assert_eq!(run(extra).lines().count(), 10, "{extra:?}");
+    }
+}

@@ -719,3 +719,42 @@ fn box_textured_repeats_and_vertex_colours_colour() {
         assert_eq!(corner, lit, "{p}: {c:?}");
     }
 }
+
+/// `KHR_texture_transform` moves the texture: an offset of −¼ in u puts the red texel
+/// where the texel to its right was.
+#[test]
+fn a_texture_transform_moves_the_texture() {
+    let material = r#"{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0,
+        "extensions": {"KHR_texture_transform": {"offset": [-0.25, 0]}}}}}"#;
+    let gltf = quad_gltf(
+        &checker_png(),
+        material,
+        r#""extensionsUsed": ["KHR_texture_transform"],"#,
+    );
+    let mesh = load(&file("transform", "t.gltf", gltf.as_bytes())).mesh;
+    let fb = face_on(&mesh, 64, 64, 3.0, &RenderOptions::default());
+    let c = pixel_at(&fb, 3.0, -1.0 + 3.0 / 4.0, 1.0 - 1.0 / 4.0);
+    assert!(c.r > 200 && c.g < 60 && c.b < 60, "{c:?}\n{fb}");
+}
+
+/// Materials that name the same image share one decoded texture.
+#[test]
+fn a_texture_is_decoded_once_for_every_material_that_uses_it() {
+    file("shared", "checker.png", &checker_png());
+    file(
+        "shared",
+        "m.mtl",
+        b"newmtl a\nmap_Kd checker.png\nnewmtl b\nKd 1 0 0\nmap_Kd ./checker.png\n",
+    );
+    let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n\
+               usemtl a\nf 1/1 2/2 3/3\nusemtl b\nf 1/1 2/2 3/3\n";
+    let loaded = load(&file("shared", "m.obj", obj.as_bytes()));
+    let maps: Vec<_> = loaded
+        .mesh
+        .materials()
+        .iter()
+        .filter_map(|m| m.texture.as_ref())
+        .collect();
+    assert_eq!(maps.len(), 2);
+    assert!(std::sync::Arc::ptr_eq(&maps[0].texture, &maps[1].texture));
+}

@@ -494,7 +494,7 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
             match self.state.up {
                 tty3d::UpAxis::Y => String::new(),
                 up => format!(" │ up {}", up.name()),
-            },
+            } + &self.textures_shown(),
             value_name(self.settings.args.glyphs),
             value_name(self.settings.color()),
             c.yaw,
@@ -508,6 +508,25 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
                 _ => String::new(),
             }
         )
+    }
+
+    /// The model's textures, for the status line: how many, or that they are off.
+    fn textures_shown(&self) -> String {
+        let mut seen: Vec<*const tty3d::Texture> = Vec::new();
+        for m in self.mesh.materials() {
+            if let Some(t) = &m.texture {
+                let p = std::sync::Arc::as_ptr(&t.texture);
+                if !seen.contains(&p) {
+                    seen.push(p);
+                }
+            }
+        }
+        match (seen.len(), self.settings.args.no_textures) {
+            (0, _) => String::new(),
+            (_, true) => " │ textures off".into(),
+            (1, false) => " │ 1 texture".into(),
+            (n, false) => format!(" │ {n} textures"),
+        }
     }
 
     /// The drawing mode as `--mode` spells it.
