@@ -169,6 +169,9 @@ pub struct Renderer {
     corner_normals: Vec<Vec3>,
     /// The corner texture coordinates of the face being drawn (textured).
     corner_uvs: Vec<Vec2>,
+    /// Whether the mesh being drawn has a material that is textured or unlit, so that its
+    /// faces must be asked whether they need the per-pixel shader.
+    pixel_materials: bool,
     /// The image rendered at a higher resolution when anti-aliasing.
     supersampled: Framebuffer,
     /// The covered spans (row, first, end) of the face being drawn.
@@ -235,6 +238,10 @@ impl Renderer {
         for &(mesh, transform) in scene {
             let placed = Placement::of(transform);
             self.transform_vertices(mesh, &placed, &view, &proj);
+            self.pixel_materials = mesh
+                .materials()
+                .iter()
+                .any(|m| m.unlit || (light.textures && m.texture.is_some()));
             match options.mode {
                 Mode::Solid => {
                     for i in 0..mesh.face_count() {
@@ -408,7 +415,7 @@ impl Renderer {
                 (hi.max(p.z), lo.min(p.z))
             });
         let plane = DepthPlane::new(normal, centroid, proj, (1.0 / -far_z, 1.0 / -near_z));
-        if light.classic && !needs_pixels(mesh, i, light.textures) {
+        if light.classic && !(self.pixel_materials && needs_pixels(mesh, i, light.textures)) {
             return shade_spans(&self.spans, &plane, &FlatShader(colour), fb);
         }
         let face = FaceShading::new(
