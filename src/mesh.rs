@@ -453,10 +453,13 @@ impl Mesh {
         }
         self.check_indices(vertices)?;
         self.indices.extend_from_slice(vertices);
-        for corners in [&mut self.normal_indices, &mut self.texcoord_indices] {
-            if !corners.is_empty() {
-                corners.extend(std::iter::repeat_n(NO_NORMAL, vertices.len()));
-            }
+        if !self.normal_indices.is_empty() {
+            self.normal_indices
+                .extend(std::iter::repeat_n(NO_NORMAL, vertices.len()));
+        }
+        if !self.texcoord_indices.is_empty() {
+            self.texcoord_indices
+                .extend(std::iter::repeat_n(NO_NORMAL, vertices.len()));
         }
         self.face_starts.push(self.indices.len() as u32);
         if self

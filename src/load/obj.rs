@@ -299,11 +299,14 @@ impl ObjParser<'_> {
         self.face.clear();
         self.face_normals.clear();
         self.face_texcoords.clear();
+        let (mut normals, mut texcoords) = (false, false);
         for tok in tokens {
             let (v, t, n) = self.corner(tok)?;
             self.face.push(v);
             self.face_texcoords.push(t);
             self.face_normals.push(n);
+            normals |= n != NO_NORMAL;
+            texcoords |= t != NO_NORMAL;
         }
         if self.face.len() < 3 {
             return Err(format!(
@@ -311,17 +314,16 @@ impl ObjParser<'_> {
                 self.face.len()
             ));
         }
-        let none = |list: &[u32]| list.iter().all(|&n| n == NO_NORMAL);
-        let added = match (none(&self.face_normals), none(&self.face_texcoords)) {
-            (true, true) => self
-                .mesh
-                .add_face_with_material(&self.face, self.current_material),
-            (normals, texcoords) => self.mesh.add_face_with_corners(
+        let added = if !normals && !texcoords {
+            self.mesh
+                .add_face_with_material(&self.face, self.current_material)
+        } else {
+            self.mesh.add_face_with_corners(
                 &self.face,
-                if normals { &[] } else { &self.face_normals },
-                if texcoords { &[] } else { &self.face_texcoords },
+                if normals { &self.face_normals } else { &[] },
+                if texcoords { &self.face_texcoords } else { &[] },
                 self.current_material,
-            ),
+            )
         };
         added.map_err(|e| e.to_string())
     }
