@@ -3,9 +3,10 @@
 //! A model goes through one pipeline, one module per stage, data flowing one way:
 //!
 //! ```text
-//! load / shapes ─▶ Mesh ─▶ camera (view + projection) ─▶ clip (near plane, guard band)
-//!   ─▶ raster (fixed-point polygons, lines, depth) ─▶ shade (flat headlight)
-//!   ─▶ Framebuffer ─▶ encode (half-block cells ─▶ truecolor SGR text, or a plain picture)
+//! load (OBJ, STL, PLY, glTF; PNG/JPEG textures) / shapes ─▶ Mesh ─▶ camera (view +
+//!   projection) ─▶ clip (near plane, guard band) ─▶ raster (fixed-point polygons, lines,
+//!   depth) ─▶ shade (headlight, Blinn–Phong, mipmapped textures) ─▶ Framebuffer
+//!   ─▶ encode (half-block cells ─▶ truecolor SGR text, or a plain picture)
 //! ```
 //!
 //! The camera contract (see [`Camera`]): right-handed world, +Y up; an orbit camera at
