@@ -324,6 +324,19 @@ fn every_index_type_strips_fans_and_node_transforms() {
         let got = triangles(&load(&file("ix", &format!("list-{ty}.gltf"), list.as_bytes())).mesh);
         assert_eq!(got, reference, "list with component type {ty}");
     }
+    // Lines, a line strip and a line loop are segments.
+    for (mode, segments) in [(1, 2), (3, 3), (2, 4)] {
+        let lines = geometry_gltf(&grid, &[0, 1, 2, 3], 5123, mode, "");
+        let mesh = load(&file("ix", &format!("lines-{mode}.gltf"), lines.as_bytes())).mesh;
+        assert_eq!(
+            (mesh.face_count(), mesh.segments().len()),
+            (0, segments),
+            "mode {mode}"
+        );
+    }
+    // Points are not drawn: a file of points alone has nothing to draw.
+    let points = geometry_gltf(&grid, &[0, 1, 2, 3], 5123, 0, "");
+    assert!(error(&file("ix", "points.gltf", points.as_bytes())).contains("no faces"));
     // A fan around vertex 0.
     let fan = load(&file(
         "ix",
@@ -564,9 +577,12 @@ fn a_textured_obj_matches_the_gltf() {
 }
 
 fn textured_dir() -> Option<PathBuf> {
-    shared_models()
-        .map(|d| d.join("textured"))
-        .filter(|d| d.is_dir())
+    let dir = shared_models()?.join("textured");
+    if !dir.is_dir() {
+        eprintln!("skipped: {} is not here", dir.display());
+        return None;
+    }
+    Some(dir)
 }
 
 fn one_frame(mesh: &Mesh, yaw: f32) -> String {
@@ -757,4 +773,46 @@ fn a_texture_is_decoded_once_for_every_material_that_uses_it() {
         .collect();
     assert_eq!(maps.len(), 2);
     assert!(std::sync::Arc::ptr_eq(&maps[0].texture, &maps[1].texture));
+}
+
+/// `KHR_materials_unlit`: the texture's own colours, however the face is turned.
+#[test]
+fn an_unlit_material_keeps_its_colours_at_any_angle() {
+    let material = r#"{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+        "extensions": {"KHR_materials_unlit": {}}}"#;
+    let gltf = quad_gltf(
+        &checker_png(),
+        material,
+        r#""extensionsUsed": ["KHR_materials_unlit"],"#,
+    );
+    let loaded = load(&file("unlit", "u.gltf", gltf.as_bytes()));
+    assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+    let lit = load(&file(
+        "unlit",
+        "l.gltf",
+        quad_gltf(&checker_png(), TEXTURED, "").as_bytes(),
+    ))
+    .mesh;
+    let camera = Camera {
+        distance: 3.0,
+        yaw: 60.0,
+        ..Camera::default()
+    };
+    let brightest = |mesh: &Mesh| {
+        let mut fb = Framebuffer::new(64, 64);
+        Renderer::new().render(mesh, &camera, &RenderOptions::default(), &mut fb);
+        (0..64)
+            .flat_map(|y| (0..64).map(move |x| (x, y)))
+            .filter_map(|(x, y)| fb.pixel(x, y))
+            .map(|c| c.g)
+            .max()
+            .unwrap()
+    };
+    // Turned 60° away, a lit white texel is 0.3 + 0.7·½ = 65% of white; an unlit one is white.
+    assert!(
+        brightest(&loaded.mesh) >= 245,
+        "{}",
+        brightest(&loaded.mesh)
+    );
+    assert!(brightest(&lit) < 180, "{}", brightest(&lit));
 }
