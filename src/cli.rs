@@ -25,7 +25,7 @@ const MAX_CELLS: u32 = 4096;
 /// Render a 3D model in the terminal: half blocks or finer glyphs, in truecolor, 256, 16 or
 /// no colours; interactive on a terminal, one frame to a pipe.
 #[derive(Clone, Debug, Parser)]
-#[command(name = "tty3d", version, allow_negative_numbers = true)]
+#[command(name = "tty3d", version, allow_negative_numbers = true, after_help = EXAMPLES)]
 pub struct Args {
     /// A model file (.obj, .stl, .ply, .gltf, .glb), or a built-in: cube, tetrahedron,
     /// sphere, torus.
@@ -148,6 +148,40 @@ pub struct Args {
     /// still picture is always exact); exact never does, and lowers the frame rate instead.
     #[arg(long, value_enum, default_value_t = QualityArg::Auto, value_name = "MODE")]
     pub quality: QualityArg,
+
+    /// Print the completion script for SHELL (bash, zsh, fish, elvish, powershell) and exit.
+    #[arg(long, value_enum, value_name = "SHELL", exclusive = true)]
+    pub completions: Option<clap_complete::Shell>,
+
+    /// Print the manual page (roff, for `man -l -`) and exit.
+    #[arg(long, exclusive = true)]
+    pub man: bool,
+}
+
+/// The examples at the end of `--help`.
+const EXAMPLES: &str = "Examples:
+  tty3d teapot.obj                          spin a model (arrow keys turn it, ? lists the keys)
+  tty3d Duck.glb --frame --size 80x24       one frame of a glTF model, to stdout
+  tty3d part.stl --up z --shading smooth    a Z-up CAD part, standing, smooth-shaded
+  tty3d cube --frame --color none > f.txt   a plain ASCII picture in a file
+  ssh host tty3d scan.ply                   over SSH: the viewer fits its frames to the link
+  tty3d --completions bash > ~/.local/share/bash-completion/completions/tty3d";
+
+/// Writes the completion script for `shell` or the manual page, generated from the
+/// arguments' definition, to `out`.
+pub fn write_generated(
+    shell: Option<clap_complete::Shell>,
+    man: bool,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    use clap::CommandFactory;
+    let mut command = Args::command();
+    if let Some(shell) = shell {
+        clap_complete::generate(shell, &mut command, "tty3d", out);
+    } else if man {
+        clap_mangen::Man::new(command).render(out)?;
+    }
+    Ok(())
 }
 
 /// `--up` values.

@@ -95,6 +95,11 @@ fn terminal_cell_aspect() -> Option<f32> {
 }
 
 fn run(args: &Args) -> anyhow::Result<()> {
+    if args.completions.is_some() || args.man {
+        let mut out = Vec::new();
+        cli::write_generated(args.completions, args.man, &mut out)?;
+        return output::write_stdout(&out).context("cannot write to stdout");
+    }
     let stdout = io::stdout().is_terminal();
     let viewer_wanted = !args.frame && stdout && io::stdin().is_terminal();
     let terminal = cli::TerminalInfo {

@@ -812,3 +812,68 @@ fn a_textured_model_takes_every_output_option() {
         assert_eq!(run(extra).lines().count(), 10, "{extra:?}");
     }
 }
+
+/// The completion script, run by bash itself: it completes a flag and a flag's values.
+/// The manual page, read by `man` where it is installed.
+#[test]
+fn completions_and_the_manual_page() {
+    let o = tty3d(&["--completions", "bash"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let script = temp_file("completions", "tty3d.bash", &stdout(&o));
+    // As bash calls it: COMP_WORDS and COMP_CWORD set, and the command, the word being
+    // completed and the word before it as arguments.
+    let complete = |words: &str, cword: usize| {
+        let program = format!(
+            "source {}; COMP_WORDS=({words}); COMP_CWORD={cword}; \
+             _tty3d tty3d \"${{COMP_WORDS[COMP_CWORD]}}\" \"${{COMP_WORDS[COMP_CWORD-1]}}\"; \
+             printf '%s\\n' \"${{COMPREPLY[@]}}\"",
+            script.display()
+        );
+        let out = Command::new("bash")
+            .args(["--norc", "--noprofile", "-c", &program])
+            .output()
+            .expect("run bash");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let flags = complete("tty3d --gly", 1);
+    assert!(flags.lines().any(|l| l == "--glyphs"), "{flags}");
+    let values = complete("tty3d --glyphs ''", 2);
+    for v in ["half", "quadrant", "sextant", "braille", "ascii"] {
+        assert!(values.lines().any(|l| l == v), "{v} missing: {values}");
+    }
+    for shell in ["zsh", "fish", "elvish", "powershell"] {
+        let o = tty3d(&["--completions", shell]);
+        assert!(o.status.success() && !o.stdout.is_empty(), "{shell}");
+    }
+    let o = tty3d(&["--completions", "tcsh"]);
+    assert_eq!(o.status.code(), Some(2));
+
+    let o = tty3d(&["--man"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = stdout(&o);
+    assert!(page.contains(".TH tty3d 1"), "{page}");
+    let path = temp_file("man", "tty3d.1", &page);
+    match Command::new("man")
+        .arg("-l")
+        .arg(&path)
+        .env("MANWIDTH", "80")
+        .env("MANPAGER", "cat")
+        .output()
+    {
+        Ok(out) if out.status.success() => {
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(
+                text.contains("SYNOPSIS") && text.contains("--no-textures"),
+                "{text}"
+            );
+        }
+        _ => eprintln!("skipped: man cannot read pages here"),
+    }
+    // The help ends with examples.
+    assert!(stdout(&tty3d(&["--help"])).contains("Examples:\n  tty3d teapot.obj"));
+}
