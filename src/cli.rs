@@ -36,6 +36,12 @@ pub struct Args {
     #[arg(long)]
     pub frame: bool,
 
+    /// Write the frame to FILE instead of stdout: a PNG image when FILE ends in .png (each
+    /// pixel a block shaped as the terminal shows it, the background transparent unless
+    /// --background is given), else the text; `-` is stdout. Implies --frame.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<std::path::PathBuf>,
+
     /// Frame size in character cells, COLSxROWS [default: the terminal's, else
     /// $COLUMNS/$LINES, else 80x24].
     #[arg(long, value_name = "COLSxROWS")]
@@ -536,7 +542,7 @@ impl Settings {
         terminal: &TerminalInfo,
         env: impl Fn(&str) -> Option<String>,
     ) -> Settings {
-        let interactive = !args.frame && terminal.stdout && terminal.stdin;
+        let interactive = !args.frame && args.output.is_none() && terminal.stdout && terminal.stdin;
         let size = resolve_size(args.size, terminal.size.filter(|_| terminal.stdout), &env);
         let depth = match args.color {
             ColorArg::Auto => ColorDepth::detect(&env, terminal.stdout),

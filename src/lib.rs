@@ -64,6 +64,8 @@ pub use encode::{
     Cell, CellGrid, ColorDepth, Encoding, GlyphSet, Quality, Quantizer, Screen, to_ansi, to_text,
     write_ansi,
 };
+#[cfg(feature = "images")]
+pub use encode::{png_block, write_png};
 pub use frame::{CellView, Frame, Output};
 pub use framebuffer::{Framebuffer, Rgb};
 pub use load::{

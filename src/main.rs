@@ -112,7 +112,21 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let settings = cli::Settings::resolve(args, &terminal, |k| std::env::var(k).ok());
     // Before anything is read or allocated: the pixel buffers these flags ask for fit.
     settings.check_buffers()?;
+    // And before anything is rendered: the output file can be written.
+    let target = output::OutputFile::open(args.output.as_deref())?;
+    let result = render(args, &settings, &target);
+    if result.is_err() {
+        target.abandon();
+    }
+    result
+}
 
+/// Loads the model, then runs the viewer or writes one frame to `target`.
+fn render(
+    args: &Args,
+    settings: &cli::Settings,
+    target: &output::OutputFile,
+) -> anyhow::Result<()> {
     let loaded = load_showing_progress(&args.model)?;
     for w in &loaded.warnings {
         output::diagnostic(format_args!("tty3d: warning: {w}\n"));
@@ -130,7 +144,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
         // The first frame keeps one row for the status line.
         let picture = encoding.pixels_for(size.cols, size.rows.saturating_sub(1).max(1));
         let camera = settings.camera(&mesh, picture);
-        let outcome = viewer::run(&mesh, &settings, camera)?;
+        let outcome = viewer::run(&mesh, settings, camera)?;
         if let Some(command) = outcome.command {
             output::write_stdout(format!("{command}\n").as_bytes())
                 .context("cannot write the command to stdout")?;
@@ -152,7 +166,14 @@ fn run(args: &Args) -> anyhow::Result<()> {
         &mut fb,
     );
     let mut out = Vec::new();
-    encoding.encode_into(&fb, &mut out);
-    output::write_stdout(&out).context("cannot write the frame to stdout")?;
-    Ok(())
+    if target.is_png() {
+        let block = tty3d::png_block(PNG_BLOCK_WIDTH, settings.pixel_aspect());
+        tty3d::write_png(&fb, block, &mut out).context("cannot encode the PNG")?;
+    } else {
+        encoding.encode_into(&fb, &mut out);
+    }
+    target.write(&out)
 }
+
+/// Image pixels across one frame pixel in a PNG (its height follows the pixel's shape).
+const PNG_BLOCK_WIDTH: u32 = 8;

@@ -79,3 +79,77 @@ mod start {
     #[unsafe(link_section = ".init_array")]
     static CHECK_STDOUT: extern "C" fn() = check_stdout;
 }
+
+/// Where a frame goes: standard output, or a file named by `--output` that was opened
+/// (so known to be writable) before anything was rendered.
+pub enum OutputFile {
+    /// Standard output (no `--output`, or `--output -`).
+    Stdout,
+    /// A file.
+    File {
+        /// Its name, as given.
+        path: std::path::PathBuf,
+        /// Open for writing, not yet truncated.
+        file: std::fs::File,
+        /// It did not exist before: removed again if no frame is written.
+        created: bool,
+    },
+}
+
+impl OutputFile {
+    /// Opens `path` for writing (`None` or `-`: standard output); an error names it.
+    pub fn open(path: Option<&std::path::Path>) -> anyhow::Result<OutputFile> {
+        let Some(path) = path.filter(|p| p.as_os_str() != "-") else {
+            return Ok(OutputFile::Stdout);
+        };
+        let created = !path.exists();
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+        Ok(OutputFile::File {
+            path: path.to_path_buf(),
+            file,
+            created,
+        })
+    }
+
+    /// Whether the frame is written as a PNG image (the file's name ends in `.png`).
+    pub fn is_png(&self) -> bool {
+        match self {
+            OutputFile::Stdout => false,
+            OutputFile::File { path, .. } => path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("png")),
+        }
+    }
+
+    /// Writes the frame, replacing what the file held.
+    pub fn write(&self, bytes: &[u8]) -> anyhow::Result<()> {
+        use anyhow::Context;
+        match self {
+            OutputFile::Stdout => write_stdout(bytes).context("cannot write the frame to stdout"),
+            OutputFile::File { path, file, .. } => {
+                let mut f = file;
+                f.set_len(0)
+                    .and_then(|()| f.write_all(bytes))
+                    .and_then(|()| f.flush())
+                    .with_context(|| format!("cannot write {}", path.display()))
+            }
+        }
+    }
+
+    /// Removes the file again if it was made for a frame that was never written.
+    pub fn abandon(&self) {
+        if let OutputFile::File {
+            path,
+            created: true,
+            ..
+        } = self
+        {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}

@@ -877,3 +877,101 @@ fn completions_and_the_manual_page() {
     // The help ends with examples.
     assert!(stdout(&tty3d(&["--help"])).contains("Examples:\n  tty3d teapot.obj"));
 }
+
+/// A PNG decoded with the `png` crate: its size, and its RGBA pixels row by row.
+fn decode_png(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgba);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// `--output FILE.png` is the frame the terminal would show, pixel for pixel, each pixel
+/// a block of image pixels shaped like it, the background transparent.
+#[test]
+fn output_png_is_the_frame_scaled_by_its_block() {
+    let dir = std::env::temp_dir().join(format!("tty3d-cli-png-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("torus.png");
+    let args = ["torus", "--size", "30x10", "--yaw", "20"];
+    let o = tty3d(&[&args[..], &["-o", png.to_str().unwrap()]].concat());
+    assert!(o.status.success() && o.stdout.is_empty(), "{}", stderr(&o));
+    let (w, h, rgba) = decode_png(&png);
+    // Half blocks on 1:2 cells: square pixels, 8 × 8 image pixels each.
+    assert_eq!((w, h), (30 * 8, 20 * 8));
+    let text = stdout(&tty3d(&[&args[..], &["--color", "truecolor"]].concat()));
+    let cells = crate::common::decode_frame(&text, 30, 10);
+    let mut drawn = 0;
+    for (row, line) in cells.iter().enumerate() {
+        for (col, &(top, bottom)) in line.iter().enumerate() {
+            for (half, colour) in [(0, top), (1, bottom)] {
+                let py = 2 * row + half;
+                for (dy, dx) in [(0, 0), (7, 7), (3, 5)] {
+                    let (x, y) = (col * 8 + dx, py * 8 + dy);
+                    let at = (y * w as usize + x) * 4;
+                    let got = &rgba[at..at + 4];
+                    match colour {
+                        Some(c) => {
+                            assert_eq!(got, [c.r, c.g, c.b, 255], "pixel ({col}, {py})");
+                            drawn += 1;
+                        }
+                        None => assert_eq!(got[3], 0, "pixel ({col}, {py}) is background"),
+                    }
+                }
+            }
+        }
+    }
+    assert!(drawn > 300, "{drawn}");
+    // A background makes every pixel opaque; quadrants are twice as tall as wide.
+    let o = tty3d(&[
+        "cube",
+        "--size",
+        "10x4",
+        "--glyphs",
+        "quadrant",
+        "--background",
+        "#102030",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (w, h, rgba) = decode_png(&png);
+    assert_eq!((w, h), (20 * 8, 8 * 16));
+    assert!(rgba.chunks(4).all(|p| p[3] == 255));
+    assert!(rgba.chunks(4).any(|p| p == [16, 32, 48, 255]));
+    // Any other name is the text, and `-` is stdout.
+    let txt = dir.join("torus.txt");
+    let o = tty3d(
+        &[
+            &args[..],
+            &["--color", "truecolor", "--output", txt.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    assert!(o.status.success() && o.stdout.is_empty(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&txt).unwrap(), text);
+    let o = tty3d(&[&args[..], &["--color", "truecolor", "--output", "-"]].concat());
+    assert_eq!(stdout(&o), text);
+}
+
+/// An unwritable --output is one line and status 1 before anything is loaded; a model
+/// that fails leaves no empty file behind.
+#[test]
+fn an_unwritable_output_fails_before_rendering() {
+    let o = tty3d(&["/no/such/model.obj", "--output", "/no/such/dir/f.png"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(
+        stderr(&o),
+        "tty3d: error: cannot write /no/such/dir/f.png: No such file or directory (os error 2)\n"
+    );
+    let dir = std::env::temp_dir().join(format!("tty3d-cli-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("never.png");
+    let o = tty3d(&["/no/such/model.obj", "--output", png.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("model.obj"), "{}", stderr(&o));
+    assert!(!png.exists());
+}

@@ -10,6 +10,8 @@ mod encoder;
 mod glyphs;
 mod grid;
 mod palette;
+#[cfg(feature = "images")]
+mod png;
 mod screen;
 mod text;
 
@@ -19,5 +21,7 @@ pub use encoder::Encoding;
 pub use glyphs::GlyphSet;
 pub use grid::CellGrid;
 pub use palette::{ColorDepth, Quantizer};
+#[cfg(feature = "images")]
+pub use png::{png_block, write_png};
 pub use screen::{Quality, Screen};
 pub use text::to_text;
