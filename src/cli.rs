@@ -42,6 +42,21 @@ pub struct Args {
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<std::path::PathBuf>,
 
+    /// Record a turntable to FILE as an asciicast v2 recording (asciinema's format): the
+    /// model turning at --spin degrees a second for --duration seconds at --fps frames a
+    /// second, each frame only the cells that changed. Needs no terminal.
+    #[arg(
+        long,
+        value_name = "FILE.cast",
+        requires = "duration",
+        conflicts_with = "output"
+    )]
+    pub record: Option<std::path::PathBuf>,
+
+    /// The length of a --record recording, in seconds (0 to 3600).
+    #[arg(long, value_name = "S", requires = "record", value_parser = duration)]
+    pub duration: Option<f32>,
+
     /// Frame size in character cells, COLSxROWS [default: the terminal's, else
     /// $COLUMNS/$LINES, else 80x24].
     #[arg(long, value_name = "COLSxROWS")]
@@ -296,6 +311,13 @@ pub enum ShadingArg {
     Smooth,
 }
 
+fn duration(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (0.0..=3600.0).contains(&v) => Ok(v),
+        _ => Err(format!("expected seconds from 0 to 3600, found `{s}`")),
+    }
+}
+
 fn angle(s: &str) -> Result<f32, String> {
     let v = number(s)?;
     if (0.0..=180.0).contains(&v) {
@@ -545,18 +567,21 @@ impl Settings {
         let interactive = !args.frame && args.output.is_none() && terminal.stdout && terminal.stdin;
         let size = resolve_size(args.size, terminal.size.filter(|_| terminal.stdout), &env);
         let depth = match args.color {
-            ColorArg::Auto => ColorDepth::detect(&env, terminal.stdout),
+            // A recording is played elsewhere: this terminal's colours do not decide it.
+            ColorArg::Auto => ColorDepth::detect(&env, terminal.stdout && args.record.is_none()),
             ColorArg::Truecolor => ColorDepth::TrueColor,
             ColorArg::C256 => ColorDepth::Ansi256,
             ColorArg::C16 => ColorDepth::Ansi16,
             ColorArg::None => ColorDepth::None,
         };
         // Flat is the one-frame contract; the viewer looks better smooth.
-        let shading = args.shading.unwrap_or(if interactive {
-            ShadingArg::Smooth
-        } else {
-            ShadingArg::Flat
-        });
+        let shading = args
+            .shading
+            .unwrap_or(if interactive || args.record.is_some() {
+                ShadingArg::Smooth
+            } else {
+                ShadingArg::Flat
+            });
         // The shape given, else (in the viewer) the terminal's own.
         let measured = terminal.cell_aspect.filter(|_| interactive);
         let cell_aspect = args.cell_aspect.or(measured).unwrap_or(DEFAULT_CELL_ASPECT);

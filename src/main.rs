@@ -3,6 +3,7 @@
 
 mod cli;
 mod output;
+mod record;
 mod viewer;
 
 use std::io::{self, IsTerminal};
@@ -23,10 +24,21 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             // One line, like every other error: clap's first line without its "error: ".
+            // (with the indented lines under it: the arguments a "not provided" names).
             let text = e.to_string();
-            let first = text.lines().next().unwrap_or_default();
+            let mut lines = text.lines().take_while(|l| !l.trim().is_empty());
+            let first = lines.next().unwrap_or_default();
             let first = first.strip_prefix("error: ").unwrap_or(first);
-            output::diagnostic(format_args!("tty3d: error: {first} (see tty3d --help)\n"));
+            let more: Vec<&str> = lines
+                .filter(|l| l.starts_with(' '))
+                .map(str::trim)
+                .collect();
+            let message = if more.is_empty() {
+                first.to_string()
+            } else {
+                format!("{first} {}", more.join(", "))
+            };
+            output::diagnostic(format_args!("tty3d: error: {message} (see tty3d --help)\n"));
             return ExitCode::from(2);
         }
     };
@@ -113,7 +125,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     // Before anything is read or allocated: the pixel buffers these flags ask for fit.
     settings.check_buffers()?;
     // And before anything is rendered: the output file can be written.
-    let target = output::OutputFile::open(args.output.as_deref())?;
+    let target = output::OutputFile::open(args.output.as_deref().or(args.record.as_deref()))?;
     let result = render(args, &settings, &target);
     if result.is_err() {
         target.abandon();
@@ -157,6 +169,22 @@ fn render(
     }
     let pixels = encoding.pixels_for(size.cols, size.rows);
     let camera = settings.camera(&mesh, pixels);
+    if let Some(duration) = args.duration {
+        let title = format!("tty3d {}", args.model.to_string_lossy());
+        let turntable = record::Turntable {
+            camera,
+            spin: args.spin,
+            duration,
+            fps: args.fps,
+            transform: tty3d::UpAxis::from(args.up).to_world(),
+            options: settings.render_options(),
+            size: (size.cols as u16, size.rows as u16),
+            title: &title,
+        };
+        let mut presenter = tty3d::Presenter::new(encoding);
+        let cast = record::record(&mesh, &turntable, &mut presenter);
+        return target.write(cast.as_bytes());
+    }
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
     let up = tty3d::UpAxis::from(args.up).to_world();
     tty3d::Renderer::new().render_scene(

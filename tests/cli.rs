@@ -975,3 +975,137 @@ fn an_unwritable_output_fails_before_rendering() {
     assert!(stderr(&o).contains("model.obj"), "{}", stderr(&o));
     assert!(!png.exists());
 }
+
+/// `--record`: JSON lines, a header then frames at rising times, each only what changed,
+/// and the last the exact frame `--frame` draws at the last angle. Played back by the
+/// real asciinema client where it is installed (`pip install asciinema`).
+#[test]
+fn a_recording_is_an_asciicast_that_ends_on_the_exact_frame() {
+    let dir = std::env::temp_dir().join(format!("tty3d-cli-cast-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cast = dir.join("spin.cast");
+    let size = ["--size", "40x12"];
+    let o = tty3d(
+        &[
+            &[
+                "torus",
+                "--record",
+                cast.to_str().unwrap(),
+                "--duration",
+                "1.5",
+                "--fps",
+                "8",
+                "--spin",
+                "60",
+                "--pitch",
+                "30",
+            ][..],
+            &size,
+        ]
+        .concat(),
+    );
+    assert!(o.status.success() && o.stdout.is_empty(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&cast).unwrap();
+    let mut lines = text.lines();
+    let header: serde_json::Value = serde_json::from_str(lines.next().unwrap()).unwrap();
+    assert_eq!(
+        (
+            header["version"].as_u64(),
+            header["width"].as_u64(),
+            header["height"].as_u64()
+        ),
+        (Some(2), Some(40), Some(12))
+    );
+    let events: Vec<(f64, String)> = lines
+        .map(|l| {
+            let v: serde_json::Value =
+                serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}"));
+            assert_eq!(v[1], "o");
+            (v[0].as_f64().unwrap(), v[2].as_str().unwrap().to_string())
+        })
+        .collect();
+    // 0, 1/8, …, 1.5: 13 frames, the last at the end.
+    assert_eq!(events.len(), 13);
+    assert!(events.windows(2).all(|w| w[1].0 > w[0].0));
+    assert_eq!(events.last().unwrap().0, 1.5);
+    // After the first, frames carry the changes only.
+    let first = events[0].1.len();
+    assert!(events[1..].iter().all(|(_, e)| e.len() < first), "{first}");
+    // The screen at the end is the frame of yaw 35 + 60·1.5 = 125.
+    let played: String = events.iter().map(|(_, e)| e.as_str()).collect();
+    let mut parser = vt100::Parser::new(
+        std::num::NonZeroU16::new(12).unwrap(),
+        std::num::NonZeroU16::new(40).unwrap(),
+        0,
+    );
+    parser.process(played.as_bytes());
+    let shown = crate::common::decode_screen(parser.screen(), 40, 12, 0);
+    let frame = stdout(&tty3d(
+        &[
+            &[
+                "torus",
+                "--frame",
+                "--yaw",
+                "125",
+                "--pitch",
+                "30",
+                "--shading",
+                "smooth",
+                "--color",
+                "truecolor",
+            ][..],
+            &size,
+        ]
+        .concat(),
+    ));
+    assert_eq!(shown, crate::common::decode_frame(&frame, 40, 12));
+    // The same bytes every time.
+    let again = dir.join("again.cast");
+    tty3d(
+        &[
+            &[
+                "torus",
+                "--record",
+                again.to_str().unwrap(),
+                "--duration",
+                "1.5",
+                "--fps",
+                "8",
+                "--spin",
+                "60",
+                "--pitch",
+                "30",
+            ][..],
+            &size,
+        ]
+        .concat(),
+    );
+    assert_eq!(std::fs::read(&again).unwrap(), text.as_bytes());
+    // The real player.
+    match Command::new("asciinema")
+        .arg("cat")
+        .arg(&cast)
+        .stdin(Stdio::null())
+        .output()
+    {
+        Ok(out) if out.status.success() => {
+            assert_eq!(String::from_utf8(out.stdout).unwrap(), played)
+        }
+        Ok(out) => panic!(
+            "asciinema cat failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ),
+        Err(_) => eprintln!("skipped: asciinema is not installed (pip install asciinema)"),
+    }
+    // --record without --duration is a usage error; an unwritable file is one line.
+    let o = tty3d(&["cube", "--record", cast.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--duration"), "{}", stderr(&o));
+    let o = tty3d(&["cube", "--record", "/no/such/dir/x.cast", "--duration", "1"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).starts_with("tty3d: error: cannot write /no/such/dir/x.cast"),
+        "{}",
+        stderr(&o)
+    );
+}
