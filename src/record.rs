@@ -18,8 +18,8 @@ pub fn frame_times(duration: f32, fps: u32) -> Vec<f64> {
     let step = 1.0 / fps.max(1) as f64;
     let n = (duration / step).floor() as u64;
     let mut times: Vec<f64> = (0..=n).map(|k| k as f64 * step).collect();
-    // Rounding may put the last whole step a hair past the end, or short of it.
-    times.retain(|&t| t < duration - 1e-9);
+    // The last whole step may fall on the end, or a rounding error short of it.
+    times.retain(|&t| t < duration - step * 1e-3);
     times.push(duration);
     times
 }
