@@ -188,6 +188,153 @@ impl Camera {
         (1.05 * r / sin_v.min(sin_h)) as f32
     }
 
+    /// How much of the frame a filled view's limiting dimension the model spans: 95%, a
+    /// margin of 2.5% each side.
+    pub const FILL: f32 = 0.95;
+
+    /// This camera's view direction (yaw, pitch) and field of view, with the target and
+    /// distance that make `points` (each placed by `transform`) fill a `width × height`
+    /// image of pixels `aspect` times as tall as wide: their projection centred, spanning
+    /// [`Camera::FILL`] of the width or of the height, whichever limits.
+    ///
+    /// The maths: with the view's basis (R, U, B) and D the eye's depth along B, a point
+    /// p is inside the image when |p·R − t_R| ≤ a·(D − p·B), a = FILL·(W/2)/(f·aspect),
+    /// and alike along U with b = FILL·(H/2)/f. The smallest D for which some t_R fits
+    /// every point is D_R = (max(p·R + a·p·B) − min(p·R − a·p·B))/(2a), at the centre
+    /// t_R = (max(p·R + a·p·B) + min(p·R − a·p·B))/2; the larger of D_R and D_U limits.
+    /// `None` when there are no points, or they are all one point.
+    pub fn filling(
+        self,
+        points: &[Vec3],
+        transform: glam::Mat4,
+        (width, height): (u32, u32),
+        aspect: f32,
+    ) -> Option<Camera> {
+        let view = Camera {
+            target: Vec3::ZERO,
+            distance: 1.0,
+            ..self
+        }
+        .view();
+        let (a, b) = self.fill_slopes(width, height, aspect);
+        let basis = [view.right, view.up, view.back].map(|v| v.as_dvec3());
+        let placed: Vec<[f64; 3]> = points
+            .iter()
+            .map(|&p| {
+                let p = transform.transform_point3(p).as_dvec3();
+                [p.dot(basis[0]), p.dot(basis[1]), p.dot(basis[2])]
+            })
+            .collect();
+        // (max(c + k·back), min(c − k·back)) of coordinate `axis` for slope k.
+        let bounds = |axis: usize, k: f64| {
+            placed.iter().fold((f64::MIN, f64::MAX), |(hi, lo), p| {
+                (hi.max(p[axis] + k * p[2]), lo.min(p[axis] - k * p[2]))
+            })
+        };
+        let (max_b, min_b) = placed.iter().fold((f64::MIN, f64::MAX), |(hi, lo), p| {
+            (hi.max(p[2]), lo.min(p[2]))
+        });
+        let ((hi_r, lo_r), (hi_u, lo_u)) = (bounds(0, a), bounds(1, b));
+        if placed.is_empty() || !(hi_r.is_finite() && lo_r.is_finite()) {
+            return None;
+        }
+        let (d_r, d_u) = ((hi_r - lo_r) / (2.0 * a), (hi_u - lo_u) / (2.0 * b));
+        let size = (hi_r - lo_r).max(hi_u - lo_u).max(max_b - min_b);
+        if !(size > 0.0) || !d_r.is_finite() || !d_u.is_finite() {
+            return None;
+        }
+        // Every point in front of the near plane, however flat the model is seen.
+        let depth = d_r.max(d_u).max(max_b + size * 1e-3);
+        // The limiting direction is centred by its own bounds; the other spans less than
+        // its slope allows at this depth: the slope k at which it would just fill,
+        // (hi(k) − lo(k))/(2k) = depth (found by bisection; the left side falls as k
+        // grows), centres it the same way.
+        let centre = |axis: usize, k: f64| {
+            let (hi, lo) = bounds(axis, k);
+            if (hi - lo) / (2.0 * k) >= depth {
+                return (hi + lo) / 2.0;
+            }
+            let (mut small, mut large) = (0.0f64, k);
+            for _ in 0..40 {
+                let mid = (small + large) / 2.0;
+                let (hi, lo) = bounds(axis, mid);
+                if mid > 0.0 && (hi - lo) / (2.0 * mid) > depth {
+                    small = mid;
+                } else {
+                    large = mid;
+                }
+                if large - small <= k * 1e-6 {
+                    break;
+                }
+            }
+            let (hi, lo) = bounds(axis, large);
+            (hi + lo) / 2.0
+        };
+        let (t_r, t_u) = (centre(0, a), centre(1, b));
+        // The target on the model's middle depth, so that zooming and turning stay near it.
+        let t_b = (max_b + min_b) / 2.0;
+        let target = basis[0] * t_r + basis[1] * t_u + basis[2] * t_b;
+        Some(Camera {
+            target: target.as_vec3(),
+            distance: (depth - t_b) as f32,
+            ..self
+        })
+    }
+
+    /// The distance from `target` at which `points` (placed by `transform`) stay inside
+    /// the image, with [`Camera::FILL`]'s margin, at every yaw of a turn about the vertical
+    /// axis through `target` at this camera's pitch: the distance a turntable keeps, so
+    /// that the picture does not pulse as the model turns. Yaw is tried every 5°, and the
+    /// result padded by 1% for the angles between.
+    pub fn turntable_distance(
+        &self,
+        points: &[Vec3],
+        transform: glam::Mat4,
+        (width, height): (u32, u32),
+        aspect: f32,
+    ) -> Option<f32> {
+        let (a, b) = self.fill_slopes(width, height, aspect);
+        let target = self.target.as_dvec3();
+        let placed: Vec<glam::DVec3> = points
+            .iter()
+            .map(|&p| transform.transform_point3(p).as_dvec3() - target)
+            .collect();
+        let mut depth = f64::MIN;
+        for k in 0..72 {
+            let view = Camera {
+                target: Vec3::ZERO,
+                distance: 1.0,
+                yaw: k as f32 * 5.0,
+                ..*self
+            }
+            .view();
+            let basis = [view.right, view.up, view.back].map(|v| v.as_dvec3());
+            for p in &placed {
+                let (r, u, back) = (p.dot(basis[0]), p.dot(basis[1]), p.dot(basis[2]));
+                // |r| ≤ a·(D − back) and |u| ≤ b·(D − back).
+                depth = depth.max(back + r.abs() / a).max(back + u.abs() / b);
+            }
+        }
+        (depth.is_finite() && depth > 0.0).then(|| (depth * 1.01) as f32)
+    }
+
+    /// a = FILL·(W/2)/(f·aspect) and b = FILL·(H/2)/f: the slopes the view's edges allow,
+    /// less the margin.
+    fn fill_slopes(&self, width: u32, height: u32, aspect: f32) -> (f64, f64) {
+        let (sin_v, cos_v) = sin_cos_deg(self.fov as f64 / 2.0);
+        let f = (height.max(1) as f64 / 2.0) * cos_v / sin_v;
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect as f64
+        } else {
+            1.0
+        };
+        let fill = Self::FILL as f64;
+        (
+            fill * (width.max(1) as f64 / 2.0) / (f * aspect),
+            fill * (height.max(1) as f64 / 2.0) / f,
+        )
+    }
+
     /// The camera's basis and position, fixed for one frame.
     pub fn view(&self) -> View {
         // Trigonometry in f64, and our own (the same bits on every machine): the frame must

@@ -205,6 +205,16 @@ pub fn write_generated(
     Ok(())
 }
 
+/// Whether a picture stays still (one frame) or turns (the viewer, a recording), for
+/// [`Settings::camera`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    /// One frame: the view fills it.
+    Still,
+    /// A turn about the vertical axis: one distance all the way round.
+    Turning,
+}
+
 /// `--up` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum UpArg {
@@ -642,15 +652,21 @@ impl Settings {
     }
 
     /// The camera for `mesh` (already fitted unless `--no-fit`) on an image of `pixels`
-    /// (width, height).
-    pub fn camera(&self, mesh: &Mesh, pixels: (u32, u32)) -> Camera {
+    /// (width, height): for one frame, the view that fills the image
+    /// ([`Camera::filling`]); for a picture that turns (the viewer, a recording), the
+    /// model's centre at the one distance that keeps it inside the image all the way
+    /// round ([`Camera::turntable_distance`]). `--distance` wins, looking at the centre;
+    /// `--no-fit` frames the sphere about the origin that holds the model.
+    pub fn camera(&self, mesh: &Mesh, pixels: (u32, u32), motion: Motion) -> Camera {
         let a = &self.args;
-        let radius = if a.no_fit {
-            mesh.radius_about(glam::Vec3::ZERO)
-        } else {
-            1.0
+        let base = Camera {
+            target: glam::Vec3::ZERO,
+            distance: 1.0,
+            yaw: a.yaw,
+            pitch: a.pitch,
+            fov: a.fov,
         };
-        let distance = a.distance.unwrap_or_else(|| {
+        let sphere = |radius: f32| {
             Camera::framing_distance_for_aspect(
                 radius,
                 a.fov,
@@ -658,14 +674,26 @@ impl Settings {
                 pixels.1,
                 self.pixel_aspect(),
             )
-        });
-        Camera {
-            target: glam::Vec3::ZERO,
-            distance,
-            yaw: a.yaw,
-            pitch: a.pitch,
-            fov: a.fov,
+        };
+        if let Some(distance) = a.distance {
+            return Camera { distance, ..base };
         }
+        if a.no_fit {
+            let distance = sphere(mesh.radius_about(glam::Vec3::ZERO));
+            return Camera { distance, ..base };
+        }
+        let up = UpAxis::from(a.up).to_world();
+        let aspect = self.pixel_aspect();
+        match motion {
+            Motion::Still => base.filling(mesh.positions(), up, pixels, aspect),
+            Motion::Turning => base
+                .turntable_distance(mesh.positions(), up, pixels, aspect)
+                .map(|distance| Camera { distance, ..base }),
+        }
+        .unwrap_or(Camera {
+            distance: sphere(1.0),
+            ..base
+        })
     }
 
     /// Refuses, before anything is allocated, a frame whose pixel buffers would take more

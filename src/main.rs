@@ -13,6 +13,7 @@ use anyhow::Context;
 use clap::Parser;
 
 use cli::Args;
+use tty3d::Camera;
 
 fn main() -> ExitCode {
     let args = match Args::try_parse() {
@@ -155,7 +156,7 @@ fn render(
     if settings.interactive {
         // The first frame keeps one row for the status line.
         let picture = encoding.pixels_for(size.cols, size.rows.saturating_sub(1).max(1));
-        let camera = settings.camera(&mesh, picture);
+        let camera = settings.camera(&mesh, picture, cli::Motion::Turning);
         let outcome = viewer::run(&mesh, settings, camera)?;
         if let Some(command) = outcome.command {
             output::write_stdout(format!("{command}\n").as_bytes())
@@ -168,9 +169,20 @@ fn render(
         return Ok(());
     }
     let pixels = encoding.pixels_for(size.cols, size.rows);
-    let camera = settings.camera(&mesh, pixels);
     if let Some(duration) = args.duration {
+        let camera = settings.camera(&mesh, pixels, cli::Motion::Turning);
         let title = format!("tty3d {}", args.model.to_string_lossy());
+        let last = Camera {
+            yaw: record::yaw_at(camera.yaw, args.spin, duration as f64),
+            ..camera
+        };
+        let command = settings.command_line(&cli::Shown {
+            camera: last,
+            mode: args.mode.into(),
+            up: tty3d::UpAxis::from(args.up),
+            cols: size.cols as u16,
+            rows: size.rows as u16,
+        });
         let turntable = record::Turntable {
             camera,
             spin: args.spin,
@@ -180,11 +192,13 @@ fn render(
             options: settings.render_options(),
             size: (size.cols as u16, size.rows as u16),
             title: &title,
+            last_frame_command: &command,
         };
         let mut presenter = tty3d::Presenter::new(encoding);
         let cast = record::record(&mesh, &turntable, &mut presenter);
         return target.write(cast.as_bytes());
     }
+    let camera = settings.camera(&mesh, pixels, cli::Motion::Still);
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
     let up = tty3d::UpAxis::from(args.up).to_world();
     tty3d::Renderer::new().render_scene(

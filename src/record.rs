@@ -3,8 +3,8 @@
 //! encoder, so that each frame is only the cells that changed.
 //!
 //! The file is a JSON header line, then one line per frame: `[time, "o", text]`, times
-//! in seconds from the start. The last frame is the exact picture of the last angle, the
-//! one `--frame` draws there.
+//! in seconds from the start. The last frame is the exact picture of the last angle: the
+//! header's `command` is the `--frame` command that draws it.
 
 use std::fmt::Write as _;
 
@@ -42,6 +42,8 @@ pub struct Turntable<'a> {
     pub size: (u16, u16),
     /// The recording's title.
     pub title: &'a str,
+    /// The one-frame command that draws the last frame, for the header's `command`.
+    pub last_frame_command: &'a str,
 }
 
 /// The recording of `mesh` on `turntable`, drawn by `presenter`.
@@ -50,8 +52,9 @@ pub fn record(mesh: &Mesh, turntable: &Turntable, presenter: &mut Presenter) -> 
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{{\"version\": 2, \"width\": {cols}, \"height\": {rows}, \"title\": {}, \"env\": {{\"TERM\": \"xterm-256color\"}}}}",
-        json_string(turntable.title)
+        "{{\"version\": 2, \"width\": {cols}, \"height\": {rows}, \"title\": {}, \"command\": {}, \"env\": {{\"TERM\": \"xterm-256color\"}}}}",
+        json_string(turntable.title),
+        json_string(turntable.last_frame_command)
     );
     let mut bytes = Vec::new();
     let times = frame_times(turntable.duration, turntable.fps);

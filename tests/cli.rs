@@ -1040,24 +1040,17 @@ fn a_recording_is_an_asciicast_that_ends_on_the_exact_frame() {
     );
     parser.process(played.as_bytes());
     let shown = crate::common::decode_screen(parser.screen(), 40, 12, 0);
-    let frame = stdout(&tty3d(
-        &[
-            &[
-                "torus",
-                "--frame",
-                "--yaw",
-                "125",
-                "--pitch",
-                "30",
-                "--shading",
-                "smooth",
-                "--color",
-                "truecolor",
-            ][..],
-            &size,
-        ]
-        .concat(),
-    ));
+    // The header names the one-frame command of the last view (the turn keeps one
+    // distance, which --frame's own framing would not choose).
+    let command = header["command"].as_str().unwrap();
+    let words: Vec<&str> = command.split(' ').collect();
+    assert_eq!(
+        &words[..4],
+        ["tty3d", "torus", "--frame", "--size"],
+        "{command}"
+    );
+    assert!(command.contains("--yaw 125 --pitch 30"), "{command}");
+    let frame = stdout(&tty3d(&words[1..]));
     assert_eq!(shown, crate::common::decode_frame(&frame, 40, 12));
     // The same bytes every time.
     let again = dir.join("again.cast");

@@ -3,6 +3,7 @@
 mod cli;
 mod common;
 mod frames;
+mod framing;
 mod fuzz;
 mod glyphs;
 mod lighting;

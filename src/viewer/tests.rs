@@ -230,7 +230,7 @@ fn scene(settings: &Settings, size: (u16, u16)) -> (Mesh, Camera) {
     let pixels = settings
         .encoding()
         .pixels_for(size.0 as u32, size.1 as u32 - 1);
-    let camera = settings.camera(&mesh, pixels);
+    let camera = settings.camera(&mesh, pixels, crate::cli::Motion::Turning);
     (mesh, camera)
 }
 
@@ -373,7 +373,7 @@ fn keys_that_arrive_together_are_drawn_as_one_frame() {
 fn a_slow_link_gets_cheaper_moving_frames_and_an_exact_last_one() {
     let size = (100, 30);
     let argv = ["torus", "--spin", "0", "--shading", "smooth"];
-    let mut sim = Sim::new(size, 16_000.0, Duration::from_millis(40));
+    let mut sim = Sim::new(size, 24_000.0, Duration::from_millis(40));
     for k in 0..40 {
         sim.key(sim.at(200 + 30 * k), KeyCode::Left);
     }
