@@ -240,7 +240,7 @@ impl Camera {
         }
         let (d_r, d_u) = ((hi_r - lo_r) / (2.0 * a), (hi_u - lo_u) / (2.0 * b));
         let size = (hi_r - lo_r).max(hi_u - lo_u).max(max_b - min_b);
-        if !(size > 0.0) || !d_r.is_finite() || !d_u.is_finite() {
+        if size.is_nan() || size <= 0.0 || !d_r.is_finite() || !d_u.is_finite() {
             return None;
         }
         // Every point in front of the near plane, however flat the model is seen.
