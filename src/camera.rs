@@ -315,7 +315,7 @@ impl Camera {
                 depth = depth.max(back + r.abs() / a).max(back + u.abs() / b);
             }
         }
-        (depth.is_finite() && depth > 0.0).then(|| (depth * 1.01) as f32)
+        (depth.is_finite() && depth > 0.0).then_some((depth * 1.01) as f32)
     }
 
     /// a = FILL·(W/2)/(f·aspect) and b = FILL·(H/2)/f: the slopes the view's edges allow,
