@@ -93,22 +93,30 @@ impl Output {
 }
 
 impl Camera {
-    /// The default view of `mesh` as it is (not moved or scaled): looking at the centre
-    /// of its bounding box from far enough that its bounding sphere fits a frame of
-    /// `cols × rows` cells of `output`.
+    /// The default view of `mesh` as it is (not moved or scaled): from the default yaw
+    /// and pitch, the target and distance at which it fills a frame of `cols × rows`
+    /// cells of `output` ([`Camera::filling`]: its projection centred, spanning
+    /// [`Camera::FILL`] of the limiting dimension); for an empty mesh, or one that is a
+    /// single point, its bounding sphere framed about its centre.
     pub fn framing(mesh: &Mesh, output: &Output, cols: u32, rows: u32) -> Camera {
+        let pixels = output.pixels(cols, rows);
+        let aspect = output.pixel_aspect().0;
+        if let Some(camera) =
+            Camera::default().filling(mesh.positions(), glam::Mat4::IDENTITY, pixels, aspect)
+        {
+            return camera;
+        }
         let (lo, hi) = mesh.bounds().unwrap_or_default();
         let centre = (lo + hi) * 0.5;
-        let (w, h) = output.pixels(cols, rows);
         let radius = mesh.radius_about(centre);
         Camera {
             target: centre,
             distance: Camera::framing_distance_for_aspect(
                 radius,
                 Camera::DEFAULT_FOV,
-                w,
-                h,
-                output.pixel_aspect().0,
+                pixels.0,
+                pixels.1,
+                aspect,
             ),
             ..Camera::default()
         }
