@@ -57,8 +57,9 @@ pub struct Args {
     #[arg(long, value_name = "S", requires = "record", value_parser = duration)]
     pub duration: Option<f32>,
 
-    /// Frame size in character cells, COLSxROWS [default: the terminal's, else
-    /// $COLUMNS/$LINES, else 80x24].
+    /// Frame size in character cells, COLSxROWS [default: the terminal's, else fzf's
+    /// preview window ($FZF_PREVIEW_COLUMNS/$FZF_PREVIEW_LINES), else $COLUMNS/$LINES,
+    /// else 80x24].
     #[arg(long, value_name = "COLSxROWS")]
     pub size: Option<Size>,
 
@@ -502,15 +503,18 @@ pub fn resolve_size(
             rows: (r as u32).min(MAX_CELLS),
         };
     }
-    let var = |name: &str, default: u32| {
+    let var = |name: &str| {
         env(name)
             .and_then(|v| v.trim().parse::<u32>().ok())
             .filter(|v| (1..=MAX_CELLS).contains(v))
-            .unwrap_or(default)
     };
+    // fzf tells its preview command the preview window's size.
+    if let (Some(cols), Some(rows)) = (var("FZF_PREVIEW_COLUMNS"), var("FZF_PREVIEW_LINES")) {
+        return Size { cols, rows };
+    }
     Size {
-        cols: var("COLUMNS", Size::DEFAULT.cols),
-        rows: var("LINES", Size::DEFAULT.rows),
+        cols: var("COLUMNS").unwrap_or(Size::DEFAULT.cols),
+        rows: var("LINES").unwrap_or(Size::DEFAULT.rows),
     }
 }
 
@@ -934,6 +938,13 @@ mod tests {
             }
         );
         assert_eq!(resolve_size(None, None, &|_| None), Size::DEFAULT);
+        // In fzf's preview window: its size, before $COLUMNS and $LINES.
+        let fzf = |k: &str| match k {
+            "FZF_PREVIEW_COLUMNS" => Some("57".to_string()),
+            "FZF_PREVIEW_LINES" => Some("20".to_string()),
+            _ => env(k),
+        };
+        assert_eq!(resolve_size(None, None, &fzf), Size { cols: 57, rows: 20 });
     }
     fn settings(argv: &[&str], terminal: TerminalInfo, env: &[(&str, &str)]) -> Settings {
         let args =

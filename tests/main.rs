@@ -9,6 +9,7 @@ mod glyphs;
 mod lighting;
 mod loaders;
 mod models;
+mod previews;
 mod properties;
 mod roundtrip;
 mod screen;
