@@ -32,6 +32,11 @@ pub struct Args {
     #[arg(default_value = "cube")]
     pub model: std::ffi::OsString,
 
+    /// More models: one frame shows them all as a contact sheet (a grid of tiles, each
+    /// named beneath); the viewer shows one at a time (n and N step through them).
+    #[arg(value_name = "MORE")]
+    pub more: Vec<std::ffi::OsString>,
+
     /// Print one frame to stdout and exit (always so when stdout is not a terminal).
     #[arg(long)]
     pub frame: bool,
@@ -569,6 +574,15 @@ pub struct Settings {
     pub shading: ShadingArg,
     /// A cell's height over its width: given, else the viewer's terminal's, else 2.
     pub cell_aspect: f32,
+}
+
+impl Args {
+    /// Every model named on the command line, in order.
+    pub fn models(&self) -> Vec<&std::ffi::OsStr> {
+        std::iter::once(self.model.as_os_str())
+            .chain(self.more.iter().map(|m| m.as_os_str()))
+            .collect()
+    }
 }
 
 impl Settings {

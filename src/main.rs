@@ -4,6 +4,7 @@
 mod cli;
 mod output;
 mod record;
+mod sheet;
 mod viewer;
 
 use std::io::{self, IsTerminal};
@@ -140,6 +141,9 @@ fn render(
     settings: &cli::Settings,
     target: &output::OutputFile,
 ) -> anyhow::Result<()> {
+    if !args.more.is_empty() && !settings.interactive {
+        return contact_sheet(args, settings, target);
+    }
     let loaded = load_showing_progress(&args.model)?;
     for w in &loaded.warnings {
         output::diagnostic(format_args!("tty3d: warning: {w}\n"));
@@ -216,6 +220,69 @@ fn render(
     }
     target.write(&out)
 }
+
+/// Several models in one frame: a grid of tiles; the exit status says whether any failed.
+fn contact_sheet(
+    args: &Args,
+    settings: &cli::Settings,
+    target: &output::OutputFile,
+) -> anyhow::Result<()> {
+    let models = args.models();
+    if target.is_png() || args.record.is_some() {
+        anyhow::bail!(
+            "a contact sheet of {} models is text: --output FILE.png and --record take one model",
+            models.len()
+        );
+    }
+    let size = settings.size;
+    let layout = sheet::Layout::new(
+        models.len() as u32,
+        size.cols,
+        size.rows,
+        settings.cell_aspect,
+    )
+    .ok_or_else(|| {
+        anyhow::anyhow!(
+            "{} models do not fit in {}x{} cells (at least 4x2 each): give a larger --size",
+            models.len(),
+            size.cols,
+            size.rows
+        )
+    })?;
+    let mut encoding = settings.encoding();
+    let mut grid = tty3d::CellGrid::new(size.cols as u16, size.rows as u16);
+    let mut load = |spec: &std::ffi::OsStr| {
+        let loaded = load_showing_progress(spec)?;
+        for w in &loaded.warnings {
+            output::diagnostic(format_args!("tty3d: warning: {w}\n"));
+        }
+        Ok(loaded)
+    };
+    let errors = sheet::draw(
+        &models,
+        settings,
+        layout,
+        &mut grid,
+        &mut encoding,
+        &mut load,
+    );
+    let mut out = Vec::new();
+    encoding.encode_grid_into(&grid, &mut out);
+    target.write(&out)?;
+    for e in &errors {
+        output::diagnostic(format_args!("tty3d: error: {e}\n"));
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(anyhow::Error::new(SheetFailed(errors.len(), models.len())))
+    }
+}
+
+/// Some models of a contact sheet could not be read (each was reported on its own).
+#[derive(Debug, thiserror::Error)]
+#[error("{0} of the {1} models could not be read")]
+struct SheetFailed(usize, usize);
 
 /// Image pixels across one frame pixel in a PNG (its height follows the pixel's shape).
 const PNG_BLOCK_WIDTH: u32 = 8;

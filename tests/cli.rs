@@ -1102,3 +1102,92 @@ fn a_recording_is_an_asciicast_that_ends_on_the_exact_frame() {
         stderr(&o)
     );
 }
+
+/// Several models in one frame: a contact sheet whose tiles and names are where its
+/// layout puts them; a file that cannot be read shows its error in its tile, the others
+/// still render, and the exit status says that one failed.
+#[test]
+fn a_contact_sheet_tiles_models_and_names_them() {
+    let o = tty3d(&[
+        "cube",
+        "torus",
+        "/no/such/model.obj",
+        "sphere",
+        "--size",
+        "80x20",
+        "--color",
+        "truecolor",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(
+        err.contains(
+            "tty3d: error: /no/such/model.obj: cannot read the file: No such file or directory"
+        ),
+        "{err}"
+    );
+    assert!(
+        err.ends_with("tty3d: error: 1 of the 4 models could not be read\n"),
+        "{err}"
+    );
+    let text = stdout(&o);
+    assert_eq!(text.lines().count(), 20);
+    // Four tiles of 20 × 20 cells across (the squarest pictures 80x20 allows): each
+    // picture 19 × 19 over its name, a column's gap to its right.
+    let mut parser = vt100::Parser::new(
+        std::num::NonZeroU16::new(21).unwrap(),
+        std::num::NonZeroU16::new(80).unwrap(),
+        0,
+    );
+    parser.process(text.replace('\n', "\r\n").as_bytes());
+    // Whether cell (row, col) shows model pixels (a colour), not text or nothing.
+    let coloured = |r: usize, c: usize| {
+        let cell = parser.screen().cell(r as u16, c as u16).unwrap();
+        matches!(cell.bgcolor(), vt100::Color::Rgb(..))
+            || (matches!(cell.contents(), "▀" | "▄" | "█")
+                && matches!(cell.fgcolor(), vt100::Color::Rgb(..)))
+    };
+    let plain = without_sgr(&text);
+    let rows: Vec<Vec<char>> = plain.lines().map(|l| l.chars().collect()).collect();
+    let name_row: String = rows[19].iter().collect();
+    for (k, name) in ["cube", "torus", "model.obj", "sphere"].iter().enumerate() {
+        let at = name_row
+            .find(name)
+            .unwrap_or_else(|| panic!("{name} not in {name_row:?}"));
+        let col = name_row[..at].chars().count();
+        assert!(
+            (k * 20..k * 20 + 19).contains(&col),
+            "{name} at column {col}"
+        );
+        let drawn = (0..19)
+            .flat_map(|r| (k * 20..k * 20 + 20).map(move |c| (r, c)))
+            .filter(|&(r, c)| coloured(r, c))
+            .count();
+        if k == 2 {
+            // The broken one: its error, in its own tile, and no picture.
+            let tile: String = (0..19)
+                .map(|r| rows[r][40..60].iter().collect::<String>())
+                .collect();
+            assert!(tile.contains("/no/such/model.obj:"), "{tile}");
+            assert_eq!(drawn, 0);
+        } else {
+            assert!(drawn > 60, "{name}: {drawn} cells drawn");
+            // Nothing of it spills into the next tile's gap column.
+            assert!((0..19).all(|r| !coloured(r, k * 20 + 19)), "{name}");
+        }
+    }
+    // All good: status 0.
+    let o = tty3d(&["cube", "torus", "--size", "40x10"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Too many for the size: one line, status 1.
+    let many: Vec<&str> = std::iter::repeat_n("cube", 30)
+        .chain(["--size", "20x6"])
+        .collect();
+    let o = tty3d(&many);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("30 models do not fit in 20x6 cells"),
+        "{}",
+        stderr(&o)
+    );
+}

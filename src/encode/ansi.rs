@@ -56,6 +56,25 @@ impl Encoding {
     }
 }
 
+impl Encoding {
+    /// Appends the one-frame text of the cells of `grid` (a picture composed of tiles and
+    /// text), as [`Encoding::encode_into`] writes a frame: a line per row, ending in
+    /// `ESC[0m\n` (just `\n` without colour).
+    pub fn encode_grid_into(&mut self, grid: &crate::encode::CellGrid, out: &mut Vec<u8>) {
+        let colour = self.depth() != ColorDepth::None;
+        for r in 0..grid.rows() {
+            let mut pen = Pen::default();
+            for &cell in grid.row(r) {
+                pen.cell(out, cell, self.quantizer());
+            }
+            if colour {
+                out.extend_from_slice(RESET);
+            }
+            out.push(b'\n');
+        }
+    }
+}
+
 /// The body of [`Encoding::encode_into`].
 fn write_frame(fb: &Framebuffer, encoding: &mut Encoding, out: &mut Vec<u8>) {
     let set = encoding.glyphs();

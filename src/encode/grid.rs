@@ -68,17 +68,26 @@ impl CellGrid {
     /// Fills the rows from `first_row` down with the cells of `fb` as `encoding` makes
     /// them, clipped to the grid.
     pub fn put_frame(&mut self, fb: &Framebuffer, first_row: u16, encoding: &mut Encoding) {
+        self.put_frame_at(fb, 0, first_row, encoding);
+    }
+
+    /// Fills the cells from (`col`, `row`) rightwards and down with the cells of `fb` as
+    /// `encoding` makes them, clipped to the grid: a tile of a larger picture.
+    pub fn put_frame_at(&mut self, fb: &Framebuffer, col: u16, row: u16, encoding: &mut Encoding) {
         let (w, h) = encoding.glyphs().cell_size();
         let rows = fb
             .height()
             .div_ceil(h)
-            .min(self.rows.saturating_sub(first_row) as u32);
-        let cols = fb.width().div_ceil(w).min(self.cols as u32);
+            .min(self.rows.saturating_sub(row) as u32);
+        let cols = fb
+            .width()
+            .div_ceil(w)
+            .min(self.cols.saturating_sub(col) as u32);
         for r in 0..rows {
             let lines = encoding.lines(fb, r);
             for c in 0..cols {
                 let cell = encoding.cell_in(&lines, c, r);
-                self.set(c as u16, first_row + r as u16, cell);
+                self.set(col + c as u16, row + r as u16, cell);
             }
         }
     }
