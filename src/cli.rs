@@ -684,10 +684,27 @@ impl Settings {
             pitch: a.pitch,
             fov: a.fov,
         };
+        self.camera_from(base, mesh, pixels, motion)
+    }
+
+    /// [`Settings::camera`] looking as `view` does (its yaw, pitch and field of view).
+    pub fn camera_from(
+        &self,
+        view: Camera,
+        mesh: &Mesh,
+        pixels: (u32, u32),
+        motion: Motion,
+    ) -> Camera {
+        let a = &self.args;
+        let base = Camera {
+            target: glam::Vec3::ZERO,
+            distance: 1.0,
+            ..view
+        };
         let sphere = |radius: f32| {
             Camera::framing_distance_for_aspect(
                 radius,
-                a.fov,
+                base.fov,
                 pixels.0,
                 pixels.1,
                 self.pixel_aspect(),
@@ -757,8 +774,13 @@ impl Settings {
     /// for a shell (`#` would start a comment, a space split a name), the flags' values
     /// spelled as the command line takes them.
     pub fn command_line(&self, view: &Shown) -> String {
+        self.command_line_for(&self.args.model, view)
+    }
+
+    /// [`Settings::command_line`] for `model`, one of the command line's models.
+    pub fn command_line_for(&self, model: &std::ffi::OsStr, view: &Shown) -> String {
         let (a, c) = (&self.args, &view.camera);
-        let mut words: Vec<String> = vec!["tty3d".into(), a.model.to_string_lossy().into_owned()];
+        let mut words: Vec<String> = vec!["tty3d".into(), model.to_string_lossy().into_owned()];
         let mut flag = |name: &str, value: Option<String>| {
             words.push(format!("--{name}"));
             words.extend(value);

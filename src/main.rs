@@ -148,20 +148,20 @@ fn render(
     for w in &loaded.warnings {
         output::diagnostic(format_args!("tty3d: warning: {w}\n"));
     }
-    let mut mesh = loaded.mesh;
-    if !args.no_fit {
-        mesh.fit_to_unit_sphere();
-    }
-    if settings.shading == cli::ShadingArg::Smooth {
-        mesh.compute_smooth_normals(args.crease);
-    }
+    let mesh = prepare(loaded.mesh, args, settings);
     let mut encoding = settings.encoding();
     let size = settings.size;
     if settings.interactive {
         // The first frame keeps one row for the status line.
         let picture = encoding.pixels_for(size.cols, size.rows.saturating_sub(1).max(1));
         let camera = settings.camera(&mesh, picture, cli::Motion::Turning);
-        let outcome = viewer::run(&mesh, settings, camera)?;
+        // n and N load the other models as they are shown, fitted as the first was.
+        let load = |spec: &std::ffi::OsStr| -> Result<tty3d::Mesh, String> {
+            let loaded =
+                tty3d::open_model(spec).map_err(|e| format!("{:#}", anyhow::Error::new(e)))?;
+            Ok(prepare(loaded.mesh, args, settings))
+        };
+        let outcome = viewer::run(mesh, settings, camera, &load)?;
         if let Some(command) = outcome.command {
             output::write_stdout(format!("{command}\n").as_bytes())
                 .context("cannot write the command to stdout")?;
@@ -219,6 +219,18 @@ fn render(
         encoding.encode_into(&fb, &mut out);
     }
     target.write(&out)
+}
+
+/// A loaded mesh made ready to draw: fitted to the unit sphere (unless `--no-fit`), and
+/// its smooth normals made when shading is smooth.
+fn prepare(mut mesh: tty3d::Mesh, args: &Args, settings: &cli::Settings) -> tty3d::Mesh {
+    if !args.no_fit {
+        mesh.fit_to_unit_sphere();
+    }
+    if settings.shading == cli::ShadingArg::Smooth {
+        mesh.compute_smooth_normals(args.crease);
+    }
+    mesh
 }
 
 /// Several models in one frame: a grid of tiles; the exit status says whether any failed.

@@ -60,7 +60,12 @@ pub struct Outcome {
 
 /// Runs the viewer until the user quits, a signal ends it or the terminal goes away;
 /// it opens at `camera`.
-pub fn run(mesh: &Mesh, settings: &Settings, camera: Camera) -> anyhow::Result<Outcome> {
+pub fn run(
+    mesh: Mesh,
+    settings: &Settings,
+    camera: Camera,
+    load: &LoadModel,
+) -> anyhow::Result<Outcome> {
     let trace = match std::env::var_os("TTY3D_TRACE") {
         Some(path) => Some((
             std::fs::File::create(&path).with_context(|| {
@@ -80,6 +85,7 @@ pub fn run(mesh: &Mesh, settings: &Settings, camera: Camera) -> anyhow::Result<O
     let size = tty.size()?;
     let mut viewer = Viewer::new(tty, mesh, settings, camera, size, answering);
     viewer.trace = trace;
+    viewer.load = Some(load);
     let outcome = viewer.run();
     terminal::restore();
     outcome?;
@@ -88,6 +94,9 @@ pub fn run(mesh: &Mesh, settings: &Settings, camera: Camera) -> anyhow::Result<O
         signal: viewer.signal,
     })
 }
+
+/// Loads and fits a model named on the command line; the error is one line.
+pub type LoadModel = dyn Fn(&std::ffi::OsStr) -> Result<Mesh, String>;
 
 /// What the loop should do after a message.
 enum Flow {
@@ -99,7 +108,14 @@ enum Flow {
 struct Viewer<'a, T: Terminal + Clock> {
     /// The terminal and the clock.
     io: T,
-    mesh: &'a Mesh,
+    /// The model shown (empty while the one browsed to could not be read).
+    mesh: Mesh,
+    /// Which of the command line's models it is.
+    shown: usize,
+    /// Why the model browsed to could not be read.
+    load_error: Option<String>,
+    /// Loads (and fits) another model of the command line, for `n` and `N`.
+    load: Option<&'a LoadModel>,
     settings: &'a Settings,
     /// Lighting, anti-aliasing and background from the settings (the mode and pixel
     /// aspect are set for each frame).
@@ -137,7 +153,7 @@ struct Viewer<'a, T: Terminal + Clock> {
 impl<'a, T: Terminal + Clock> Viewer<'a, T> {
     fn new(
         io: T,
-        mesh: &'a Mesh,
+        mesh: Mesh,
         settings: &'a Settings,
         camera: Camera,
         size: (u16, u16),
@@ -148,6 +164,9 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
         Viewer {
             io,
             mesh,
+            shown: 0,
+            load_error: None,
+            load: None,
             settings,
             options: settings.render_options(),
             state: ViewState::new(camera, args.mode.into(), args.spin).with_up(args.up.into()),
@@ -340,6 +359,10 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
                 Flow::Draw
             }
             Action::Quit => Flow::Quit,
+            Action::Browse(step) => {
+                self.browse(step);
+                Flow::Draw
+            }
             Action::Suspend => {
                 self.io.leave_screen();
                 self.settle_answers();
@@ -353,6 +376,39 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
                 Flow::Draw
             }
         })
+    }
+
+    /// Shows the model `step` places on in the command line's list (wrapping around), at
+    /// the current view, refitted: the turntable distance for it at this pitch.
+    fn browse(&mut self, step: i8) {
+        let models = self.settings.args.models();
+        let Some(load) = self.load.filter(|_| models.len() > 1) else {
+            return;
+        };
+        let n = models.len() as i64;
+        self.shown = (self.shown as i64 + step as i64).rem_euclid(n) as usize;
+        match load(models[self.shown]) {
+            Ok(mesh) => {
+                self.mesh = mesh;
+                self.load_error = None;
+            }
+            Err(e) => {
+                self.mesh = Mesh::new();
+                self.load_error = Some(e);
+            }
+        }
+        let pixels = self
+            .presenter
+            .encoding()
+            .pixels_for(self.size.0 as u32, self.frame_rows() as u32);
+        let camera = self.settings.camera_from(
+            self.state.camera,
+            &self.mesh,
+            pixels,
+            crate::cli::Motion::Turning,
+        );
+        self.state.camera = camera;
+        self.state.home = camera;
     }
 
     /// The rows the picture takes: all but the status line, when it is shown.
@@ -377,7 +433,7 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
         // Composed before the grid is borrowed for drawing over.
         let status = (frame_rows < rows).then(|| self.status_line(moving));
         let grid = self.presenter.render_scene(
-            &[(self.mesh, self.state.up.to_world())],
+            &[(&self.mesh, self.state.up.to_world())],
             &self.state.camera,
             &options,
             (cols, rows),
@@ -388,6 +444,9 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
                 grid.set(c, frame_rows, Cell::BLANK);
             }
             grid.put_text(0, frame_rows, &status);
+        }
+        if let Some(e) = &self.load_error {
+            put_centred(grid, frame_rows, e);
         }
         if self.state.help {
             put_help(grid);
@@ -488,7 +547,7 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
         };
         format!(
             " {} │ {} triangles │ {}{} │ {} {} │ yaw {:.0}° pitch {:.0}° distance {:.2} fov {:.0}° │ {fps} │ {} B/frame │ {}{} │ ? keys",
-            self.settings.args.model.to_string_lossy(),
+            self.model_name(),
             self.mesh.triangle_count(),
             self.mode_name(),
             match self.state.up {
@@ -508,6 +567,17 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
                 _ => String::new(),
             }
         )
+    }
+
+    /// The model shown, for the status line: its name, and which of several it is.
+    fn model_name(&self) -> String {
+        let models = self.settings.args.models();
+        let name = models[self.shown].to_string_lossy();
+        if models.len() > 1 {
+            format!("[{}/{}] {name}", self.shown + 1, models.len())
+        } else {
+            name.into_owned()
+        }
     }
 
     /// The model's textures, for the status line: how many, or that they are off.
@@ -539,13 +609,16 @@ impl<'a, T: Terminal + Clock> Viewer<'a, T> {
 
     /// The command that renders the current view as one frame, at the picture's size.
     fn command_line(&self) -> String {
-        self.settings.command_line(&Shown {
-            camera: self.state.camera,
-            mode: self.state.mode,
-            up: self.state.up,
-            cols: self.size.0,
-            rows: self.frame_rows(),
-        })
+        self.settings.command_line_for(
+            self.settings.args.models()[self.shown],
+            &Shown {
+                camera: self.state.camera,
+                mode: self.state.mode,
+                up: self.state.up,
+                cols: self.size.0,
+                rows: self.frame_rows(),
+            },
+        )
     }
 }
 
@@ -558,6 +631,7 @@ const HELP: &[&str] = &[
     "[ ]             field of view",
     "drag            orbit with the mouse",
     "w               solid / wireframe",
+    "n N             next / previous model",
     "u               which axis is up (y z -y -z x -x)",
     "space           spin on / off",
     "r               reset the view",
@@ -568,6 +642,14 @@ const HELP: &[&str] = &[
     "q Esc Ctrl-C    quit",
     "?               close this help",
 ];
+
+/// Writes `text` in the middle of the top `rows` rows of the grid, cut to its width.
+fn put_centred(grid: &mut CellGrid, rows: u16, text: &str) {
+    let width = grid.cols() as usize;
+    let shown: String = text.chars().take(width).collect();
+    let col = (width - shown.chars().count()) / 2;
+    grid.put_text(col as u16, rows / 2, &shown);
+}
 
 /// Draws the key list in a box in the middle of the grid (clipped when it does not fit).
 fn put_help(grid: &mut CellGrid) {

@@ -28,6 +28,8 @@ pub enum Action {
     Quit,
     /// Give the terminal back and stop until resumed (Ctrl-Z).
     Suspend,
+    /// Show the next model of the command line (`n`), or the one before (`N`).
+    Browse(i8),
 }
 
 /// The viewer's state: camera, mode, what is shown over the picture.
@@ -177,6 +179,8 @@ impl ViewState {
                 };
                 Action::Redraw
             }
+            KeyCode::Char('n') => Action::Browse(1),
+            KeyCode::Char('N') => Action::Browse(-1),
             KeyCode::Char('u') => {
                 self.up = self.up.next();
                 Action::Redraw

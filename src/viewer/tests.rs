@@ -246,7 +246,14 @@ fn run_opened_at(sim: Sim, argv: &[&str], size: (u16, u16)) -> (Sim, ViewState) 
     let settings = settings(argv, size);
     let (mesh, camera) = scene(&settings, size);
     let answering = Arc::new(AtomicBool::new(false));
-    let mut viewer = Viewer::new(sim, &mesh, &settings, camera, size, answering);
+    let mut viewer = Viewer::new(sim, mesh, &settings, camera, size, answering);
+    let load = |spec: &std::ffi::OsStr| -> Result<Mesh, String> {
+        let mut mesh = tty3d::builtin(&spec.to_string_lossy())
+            .ok_or_else(|| format!("{}: not a built-in", spec.to_string_lossy()))?;
+        mesh.fit_to_unit_sphere();
+        Ok(mesh)
+    };
+    viewer.load = Some(&load);
     viewer.run().expect("the loop ends without error");
     (viewer.io, viewer.state)
 }
@@ -348,6 +355,36 @@ fn u_turns_the_models_up_axis() {
         exact != upright,
         "turned over, the tetrahedron looks different"
     );
+}
+
+/// `n` and `N` step through the models of the command line: the next one is drawn at the
+/// view shown, refitted; one that cannot be read says so in the picture, and the status
+/// line says which of them is shown.
+#[test]
+fn n_and_shift_n_browse_the_models() {
+    let argv = ["cube", "torus", "no-such-model", "--spin", "0"];
+    let mut sim = Sim::new((60, 20), FAST, Duration::from_millis(2));
+    sim.key(sim.at(300), KeyCode::Left);
+    sim.key(sim.at(600), KeyCode::Char('n'));
+    sim.key(sim.at(5_000), KeyCode::Char('q'));
+    let (sim, state) = run(sim, &argv);
+    let status = sim.screen.screen().contents_between(19, 0, 19, 60);
+    assert!(status.starts_with(" [2/3] torus │"), "{status}");
+    // The torus at the view the cube was left at (turned 5° left), its own distance.
+    assert_eq!(state.camera.yaw, 35.0 - state::TURN_STEP);
+    let exact = exact_picture(&["torus", "--spin", "0"], (60, 20), &state.camera);
+    assert_same_picture(&picture(sim.screen.screen(), 19), &exact, &sim.writes);
+
+    let mut sim = Sim::new((60, 20), FAST, Duration::from_millis(2));
+    sim.key(sim.at(300), KeyCode::Char('N'));
+    sim.key(sim.at(5_000), KeyCode::Char('q'));
+    let (sim, _) = run(sim, &argv);
+    let contents = sim.screen.screen().contents();
+    assert!(
+        contents.contains("no-such-model: not a built-in"),
+        "{contents}"
+    );
+    assert!(contents.contains("[3/3] no-such-model"), "{contents}");
 }
 
 #[test]
