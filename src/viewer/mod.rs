@@ -64,7 +64,7 @@ pub fn run(
     mesh: Mesh,
     settings: &Settings,
     camera: Camera,
-    load: &LoadModel,
+    load: &LoadModel<'_>,
 ) -> anyhow::Result<Outcome> {
     let trace = match std::env::var_os("TTY3D_TRACE") {
         Some(path) => Some((
@@ -96,7 +96,7 @@ pub fn run(
 }
 
 /// Loads and fits a model named on the command line; the error is one line.
-pub type LoadModel = dyn Fn(&std::ffi::OsStr) -> Result<Mesh, String>;
+pub type LoadModel<'a> = dyn Fn(&std::ffi::OsStr) -> Result<Mesh, String> + 'a;
 
 /// What the loop should do after a message.
 enum Flow {
@@ -115,7 +115,7 @@ struct Viewer<'a, T: Terminal + Clock> {
     /// Why the model browsed to could not be read.
     load_error: Option<String>,
     /// Loads (and fits) another model of the command line, for `n` and `N`.
-    load: Option<&'a LoadModel>,
+    load: Option<&'a LoadModel<'a>>,
     settings: &'a Settings,
     /// Lighting, anti-aliasing and background from the settings (the mode and pixel
     /// aspect are set for each frame).
