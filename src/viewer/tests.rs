@@ -387,6 +387,22 @@ fn n_and_shift_n_browse_the_models() {
     assert!(contents.contains("[3/3] no-such-model"), "{contents}");
 }
 
+/// While it spins, the viewer keeps the distance it opened at (the turntable's, which
+/// keeps the whole turn inside the picture): the picture does not pulse.
+#[test]
+fn spinning_keeps_one_distance() {
+    let size = (60, 20);
+    let mut sim = Sim::new(size, FAST, Duration::from_millis(2));
+    sim.key(sim.at(3_000), KeyCode::Char('q'));
+    let settings = settings(&["torus", "--spin", "90"], size);
+    let (_, opened) = scene(&settings, size);
+    let (sim, state) = run(sim, &["torus", "--spin", "90"]);
+    assert!(sim.frames().len() > 20, "it spun");
+    assert!(state.camera.yaw != opened.yaw);
+    assert_eq!(state.camera.distance, opened.distance);
+    assert_eq!(state.camera.target, opened.target);
+}
+
 #[test]
 fn keys_that_arrive_together_are_drawn_as_one_frame() {
     let mut sim = Sim::new((60, 20), FAST, Duration::from_millis(2));
