@@ -224,14 +224,20 @@ impl Mesh {
     /// The normal index of each corner of face `i` ([`Mesh::NO_NORMAL`] where it has none), or
     /// `None` when the model has no normals at all.
     pub fn face_normals(&self, i: usize) -> Option<&[u32]> {
-        if self.normal_indices.is_empty() {
+        self.corners_of(&self.normal_indices, i)
+    }
+
+    /// Face `i`'s entries of a per-corner list (normals, texture coordinates), or `None`
+    /// when the list is empty (the model has none).
+    fn corners_of<'m>(&self, list: &'m [u32], i: usize) -> Option<&'m [u32]> {
+        if list.is_empty() {
             return None;
         }
         let (a, b) = (
             self.face_starts[i] as usize,
             self.face_starts[i + 1] as usize,
         );
-        Some(&self.normal_indices[a..b])
+        Some(&list[a..b])
     }
 
     /// Adds a polygon whose corners have the given normals (one per vertex, [`Mesh::NO_NORMAL`] for none).
@@ -304,14 +310,7 @@ impl Mesh {
     /// The texture-coordinate index of each corner of face `i` ([`Mesh::NO_NORMAL`] where
     /// it has none), or `None` when the model has no texture coordinates at all.
     pub fn face_texcoords(&self, i: usize) -> Option<&[u32]> {
-        if self.texcoord_indices.is_empty() {
-            return None;
-        }
-        let (a, b) = (
-            self.face_starts[i] as usize,
-            self.face_starts[i + 1] as usize,
-        );
-        Some(&self.texcoord_indices[a..b])
+        self.corners_of(&self.texcoord_indices, i)
     }
 
     /// Gives every face corner without a normal a smooth one: the average of the normals

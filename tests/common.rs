@@ -51,6 +51,33 @@ pub fn shared_models() -> Option<PathBuf> {
     }
 }
 
+/// The model files of the shared folder that tty3d reads (by extension), sorted.
+pub fn shared_model_files(dir: &std::path::Path) -> Vec<PathBuf> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            let ext = p.extension().and_then(|e| e.to_str()).unwrap_or_default();
+            tty3d::SUPPORTED_FORMATS.contains(&ext)
+        })
+        .collect();
+    entries.sort();
+    entries
+}
+
+/// The message of loading `path`, which must fail.
+pub fn load_error(path: &std::path::Path) -> String {
+    match tty3d::load(path) {
+        Ok(l) => panic!(
+            "{} loaded with {} faces",
+            path.display(),
+            l.mesh.face_count()
+        ),
+        Err(e) => e.to_string(),
+    }
+}
+
 /// Writes `fb` as a PNG (each pixel 4×4, background dark grey) when `TTY3D_PNG_DIR` is set,
 /// so that a person can look at what a test rendered.
 pub fn maybe_png(fb: &Framebuffer, name: &str) {

@@ -79,21 +79,8 @@ fn one_frame_fills_the_limiting_dimension_for_every_built_in_and_model() {
     let Some(dir) = shared_models() else {
         return;
     };
-    let mut entries: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .collect();
-    entries.sort();
     let mut seen = 0;
-    for path in entries {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or_default();
-        if !tty3d::SUPPORTED_FORMATS.contains(&ext) {
-            continue;
-        }
+    for path in crate::common::shared_model_files(&dir) {
         let mut mesh = tty3d::load(&path).unwrap().mesh;
         mesh.fit_to_unit_sphere();
         check_fills(&path.display().to_string(), &mesh, (160, 96));

@@ -17,14 +17,7 @@ fn file(test: &str, name: &str, bytes: &[u8]) -> PathBuf {
 }
 
 fn error(path: &Path) -> String {
-    match tty3d::load(path) {
-        Ok(l) => panic!(
-            "{} loaded with {} faces",
-            path.display(),
-            l.mesh.face_count()
-        ),
-        Err(e) => e.to_string(),
-    }
+    crate::common::load_error(path)
 }
 
 /// The 12 triangles of the cube, as triples of corners.

@@ -43,20 +43,7 @@ fn real_world_models_load_and_render() {
         return;
     };
     let mut seen = 0;
-    let mut entries: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .collect();
-    entries.sort();
-    for path in entries {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or_default();
-        if !tty3d::SUPPORTED_FORMATS.contains(&ext) {
-            continue;
-        }
+    for path in crate::common::shared_model_files(&dir) {
         let loaded = tty3d::load(&path).unwrap_or_else(|e| panic!("{e}"));
         assert!(loaded.mesh.face_count() > 100, "{}", path.display());
         let fb = frame(&loaded.mesh, 80, 24, 30.0, 20.0, Mode::Solid);

@@ -88,14 +88,7 @@ fn load(path: &Path) -> tty3d::Loaded {
 }
 
 fn error(path: &Path) -> String {
-    match tty3d::load(path) {
-        Ok(l) => panic!(
-            "{} loaded with {} faces",
-            path.display(),
-            l.mesh.face_count()
-        ),
-        Err(e) => e.to_string(),
-    }
+    crate::common::load_error(path)
 }
 
 /// The quad seen face-on from +Z at `distance`, on `w × h` pixels, as it is (not fitted).
