@@ -263,7 +263,7 @@ impl Camera {
                 } else {
                     large = mid;
                 }
-                if large - small <= k * 1e-6 {
+                if large - small <= k * 1e-4 {
                     break;
                 }
             }
