@@ -15,6 +15,102 @@ fn find(program: &str) -> Option<std::path::PathBuf> {
         .find(|p| p.is_file())
 }
 
+/// A program in a pseudo-terminal, its screen kept by the vt100 parser.
+struct Pty {
+    child: Box<dyn portable_pty::Child + Send + Sync>,
+    writer: Box<dyn Write + Send>,
+    parser: Arc<Mutex<vt100::Parser>>,
+}
+
+impl Pty {
+    fn spawn(cmd: CommandBuilder, (cols, rows): (u16, u16)) -> Pty {
+        let pair = native_pty_system()
+            .openpty(PtySize {
+                rows,
+                cols,
+                pixel_width: 0,
+                pixel_height: 0,
+            })
+            .expect("a pty");
+        let child = pair.slave.spawn_command(cmd).expect("spawn");
+        drop(pair.slave);
+        let nz = |n: u16| std::num::NonZeroU16::new(n).unwrap();
+        let parser = Arc::new(Mutex::new(vt100::Parser::new(nz(rows), nz(cols), 0)));
+        let mut reader = pair.master.try_clone_reader().unwrap();
+        let p = parser.clone();
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 8192];
+            while let Ok(n) = reader.read(&mut buf) {
+                if n == 0 {
+                    break;
+                }
+                p.lock().unwrap().process(&buf[..n]);
+            }
+        });
+        let writer = pair.master.take_writer().unwrap();
+        // The master must outlive the child's use of the terminal.
+        std::mem::forget(pair.master);
+        Pty {
+            child,
+            writer,
+            parser,
+        }
+    }
+
+    fn screen(&self) -> vt100::Screen {
+        self.parser.lock().unwrap().screen().clone()
+    }
+
+    fn wait(&self, what: &str, pred: &dyn Fn(&vt100::Screen) -> bool) -> vt100::Screen {
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(20) {
+            let screen = self.screen();
+            if pred(&screen) {
+                return screen;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        panic!("{what}; screen:\n{}", self.screen().contents());
+    }
+
+    fn send(&mut self, bytes: &[u8]) {
+        self.writer.write_all(bytes).unwrap();
+        self.writer.flush().unwrap();
+    }
+
+    fn wait_exit(&mut self) {
+        let start = Instant::now();
+        while self.child.try_wait().unwrap().is_none() {
+            assert!(start.elapsed() < Duration::from_secs(10), "it did not exit");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+/// The columns of the cells that show model pixels: a colour behind them, or a half
+/// block in a colour; `truecolor` counts only 24-bit colours (fzf's own are indexed).
+fn drawn_in(screen: &vt100::Screen, truecolor: bool) -> Vec<u16> {
+    let (rows, cols) = (screen.size().0.get(), screen.size().1.get());
+    let coloured = |c: vt100::Color| match c {
+        vt100::Color::Default => false,
+        vt100::Color::Idx(_) => !truecolor,
+        vt100::Color::Rgb(..) => true,
+    };
+    (0..rows)
+        .flat_map(|r| (0..cols).map(move |c| (r, c)))
+        .filter(|&(r, c)| {
+            let cell = screen.cell(r, c).unwrap();
+            coloured(cell.bgcolor())
+                || (matches!(cell.contents(), "▀" | "▄") && coloured(cell.fgcolor()))
+        })
+        .map(|(_, c)| c)
+        .collect()
+}
+
+fn drawn(screen: &vt100::Screen) -> Vec<u16> {
+    drawn_in(screen, true)
+}
+
 /// fzf with `--preview 'tty3d {}'` in a 120 × 30 terminal: the model under fzf's cursor
 /// is drawn in the preview window, sized by fzf's FZF_PREVIEW_COLUMNS and _LINES, and
 /// moving the cursor draws the next one.
@@ -25,14 +121,6 @@ fn fzf_previews_a_model_in_its_preview_window() {
         return;
     };
     let (cols, rows) = (120u16, 30u16);
-    let pair = native_pty_system()
-        .openpty(PtySize {
-            rows,
-            cols,
-            pixel_width: 0,
-            pixel_height: 0,
-        })
-        .expect("a pty");
     let mut cmd = CommandBuilder::new(fzf);
     let tty3d = env!("CARGO_BIN_EXE_tty3d");
     cmd.args([
@@ -44,83 +132,86 @@ fn fzf_previews_a_model_in_its_preview_window() {
     cmd.env("FZF_DEFAULT_COMMAND", "printf 'torus\\ncube\\n'");
     cmd.env("TERM", "xterm-256color");
     cmd.env("COLORTERM", "truecolor");
-    let mut child = pair.slave.spawn_command(cmd).expect("spawn fzf");
-    drop(pair.slave);
-    let nz = |n: u16| std::num::NonZeroU16::new(n).unwrap();
-    let parser = Arc::new(Mutex::new(vt100::Parser::new(nz(rows), nz(cols), 0)));
-    let mut reader = pair.master.try_clone_reader().unwrap();
-    let p = parser.clone();
-    std::thread::spawn(move || {
-        let mut buf = [0u8; 8192];
-        while let Ok(n) = reader.read(&mut buf) {
-            if n == 0 {
-                break;
-            }
-            p.lock().unwrap().process(&buf[..n]);
-        }
-    });
-    // The columns of the cells that show model pixels: a truecolor background, or a half
-    // block in a truecolor foreground.
-    let drawn = |screen: &vt100::Screen| -> Vec<u16> {
-        (0..rows)
-            .flat_map(|r| (0..cols).map(move |c| (r, c)))
-            .filter(|&(r, c)| {
-                let cell = screen.cell(r, c).unwrap();
-                matches!(cell.bgcolor(), vt100::Color::Rgb(..))
-                    || (matches!(cell.contents(), "▀" | "▄")
-                        && matches!(cell.fgcolor(), vt100::Color::Rgb(..)))
-            })
-            .map(|(_, c)| c)
-            .collect()
-    };
-    let wait = |what: &str, pred: &dyn Fn(&vt100::Screen) -> bool| {
-        let start = Instant::now();
-        while start.elapsed() < Duration::from_secs(20) {
-            if pred(parser.lock().unwrap().screen()) {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        panic!(
-            "{what}; screen:\n{}",
-            parser.lock().unwrap().screen().contents()
-        );
-    };
-    wait("the torus in the preview", &|s| drawn(s).len() > 100);
-    let torus = parser.lock().unwrap().screen().contents();
-    {
-        let screen = parser.lock().unwrap();
-        let cells = drawn(screen.screen());
-        // All of it right of fzf's list, which keeps the left 40%.
-        let left = *cells.iter().min().unwrap();
-        assert!(left >= cols * 2 / 5, "drawn from column {left}:\n{torus}");
-    }
+    let mut pty = Pty::spawn(cmd, (cols, rows));
+    let torus = pty.wait("the torus in the preview", &|s| drawn(s).len() > 100);
+    // All of it right of fzf's list, which keeps the left 40%, in truecolor.
+    let left = *drawn(&torus).iter().min().unwrap();
+    assert!(
+        left >= cols * 2 / 5,
+        "drawn from column {left}:\n{}",
+        torus.contents()
+    );
+    assert!(
+        (0..rows).any(|r| (0..cols)
+            .any(|c| matches!(torus.cell(r, c).unwrap().bgcolor(), vt100::Color::Rgb(..)))),
+        "truecolor"
+    );
     // Up to the next entry (fzf lists from the bottom): the cube replaces the torus.
-    let mut writer = pair.master.take_writer().unwrap();
-    writer.write_all(b"\x1b[A").unwrap();
-    writer.flush().unwrap();
-    wait("the cube in the preview", &|s| {
-        s.contents() != torus && drawn(s).len() > 100
+    pty.send(b"\x1b[A");
+    let cube = pty.wait("the cube in the preview", &|s| {
+        s.contents() != torus.contents() && drawn(s).len() > 100
     });
     // It fills fzf's preview window (FZF_PREVIEW_COLUMNS wide, less the border): the
     // framing spans nearly all of its height.
-    let screen = parser.lock().unwrap().screen().clone();
     let used_rows = (0..rows)
         .filter(|&r| {
-            (0..cols).any(|c| matches!(screen.cell(r, c).unwrap().bgcolor(), vt100::Color::Rgb(..)))
+            (0..cols).any(|c| matches!(cube.cell(r, c).unwrap().bgcolor(), vt100::Color::Rgb(..)))
         })
         .count();
-    assert!(used_rows >= 24, "{used_rows} rows:\n{}", screen.contents());
-    writer.write_all(b"\x1b").unwrap();
-    writer.flush().unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        assert!(
-            start.elapsed() < Duration::from_secs(10),
-            "fzf did not exit"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    assert!(used_rows >= 24, "{used_rows} rows:\n{}", cube.contents());
+    pty.send(b"\x1b");
+    pty.wait_exit();
+}
+
+/// lf with `set previewer contrib/lf/preview-tty3d`: the selected model is drawn in lf's
+/// preview column, in 256 colours.
+#[test]
+fn lf_previews_a_model_with_the_contrib_script() {
+    let Some(lf) = find("lf") else {
+        eprintln!("skipped: lf is not installed (apt-get install lf)");
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("tty3d-lf-real-{}", std::process::id()));
+    let config = dir.join("config/lf");
+    let models = dir.join("models");
+    std::fs::create_dir_all(&config).unwrap();
+    std::fs::create_dir_all(&models).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/contrib/lf/preview-tty3d");
+    std::fs::write(config.join("lfrc"), format!("set previewer {script}\n")).unwrap();
+    std::fs::write(
+        models.join("torus.obj"),
+        tty3d::to_obj(&tty3d::builtin("torus").unwrap(), "torus"),
+    )
+    .unwrap();
+    let bin_dir = std::path::Path::new(env!("CARGO_BIN_EXE_tty3d"))
+        .parent()
+        .unwrap();
+    let mut cmd = CommandBuilder::new(lf);
+    cmd.cwd(&models);
+    cmd.env("XDG_CONFIG_HOME", dir.join("config"));
+    cmd.env("HOME", &dir);
+    cmd.env(
+        "PATH",
+        format!(
+            "{}:{}",
+            bin_dir.display(),
+            std::env::var("PATH").unwrap_or_default()
+        ),
+    );
+    cmd.env("TERM", "xterm-256color");
+    let (cols, rows) = (120u16, 30u16);
+    let mut pty = Pty::spawn(cmd, (cols, rows));
+    let shown = pty.wait("the torus in lf's preview", &|s| {
+        drawn_in(s, false).len() > 100
+    });
+    let left = *drawn_in(&shown, false).iter().min().unwrap();
+    assert!(
+        left >= cols / 3,
+        "drawn from column {left}:\n{}",
+        shown.contents()
+    );
+    pty.send(b"q");
+    pty.wait_exit();
 }
 
 /// The lf previewer script, called as lf calls it (file, width, height, x, y): a model is
