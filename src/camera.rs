@@ -218,24 +218,23 @@ impl Camera {
         .view();
         let (a, b) = self.fill_slopes(width, height, aspect);
         let basis = [view.right, view.up, view.back].map(|v| v.as_dvec3());
-        let placed: Vec<[f64; 3]> = points
-            .iter()
-            .map(|&p| {
-                let p = transform.transform_point3(p).as_dvec3();
-                [p.dot(basis[0]), p.dot(basis[1]), p.dot(basis[2])]
-            })
-            .collect();
-        // (max(c + k·back), min(c − k·back)) of coordinate `axis` for slope k.
-        let bounds = |axis: usize, k: f64| {
-            placed.iter().fold((f64::MIN, f64::MAX), |(hi, lo), p| {
-                (hi.max(p[axis] + k * p[2]), lo.min(p[axis] - k * p[2]))
-            })
+        let place = |p: Vec3| {
+            let p = transform.transform_point3(p).as_dvec3();
+            [p.dot(basis[0]), p.dot(basis[1]), p.dot(basis[2])]
         };
-        let (max_b, min_b) = placed.iter().fold((f64::MIN, f64::MAX), |(hi, lo), p| {
-            (hi.max(p[2]), lo.min(p[2]))
-        });
-        let ((hi_r, lo_r), (hi_u, lo_u)) = (bounds(0, a), bounds(1, b));
-        if placed.is_empty() || !(hi_r.is_finite() && lo_r.is_finite()) {
+        // One pass: each axis's bounds at its slope, and the depth range.
+        let (mut hi_r, mut lo_r, mut hi_u, mut lo_u) = (f64::MIN, f64::MAX, f64::MIN, f64::MAX);
+        let (mut max_b, mut min_b) = (f64::MIN, f64::MAX);
+        for &p in points {
+            let [r, u, back] = place(p);
+            hi_r = hi_r.max(r + a * back);
+            lo_r = lo_r.min(r - a * back);
+            hi_u = hi_u.max(u + b * back);
+            lo_u = lo_u.min(u - b * back);
+            max_b = max_b.max(back);
+            min_b = min_b.min(back);
+        }
+        if points.is_empty() || !(hi_r.is_finite() && lo_r.is_finite()) {
             return None;
         }
         let (d_r, d_u) = ((hi_r - lo_r) / (2.0 * a), (hi_u - lo_u) / (2.0 * b));
@@ -247,10 +246,58 @@ impl Camera {
         let depth = d_r.max(d_u).max(max_b + size * 1e-3);
         // The limiting direction is centred by its own bounds; the other spans less than
         // its slope allows at this depth: the slope k at which it would just fill,
-        // (hi(k) − lo(k))/(2k) = depth (found by bisection; the left side falls as k
-        // grows), centres it the same way.
-        let centre = |axis: usize, k: f64| {
-            let (hi, lo) = bounds(axis, k);
+        // (hi(k) − lo(k))/(2k) = depth, centres it the same way. It is found by bisection
+        // (the left side falls as k grows) over a second pass's candidates: in each of
+        // 1024 slices of depth, the points highest and lowest along each axis. Within a
+        // slice another point may lead by k times its thickness at most, a few
+        // hundredths of a percent of the model: far under a pixel.
+        const SLICES: usize = 1024;
+        let thickness = (max_b - min_b) / SLICES as f64;
+        let slice = |back: f64| {
+            if thickness > 0.0 {
+                (((back - min_b) / thickness) as usize).min(SLICES - 1)
+            } else {
+                0
+            }
+        };
+        let mut extremes = vec![
+            [
+                [f64::MIN, 0.0],
+                [f64::MAX, 0.0],
+                [f64::MIN, 0.0],
+                [f64::MAX, 0.0]
+            ];
+            SLICES
+        ];
+        for &p in points {
+            let [r, u, back] = place(p);
+            let e = &mut extremes[slice(back)];
+            for (k, (v, high)) in [(r, true), (r, false), (u, true), (u, false)]
+                .into_iter()
+                .enumerate()
+            {
+                if (high && v > e[k][0]) || (!high && v < e[k][0]) {
+                    e[k] = [v, back];
+                }
+            }
+        }
+        // Per axis: (coordinate along it, depth) of each slice's highest and lowest point.
+        let candidates: [Vec<[f64; 2]>; 2] = [0, 2].map(|k| {
+            extremes
+                .iter()
+                .flat_map(|e| [e[k], e[k + 1]])
+                .filter(|c| c[0].abs() < f64::MAX / 2.0) // a slice no point fell in
+                .collect()
+        });
+        // (max(c + k·back), min(c − k·back)) along `axis` for slope k, over its candidates.
+        let bounds = |axis: usize, k: f64| {
+            candidates[axis]
+                .iter()
+                .fold((f64::MIN, f64::MAX), |(hi, lo), p| {
+                    (hi.max(p[0] + k * p[1]), lo.min(p[0] - k * p[1]))
+                })
+        };
+        let centre = |axis: usize, k: f64, (hi, lo): (f64, f64)| {
             if (hi - lo) / (2.0 * k) >= depth {
                 return (hi + lo) / 2.0;
             }
@@ -270,7 +317,7 @@ impl Camera {
             let (hi, lo) = bounds(axis, large);
             (hi + lo) / 2.0
         };
-        let (t_r, t_u) = (centre(0, a), centre(1, b));
+        let (t_r, t_u) = (centre(0, a, (hi_r, lo_r)), centre(1, b, (hi_u, lo_u)));
         // The target on the model's middle depth, so that zooming and turning stay near it.
         let t_b = (max_b + min_b) / 2.0;
         let target = basis[0] * t_r + basis[1] * t_u + basis[2] * t_b;
