@@ -43,7 +43,8 @@ pub struct Args {
 
     /// Write the frame to FILE instead of stdout: a PNG image when FILE ends in .png (each
     /// pixel a block shaped as the terminal shows it, the background transparent unless
-    /// --background is given), else the text; `-` is stdout. Implies --frame.
+    /// --background is given), an HTML page for .html, else the text; `-` is stdout.
+    /// Implies --frame.
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<std::path::PathBuf>,
 

@@ -61,8 +61,8 @@ mod texture;
 
 pub use camera::{Camera, Projection, UpAxis, View};
 pub use encode::{
-    Cell, CellGrid, ColorDepth, Encoding, GlyphSet, Quality, Quantizer, Screen, to_ansi, to_text,
-    write_ansi,
+    Cell, CellGrid, ColorDepth, Encoding, GlyphSet, Quality, Quantizer, Screen, to_ansi, to_html,
+    to_text, write_ansi,
 };
 #[cfg(feature = "images")]
 pub use encode::{png_block, write_png};

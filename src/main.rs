@@ -215,6 +215,11 @@ fn render(
     if target.is_png() {
         let block = tty3d::png_block(PNG_BLOCK_WIDTH, settings.pixel_aspect());
         tty3d::write_png(&fb, block, &mut out).context("cannot encode the PNG")?;
+    } else if target.is_html() {
+        let mut grid = tty3d::CellGrid::new(size.cols as u16, size.rows as u16);
+        grid.put_frame(&fb, 0, &mut encoding);
+        out =
+            tty3d::to_html(&grid, &format!("tty3d {}", args.model.to_string_lossy())).into_bytes();
     } else {
         encoding.encode_into(&fb, &mut out);
     }
@@ -279,7 +284,11 @@ fn contact_sheet(
         &mut load,
     );
     let mut out = Vec::new();
-    encoding.encode_grid_into(&grid, &mut out);
+    if target.is_html() {
+        out = tty3d::to_html(&grid, "tty3d").into_bytes();
+    } else {
+        encoding.encode_grid_into(&grid, &mut out);
+    }
     target.write(&out)?;
     for e in &errors {
         output::diagnostic(format_args!("tty3d: error: {e}\n"));

@@ -118,11 +118,20 @@ impl OutputFile {
 
     /// Whether the frame is written as a PNG image (the file's name ends in `.png`).
     pub fn is_png(&self) -> bool {
+        self.has_extension(&["png"])
+    }
+
+    /// Whether the frame is written as an HTML page (`.html` or `.htm`).
+    pub fn is_html(&self) -> bool {
+        self.has_extension(&["html", "htm"])
+    }
+
+    fn has_extension(&self, names: &[&str]) -> bool {
         match self {
             OutputFile::Stdout => false,
             OutputFile::File { path, .. } => path
                 .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("png")),
+                .is_some_and(|e| names.iter().any(|n| e.eq_ignore_ascii_case(n))),
         }
     }
 

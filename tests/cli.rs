@@ -1191,3 +1191,68 @@ fn a_contact_sheet_tiles_models_and_names_them() {
         stderr(&o)
     );
 }
+
+/// `--output FILE.html`: the frame's characters in a `<pre>`, in their colours: the same
+/// cells as the text, and only colours the text uses.
+#[test]
+fn output_html_is_the_frame_as_a_page() {
+    let dir = std::env::temp_dir().join(format!("tty3d-cli-html-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let page = dir.join("torus.html");
+    let args = ["torus", "--size", "40x12", "--color", "truecolor"];
+    let o = tty3d(&[&args[..], &["-o", page.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.contains("<title>tty3d torus</title>"));
+    let start = html.find("<pre class=\"tty3d\">").unwrap() + "<pre class=\"tty3d\">".len();
+    let body = &html[start..html.find("</pre>").unwrap()];
+    // Each cell's (top, bottom) pixels, read from the spans' colours and the glyphs.
+    let hex = |h: &str| {
+        let v = |k: usize| u8::from_str_radix(&h[k..k + 2], 16).unwrap();
+        tty3d::Rgb::new(v(0), v(2), v(4))
+    };
+    let mut rows: Vec<Vec<crate::common::DecodedCell>> = vec![Vec::new()];
+    let (mut fg, mut bg) = (None, None);
+    let mut rest = body;
+    while let Some(ch) = rest.chars().next() {
+        if let Some(tag) = rest.strip_prefix("<span style=\"") {
+            let end = tag.find("\">").unwrap();
+            let style = &tag[..end];
+            fg = style
+                .find("color:#")
+                .filter(|&i| i == 0 || !style[..i].ends_with("background:"))
+                .map(|i| hex(&style[i + 7..i + 13]));
+            bg = style
+                .find("background:#")
+                .map(|i| hex(&style[i + 12..i + 18]));
+            rest = &tag[end + 2..];
+            continue;
+        }
+        if let Some(after) = rest.strip_prefix("</span>") {
+            (fg, bg) = (None, None);
+            rest = after;
+            continue;
+        }
+        let cell = match ch {
+            '\n' => {
+                rows.push(Vec::new());
+                None
+            }
+            '▀' => Some((fg, bg)),
+            '▄' => Some((bg, fg)),
+            '█' => Some((fg, fg)),
+            ' ' => Some((bg, bg)),
+            other => panic!("{other:?} in the page"),
+        };
+        rows.last_mut().unwrap().extend(cell);
+        rest = &rest[ch.len_utf8()..];
+    }
+    let text = stdout(&tty3d(&args));
+    assert_eq!(rows, crate::common::decode_frame(&text, 40, 12));
+    for style in html.split("color:#").skip(1) {
+        let hex = &style[..6];
+        let v = |k: usize| u8::from_str_radix(&hex[k..k + 2], 16).unwrap();
+        let sgr = format!("2;{};{};{}m", v(0), v(2), v(4));
+        assert!(text.contains(&sgr), "#{hex} is not a colour of the frame");
+    }
+}

@@ -9,6 +9,7 @@ mod cell;
 mod encoder;
 mod glyphs;
 mod grid;
+mod html;
 mod palette;
 #[cfg(feature = "images")]
 mod png;
@@ -20,6 +21,7 @@ pub use cell::Cell;
 pub use encoder::Encoding;
 pub use glyphs::GlyphSet;
 pub use grid::CellGrid;
+pub use html::to_html;
 pub use palette::{ColorDepth, Quantizer};
 #[cfg(feature = "images")]
 pub use png::{png_block, write_png};
