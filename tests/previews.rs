@@ -146,19 +146,20 @@ fn fzf_previews_a_model_in_its_preview_window() {
             .any(|c| matches!(torus.cell(r, c).unwrap().bgcolor(), vt100::Color::Rgb(..)))),
         "truecolor"
     );
-    // Up to the next entry (fzf lists from the bottom): the cube replaces the torus.
+    // Up to the next entry (fzf lists from the bottom): the cube replaces the torus, and
+    // fills fzf's preview window (FZF_PREVIEW_COLUMNS wide, less the border): the framing
+    // spans nearly all of its height. (Waited for whole: fzf draws a preview in pieces.)
     pty.send(b"\x1b[A");
-    let cube = pty.wait("the cube in the preview", &|s| {
-        s.contents() != torus.contents() && drawn(s).len() > 100
+    let used_rows = |s: &vt100::Screen| {
+        (0..rows)
+            .filter(|&r| {
+                (0..cols).any(|c| matches!(s.cell(r, c).unwrap().bgcolor(), vt100::Color::Rgb(..)))
+            })
+            .count()
+    };
+    pty.wait("the cube filling the preview's height", &|s| {
+        s.contents() != torus.contents() && used_rows(s) >= 24
     });
-    // It fills fzf's preview window (FZF_PREVIEW_COLUMNS wide, less the border): the
-    // framing spans nearly all of its height.
-    let used_rows = (0..rows)
-        .filter(|&r| {
-            (0..cols).any(|c| matches!(cube.cell(r, c).unwrap().bgcolor(), vt100::Color::Rgb(..)))
-        })
-        .count();
-    assert!(used_rows >= 24, "{used_rows} rows:\n{}", cube.contents());
     pty.send(b"\x1b");
     pty.wait_exit();
 }
