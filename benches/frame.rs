@@ -69,9 +69,33 @@ fn one_frame_process(c: &mut Criterion) {
     });
 }
 
+/// A file-manager preview: one frame of a real scan at 70x30, process start to exit.
+fn preview_process(c: &mut Criterion) {
+    let exe = env!("CARGO_BIN_EXE_tty3d");
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
+    for name in ["stanford-bunny.obj", "igea.ply"] {
+        let path = models.join(name);
+        if !path.is_file() {
+            eprintln!("skipped {name}: {} is not here", models.display());
+            continue;
+        }
+        c.bench_function(&format!("process/preview-70x30/{name}"), |b| {
+            b.iter(|| {
+                let out = std::process::Command::new(exe)
+                    .arg(&path)
+                    .args(["--frame", "--size", "70x30"])
+                    .output()
+                    .expect("run tty3d");
+                assert!(out.status.success());
+                black_box(out.stdout.len())
+            })
+        });
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
-    targets = frames, one_frame_process
+    targets = frames, one_frame_process, preview_process
 }
 criterion_main!(benches);
