@@ -331,8 +331,14 @@ impl Camera {
     /// The distance from `target` at which `points` (placed by `transform`) stay inside
     /// the image, with [`Camera::FILL`]'s margin, at every yaw of a turn about the vertical
     /// axis through `target` at this camera's pitch: the distance a turntable keeps, so
-    /// that the picture does not pulse as the model turns. Yaw is tried every 5°, and the
-    /// result padded by 1% for the angles between.
+    /// that the picture does not pulse as the model turns.
+    ///
+    /// A point turning about the axis sweeps a circle of radius ρ at height y, and a
+    /// wider circle at the same height needs at least the distance of a narrower one (its
+    /// positions along the view include the other's). So only the widest circle of each
+    /// of 1024 slices of height counts, taken at both ends of its slice (never nearer
+    /// than the points need); each is tried every 5° of yaw, and the result padded by 1%
+    /// for the angles between.
     pub fn turntable_distance(
         &self,
         points: &[Vec3],
@@ -342,9 +348,40 @@ impl Camera {
     ) -> Option<f32> {
         let (a, b) = self.fill_slopes(width, height, aspect);
         let target = self.target.as_dvec3();
-        let placed: Vec<glam::DVec3> = points
+        let placed = || {
+            points
+                .iter()
+                .map(move |&p| transform.transform_point3(p).as_dvec3() - target)
+        };
+        let (lo_y, hi_y) = placed().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+            (lo.min(p.y), hi.max(p.y))
+        });
+        if !(lo_y.is_finite() && hi_y.is_finite()) {
+            return None;
+        }
+        const SLICES: usize = 1024;
+        let thickness = (hi_y - lo_y) / SLICES as f64;
+        // Per slice: the widest radius, and the lowest and highest height in it.
+        let mut slices = vec![(f64::MIN, f64::MAX, f64::MIN); SLICES];
+        for p in placed() {
+            let k = if thickness > 0.0 {
+                (((p.y - lo_y) / thickness) as usize).min(SLICES - 1)
+            } else {
+                0
+            };
+            let rho = (p.x * p.x + p.z * p.z).sqrt();
+            let s = &mut slices[k];
+            *s = (s.0.max(rho), s.1.min(p.y), s.2.max(p.y));
+        }
+        let circles: Vec<glam::DVec3> = slices
             .iter()
-            .map(|&p| transform.transform_point3(p).as_dvec3() - target)
+            .filter(|s| s.0 >= 0.0)
+            .flat_map(|&(rho, lo, hi)| {
+                [
+                    glam::DVec3::new(0.0, lo, rho),
+                    glam::DVec3::new(0.0, hi, rho),
+                ]
+            })
             .collect();
         let mut depth = f64::MIN;
         for k in 0..72 {
@@ -356,7 +393,7 @@ impl Camera {
             }
             .view();
             let basis = [view.right, view.up, view.back].map(|v| v.as_dvec3());
-            for p in &placed {
+            for p in &circles {
                 let (r, u, back) = (p.dot(basis[0]), p.dot(basis[1]), p.dot(basis[2]));
                 // |r| ≤ a·(D − back) and |u| ≤ b·(D − back).
                 depth = depth.max(back + r.abs() / a).max(back + u.abs() / b);
