@@ -468,17 +468,72 @@ fn with_buffer_uri(gltf: &str, uri: &str) -> String {
     format!("{}{uri}{}", &gltf[..start], &gltf[end..])
 }
 
+/// `KHR_mesh_quantization` (gltfpack's output): positions as 16-bit integers scaled by
+/// the node, texture coordinates as normalized 16-bit ones: the same quad as in floats.
+#[test]
+fn a_quantized_mesh_is_the_float_one() {
+    // Positions: VEC3 of i16 is 6 bytes, padded to a stride of 8.
+    let mut data: Vec<u8> = Vec::new();
+    for k in 0..4 {
+        for v in &QUAD_POSITIONS[3 * k..3 * k + 3] {
+            data.extend(((v * 1000.0) as i16).to_le_bytes());
+        }
+        data.extend([0, 0]);
+    }
+    for v in QUAD_UVS {
+        data.extend(((v * 65535.0) as u16).to_le_bytes());
+    }
+    for i in [0u16, 1, 2, 0, 2, 3] {
+        data.extend(i.to_le_bytes());
+    }
+    let gltf = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["KHR_mesh_quantization"],
+  "extensionsRequired": ["KHR_mesh_quantization"], "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0, "scale": [0.001, 0.001, 0.001]}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1}}, "indices": 2, "material": 0}}]}}],
+  "materials": [{TEXTURED}], "textures": [{{"source": 0}}],
+  "images": [{{"uri": "data:image/png;base64,{png}"}}],
+  "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{bin}"}}],
+  "bufferViews": [{{"buffer": 0, "byteLength": 32, "byteStride": 8}}, {{"buffer": 0, "byteOffset": 32, "byteLength": 16}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 12}}],
+  "accessors": [
+    {{"bufferView": 0, "componentType": 5122, "count": 4, "type": "VEC3", "min": [-1000,-1000,0], "max": [1000,1000,0]}},
+    {{"bufferView": 1, "componentType": 5123, "normalized": true, "count": 4, "type": "VEC2"}},
+    {{"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}}
+  ]}}"#,
+        png = b64(&checker_png()),
+        len = data.len(),
+        bin = b64(&data),
+    );
+    let loaded = load(&file("quantized", "q.gltf", gltf.as_bytes()));
+    assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+    let float = load(&file(
+        "quantized",
+        "f.gltf",
+        quad_gltf(&checker_png(), TEXTURED, "").as_bytes(),
+    ))
+    .mesh;
+    for (q, f) in loaded.mesh.positions().iter().zip(float.positions()) {
+        assert!((*q - *f).length() < 1e-5, "{q} {f}");
+    }
+    for (q, f) in loaded.mesh.texcoords().iter().zip(float.texcoords()) {
+        assert!((*q - *f).length() < 1e-4, "{q} {f}");
+    }
+    let a = face_on(&loaded.mesh, 64, 64, 3.0, &RenderOptions::default());
+    let b = face_on(&float, 64, 64, 3.0, &RenderOptions::default());
+    assert_eq!(tty3d::to_text(&a), tty3d::to_text(&b));
+}
+
 #[test]
 fn an_unknown_required_extension_and_a_bad_image_are_warnings() {
     let quad = quad_gltf(
         &checker_png(),
         TEXTURED,
-        r#""extensionsUsed": ["KHR_mesh_quantization"], "extensionsRequired": ["KHR_mesh_quantization"],"#,
+        r#""extensionsUsed": ["KHR_lights_punctual"], "extensionsRequired": ["KHR_lights_punctual"],"#,
     );
     let loaded = load(&file("warn", "q.gltf", quad.as_bytes()));
     assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
     assert!(
-        loaded.warnings[0].contains("requires the extension KHR_mesh_quantization"),
+        loaded.warnings[0].contains("requires the extension KHR_lights_punctual"),
         "{:?}",
         loaded.warnings
     );

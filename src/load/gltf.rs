@@ -26,9 +26,15 @@ use crate::mesh::{Material, Mesh};
 use crate::shade::linear_to_srgb;
 use crate::texture::{Texture, TextureMap, Wrap};
 
-/// Extensions read here (`KHR_materials_unlit`, `KHR_texture_transform`), and those that
-/// compress geometry, which are refused rather than drawn wrong.
-const READ: &[&str] = &["KHR_materials_unlit", "KHR_texture_transform"];
+/// Extensions read here (`KHR_materials_unlit`, `KHR_texture_transform`, and
+/// `KHR_mesh_quantization`: integer positions, normals and texture coordinates, which
+/// every accessor is read as), and those that compress geometry, which are refused
+/// rather than drawn wrong.
+const READ: &[&str] = &[
+    "KHR_materials_unlit",
+    "KHR_texture_transform",
+    "KHR_mesh_quantization",
+];
 const COMPRESSION: &[&str] = &[
     "KHR_draco_mesh_compression",
     "EXT_meshopt_compression",
