@@ -144,11 +144,7 @@ fn render(
     if !args.more.is_empty() && !settings.interactive {
         return contact_sheet(args, settings, target);
     }
-    let loaded = load_showing_progress(&args.model)?;
-    for w in &loaded.warnings {
-        output::diagnostic(format_args!("tty3d: warning: {w}\n"));
-    }
-    let mesh = prepare(loaded.mesh, args, settings);
+    let mesh = prepare(load_warning(&args.model)?, args, settings);
     let mut encoding = settings.encoding();
     let size = settings.size;
     if settings.interactive {
@@ -226,6 +222,15 @@ fn render(
     target.write(&out)
 }
 
+/// Loads a model (showing progress), its warnings on stderr.
+fn load_warning(spec: &std::ffi::OsStr) -> Result<tty3d::Mesh, tty3d::LoadError> {
+    let loaded = load_showing_progress(spec)?;
+    for w in &loaded.warnings {
+        output::diagnostic(format_args!("tty3d: warning: {w}\n"));
+    }
+    Ok(loaded.mesh)
+}
+
 /// A loaded mesh made ready to draw: fitted to the unit sphere (unless `--no-fit`), and
 /// its smooth normals made when shading is smooth.
 fn prepare(mut mesh: tty3d::Mesh, args: &Args, settings: &cli::Settings) -> tty3d::Mesh {
@@ -268,13 +273,7 @@ fn contact_sheet(
     })?;
     let mut encoding = settings.encoding();
     let mut grid = tty3d::CellGrid::new(size.cols as u16, size.rows as u16);
-    let mut load = |spec: &std::ffi::OsStr| {
-        let loaded = load_showing_progress(spec)?;
-        for w in &loaded.warnings {
-            output::diagnostic(format_args!("tty3d: warning: {w}\n"));
-        }
-        Ok(loaded)
-    };
+    let mut load = |spec: &std::ffi::OsStr| Ok(prepare(load_warning(spec)?, args, settings));
     let errors = sheet::draw(
         &models,
         settings,

@@ -73,15 +73,16 @@ pub fn tile_name(spec: &std::ffi::OsStr, width: usize) -> String {
     format!("{}{shown}", " ".repeat(pad))
 }
 
-/// Draws every model of `specs` into its tile of `grid`; returns the errors of those
-/// that could not be read (each also shown in its tile).
+/// Draws every model of `specs`, as `load` reads and prepares it, into its tile of
+/// `grid`; returns the errors of those that could not be read (each also shown in its
+/// tile).
 pub fn draw(
     specs: &[&std::ffi::OsStr],
     settings: &Settings,
     layout: Layout,
     grid: &mut CellGrid,
     encoding: &mut Encoding,
-    load: &mut dyn FnMut(&std::ffi::OsStr) -> Result<tty3d::Loaded, tty3d::LoadError>,
+    load: &mut dyn FnMut(&std::ffi::OsStr) -> Result<tty3d::Mesh, tty3d::LoadError>,
 ) -> Vec<String> {
     let mut errors = Vec::new();
     let mut renderer = Renderer::new();
@@ -92,14 +93,7 @@ pub fn draw(
     for (k, &spec) in specs.iter().enumerate() {
         let (c0, r0) = layout.origin(k as u32);
         match load(spec) {
-            Ok(loaded) => {
-                let mut mesh = loaded.mesh;
-                if !settings.args.no_fit {
-                    mesh.fit_to_unit_sphere();
-                }
-                if settings.shading == crate::cli::ShadingArg::Smooth {
-                    mesh.compute_smooth_normals(settings.args.crease);
-                }
+            Ok(mesh) => {
                 let camera = settings.camera(&mesh, pixels, Motion::Still);
                 renderer.render_scene(&[(&mesh, up)], &camera, &settings.render_options(), &mut fb);
                 grid.put_frame_at(&fb, c0 as u16, r0 as u16, encoding);
