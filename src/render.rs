@@ -169,6 +169,8 @@ pub struct Renderer {
     corner_normals: Vec<Vec3>,
     /// The corner texture coordinates of the face being drawn (textured).
     corner_uvs: Vec<Vec2>,
+    /// The vertex colours of the face being drawn, in linear light (lit).
+    corner_colours: Vec<[f32; 3]>,
     /// Whether the mesh being drawn has a material that is textured or unlit, so that its
     /// faces must be asked whether they need the per-pixel shader.
     pixel_materials: bool,
@@ -427,6 +429,7 @@ impl Renderer {
             light,
             &mut self.corner_normals,
             &mut self.corner_uvs,
+            &mut self.corner_colours,
         );
         // A textured triangle wholly in front takes its coordinates from the pixel.
         let uv_plane = match (all_simple, &self.poly[..], &self.corner_uvs[..]) {
@@ -442,6 +445,7 @@ impl Renderer {
             poly: &self.poly,
             corner_normals: &self.corner_normals,
             corner_uvs: &self.corner_uvs,
+            corner_colours: &self.corner_colours,
             row_step: plane.row_step(),
             uv_plane,
             light,

@@ -369,8 +369,9 @@ pub(crate) struct FaceShading<'a> {
 
 impl<'a> FaceShading<'a> {
     /// Also fills `corner_normals` with the face's vertex normals in camera space
-    /// (smooth), each turned there from the mesh's by `to_camera`, and `corner_uvs` with
-    /// its corners' texture coordinates when it is drawn textured.
+    /// (smooth), each turned there from the mesh's by `to_camera`, `corner_uvs` with its
+    /// corners' texture coordinates when it is drawn textured, and `corner_colours` with
+    /// its vertices' colours in linear light when it has them and is lit.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         mesh: &'a Mesh,
@@ -381,8 +382,18 @@ impl<'a> FaceShading<'a> {
         light: &LightSetup,
         corner_normals: &mut Vec<Vec3>,
         corner_uvs: &mut Vec<Vec2>,
+        corner_colours: &mut Vec<[f32; 3]>,
     ) -> Self {
         let material = &mesh.materials()[mesh.face_material(i) as usize];
+        // Lit shading blends vertex colours across the face; the one-frame headlight keeps
+        // their mean, one colour a face.
+        corner_colours.clear();
+        if !light.classic && !mesh.vertex_colors().is_empty() && poly.len() >= 3 {
+            corner_colours.extend(mesh.face(i).iter().map(|&v| {
+                let c = mesh.vertex_colors()[v as usize];
+                [c.r, c.g, c.b].map(srgb_to_linear)
+            }));
+        }
         let c = mesh.face_color(i);
         let normal = normal.normalize_or(Vec3::Z);
         let smooth = light.lighting.shading == Shading::Smooth && poly.len() >= 3;
@@ -484,15 +495,30 @@ impl<'a> FaceShading<'a> {
         n.normalize_or(self.normal)
     }
 
+    /// The face's own colour at camera-space point `p`: its vertices' colours blended in
+    /// the fan triangle that holds `p` when it has them, else its one colour.
+    fn albedo_at(&self, p: Vec3, poly: &[Vec3], corner_colours: &[[f32; 3]]) -> [f32; 3] {
+        if corner_colours.len() != poly.len() {
+            return self.albedo;
+        }
+        let Some((k, w)) = self.fan_weights(p, poly) else {
+            return self.albedo;
+        };
+        let (a, b, c) = (corner_colours[0], corner_colours[k], corner_colours[k + 1]);
+        // Just outside the triangle a weight can be a little negative: no colour below 0.
+        [0, 1, 2].map(|i| (a[i] * w[0] + b[i] * w[1] + c[i] * w[2]).max(0.0))
+    }
+
     /// The lit colour at camera-space point `p` of the face (`poly`, in camera space).
     pub(crate) fn colour_at(
         &self,
         p: Vec3,
         poly: &[Vec3],
-        corner_normals: &[Vec3],
+        corners: (&[Vec3], &[[f32; 3]]),
         light: &LightSetup,
     ) -> Rgb {
-        self.lit(self.albedo, p, poly, corner_normals, light)
+        let albedo = self.albedo_at(p, poly, corners.1);
+        self.lit(albedo, p, poly, corners.0, light)
     }
 
     /// The colour of `albedo` (linear) lit at camera-space point `p` of the face.
@@ -552,7 +578,7 @@ impl<'a> FaceShading<'a> {
         texture: &TextureMap,
         (p, p_dx, p_dy): (Vec3, Vec3, Vec3),
         poly: &[Vec3],
-        corner_normals: &[Vec3],
+        corners: (&[Vec3], &[[f32; 3]]),
         corner_uvs: &[Vec2],
         light: &LightSetup,
     ) -> Rgb {
@@ -562,7 +588,7 @@ impl<'a> FaceShading<'a> {
         let uv = uv_of(w);
         let dx = uv_of(self.weights_in(p_dx, poly, k)) - uv;
         let dy = uv_of(self.weights_in(p_dy, poly, k)) - uv;
-        self.with_texel(texture, (uv, dx, dy), p, poly, corner_normals, light)
+        self.with_texel(texture, (uv, dx, dy), p, poly, corners, light)
     }
 
     /// The colour at `p` of the texel at `uv`, whose pixel spans `dx` and `dy` in
@@ -573,12 +599,13 @@ impl<'a> FaceShading<'a> {
         (uv, dx, dy): (Vec2, Vec2, Vec2),
         p: Vec3,
         poly: &[Vec3],
-        corner_normals: &[Vec3],
+        corners: (&[Vec3], &[[f32; 3]]),
         light: &LightSetup,
     ) -> Rgb {
         let t = texture.texture.sample(uv, dx, dy, texture.wrap);
-        let albedo = [0, 1, 2].map(|c| self.albedo[c] * t[c]);
-        self.lit(albedo, p, poly, corner_normals, light)
+        let own = self.albedo_at(p, poly, corners.1);
+        let albedo = [0, 1, 2].map(|c| own[c] * t[c]);
+        self.lit(albedo, p, poly, corners.0, light)
     }
 }
 
@@ -721,6 +748,8 @@ pub(crate) struct LitShader<'a> {
     pub(crate) corner_normals: &'a [Vec3],
     /// Its corner texture coordinates (textured), as [`FaceShading::new`] made them.
     pub(crate) corner_uvs: &'a [Vec2],
+    /// Its vertices' colours in linear light (lit, with vertex colours), likewise.
+    pub(crate) corner_colours: &'a [[f32; 3]],
     /// How the face's inverse depth grows from one pixel row to the next.
     pub(crate) row_step: f32,
     /// A textured triangle's coordinates by pixel, when all of it is in front of the eye.
@@ -735,6 +764,7 @@ impl SpanShader for LitShader<'_> {
     fn shade_span(&self, fb: &mut Framebuffer, y: u32, x0: u32, x1: u32, inv: f32, step: f32) {
         let mut inv = inv;
         let (cy, row_step) = (y as f32 + 0.5, self.row_step);
+        let corners = (self.corner_normals, self.corner_colours);
         for x in x0..x1 {
             if !fb.may_win(x, y, inv) {
                 inv += step;
@@ -745,19 +775,17 @@ impl SpanShader for LitShader<'_> {
             // needed by a textured face under the headlight contract, or an unlit one).
             let p = || self.proj.unproject(cx, cy, inv);
             let colour = match (self.face.texture, &self.uv_plane) {
-                (None, _) => self
-                    .face
-                    .colour_at(p(), self.poly, self.corner_normals, self.light),
+                (None, _) => self.face.colour_at(p(), self.poly, corners, self.light),
                 (Some(texture), Some(plane)) => self.face.with_texel(
                     texture,
                     plane.at(cx, cy),
-                    if self.face.classic || self.face.unlit {
+                    if self.face.classic || (self.face.unlit && corners.1.is_empty()) {
                         Vec3::ZERO
                     } else {
                         p()
                     },
                     self.poly,
-                    self.corner_normals,
+                    corners,
                     self.light,
                 ),
                 (Some(texture), None) => {
@@ -769,7 +797,7 @@ impl SpanShader for LitShader<'_> {
                         texture,
                         (p, p_dx, p_dy),
                         self.poly,
-                        self.corner_normals,
+                        corners,
                         self.corner_uvs,
                         self.light,
                     )

@@ -864,3 +864,44 @@ fn an_unlit_material_keeps_its_colours_at_any_angle() {
     );
     assert!(brightest(&lit) < 180, "{}", brightest(&lit));
 }
+
+/// Lit shading blends vertex colours across a face (glTF's COLOR_0 and OBJ's and PLY's
+/// vertex colours alike); the one-frame headlight keeps one colour a face, their mean.
+#[test]
+fn vertex_colours_blend_across_a_lit_face() {
+    let mut mesh = Mesh::from_faces(
+        [
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ],
+        [[0, 1, 2]],
+    )
+    .unwrap();
+    let colours = [
+        Rgb::new(255, 0, 0),
+        Rgb::new(0, 255, 0),
+        Rgb::new(0, 0, 255),
+    ];
+    for (v, c) in colours.iter().enumerate() {
+        mesh.set_vertex_color(v as u32, *c).unwrap();
+    }
+    let lit = RenderOptions::default().with_lighting(
+        Lighting::default()
+            .with_shading(Shading::Smooth)
+            .with_specular(Some(0.0)),
+    );
+    let fb = face_on(&mesh, 64, 64, 3.0, &lit);
+    // Near each corner, that corner's colour leads; face-on the headlight takes nothing.
+    for (corner, (x, y)) in [(0, (-0.8, -0.85)), (1, (0.8, -0.85)), (2, (0.0, 0.8))] {
+        let c = pixel_at(&fb, 3.0, x, y);
+        let channels = [c.r, c.g, c.b];
+        let lead = (0..3).max_by_key(|&k| channels[k]).unwrap();
+        assert_eq!(lead, corner, "near corner {corner}: {c:?}");
+        assert!(channels[corner] > 200, "near corner {corner}: {c:?}");
+    }
+    let flat = face_on(&mesh, 64, 64, 3.0, &RenderOptions::default());
+    let one = pixel_at(&flat, 3.0, 0.0, -0.3);
+    assert_eq!(one, mesh.face_color(0));
+    assert_eq!(pixel_at(&flat, 3.0, -0.8, -0.85), one);
+}
