@@ -362,15 +362,42 @@ fn push_colour(out: &mut Vec<u8>, layer: Layer, c: Rgb, q: &mut Quantizer) {
             push_u8(out, base + i);
         }
         _ => {
-            out.extend_from_slice(if fg { b"38;2;" } else { b"48;2;" });
-            push_u8(out, c.r);
-            out.push(b';');
-            push_u8(out, c.g);
-            out.push(b';');
-            push_u8(out, c.b);
+            // The whole `38;2;r;g;b` made on the stack from the digits table, and
+            // appended at once: one capacity check, not nine.
+            let mut buf = [0u8; 20];
+            buf[..5].copy_from_slice(if fg { b"38;2;" } else { b"48;2;" });
+            let mut n = 5;
+            for (k, v) in [c.r, c.g, c.b].into_iter().enumerate() {
+                if k > 0 {
+                    buf[n] = b';';
+                    n += 1;
+                }
+                let d = &DECIMAL[v as usize];
+                buf[n..n + 3].copy_from_slice(&d[..3]);
+                n += d[3] as usize;
+            }
+            out.extend_from_slice(&buf[..n]);
         }
     }
 }
+
+/// The decimal digits of each byte value, then how many there are.
+const DECIMAL: [[u8; 4]; 256] = {
+    let mut t = [[0u8; 4]; 256];
+    let mut v = 0;
+    while v < 256 {
+        let d = [(v / 100) as u8, (v / 10 % 10) as u8, (v % 10) as u8];
+        t[v] = if v >= 100 {
+            [b'0' + d[0], b'0' + d[1], b'0' + d[2], 3]
+        } else if v >= 10 {
+            [b'0' + d[1], b'0' + d[2], 0, 2]
+        } else {
+            [b'0' + d[2], 0, 0, 1]
+        };
+        v += 1;
+    }
+    t
+};
 
 /// Appends the character of `pattern` in `set`.
 #[inline(always)]
