@@ -252,7 +252,7 @@ fn the_lf_previewer_draws_models_and_passes_other_files_through() {
     let frame = run(&model);
     assert_eq!(frame.lines().count(), 9, "{frame}");
     assert!(
-        frame.contains("\x1b[38;5;") && frame.contains('▀') || frame.contains('▄'),
+        frame.contains("\x1b[38;5;") && (frame.contains('▀') || frame.contains('▄')),
         "{frame}"
     );
     assert_eq!(run(&notes), "just text\n");
