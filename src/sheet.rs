@@ -118,11 +118,12 @@ pub fn draw(
 /// a word longer than a line), cut off at the last row.
 fn put_wrapped(grid: &mut CellGrid, col: u32, row: u32, cols: u32, rows: u32, text: &str) {
     let width = cols.max(1) as usize;
-    let mut lines: Vec<String> = vec![String::new()];
+    // The lines before the one being filled, and that one.
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
     for word in text.split(' ') {
         let mut word: Vec<char> = word.chars().collect();
         loop {
-            let line = lines.last_mut().expect("a line");
             let used = line.chars().count();
             let room = width.saturating_sub(used + usize::from(used > 0));
             if word.len() <= room {
@@ -137,9 +138,10 @@ fn put_wrapped(grid: &mut CellGrid, col: u32, row: u32, cols: u32, rows: u32, te
                 line.extend(word[..width].iter());
                 word.drain(..width);
             }
-            lines.push(String::new());
+            lines.push(std::mem::take(&mut line));
         }
     }
+    lines.push(line);
     for (k, line) in lines.iter().take(rows as usize).enumerate() {
         grid.put_text(col as u16, (row + k as u32) as u16, line);
     }
