@@ -73,7 +73,9 @@ pub use load::{
 };
 pub use mesh::{Material, Mesh, MeshError};
 pub use present::Presenter;
-pub use render::{Antialias, Mode, PixelAspect, RenderOptions, Renderer, Textures, render};
+pub use render::{
+    Antialias, Culling, Mode, PixelAspect, RenderOptions, Renderer, Textures, render,
+};
 pub use shade::{Light, Lighting, Shading};
 pub use shapes::{BUILTIN_NAMES, builtin, to_obj, uv_sphere};
 pub use texture::{Texture, TextureError, TextureMap, Wrap};

@@ -201,12 +201,9 @@ fn render(
     let camera = settings.camera(&mesh, pixels, cli::Motion::Still);
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
     let up = tty3d::UpAxis::from(args.up).to_world();
-    tty3d::Renderer::new().render_scene(
-        &[(&mesh, up)],
-        &camera,
-        &settings.render_options(),
-        &mut fb,
-    );
+    // One frame: finding the closed parts to cull would cost more than it saves.
+    let options = settings.render_options().with_culling(tty3d::Culling::Off);
+    tty3d::Renderer::new().render_scene(&[(&mesh, up)], &camera, &options, &mut fb);
     let mut out = Vec::new();
     if target.is_png() {
         let block = tty3d::png_block(PNG_BLOCK_WIDTH, settings.pixel_aspect());

@@ -67,6 +67,26 @@ pub struct RenderOptions {
     pub background: Option<Rgb>,
     /// Whether materials' textures are drawn, or their diffuse colours only.
     pub textures: Textures,
+    /// Whether faces turned away on closed parts are skipped (the picture is the same).
+    pub culling: Culling,
+}
+
+/// Whether faces turned away from the eye are skipped.
+///
+/// Either way the picture is the same, pixel for pixel: only faces that cannot be seen
+/// are skipped. Finding the closed parts of a mesh is done once per mesh (O(E log E) for
+/// E edges) and kept with it, so it pays when a mesh is drawn many times (the viewer, a
+/// recording, a test drawing many views) and not for a single frame of a big mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Culling {
+    /// On each part of a mesh that is closed and consistently wound (every edge shared by
+    /// two faces, once in each direction) and wholly in front of the eye, the faces whose
+    /// screen winding is the back one are skipped, except those beside a front face.
+    /// Open or inconsistent parts (a teapot's lid, a scan with holes) draw every face.
+    #[default]
+    Closed,
+    /// Every face is drawn.
+    Off,
 }
 
 /// Whether textured materials show their textures.
@@ -115,6 +135,12 @@ impl RenderOptions {
         self.textures = textures;
         self
     }
+
+    /// These options culling as `culling` says.
+    pub fn with_culling(mut self, culling: Culling) -> Self {
+        self.culling = culling;
+        self
+    }
 }
 
 /// Samples per pixel along each axis: 1 (off), 2 or 4.
@@ -159,6 +185,14 @@ pub struct Renderer {
     fixed: Vec<Fixed>,
     /// In front of the near plane and inside the guard band: usable without clipping.
     simple: Vec<bool>,
+    /// Per part of the mesh being drawn: ±1 when its faces turned away are skipped this
+    /// frame (its winding, outward or inward, as placed), 0 when all are drawn; empty
+    /// when nothing is culled.
+    facing: Vec<i8>,
+    /// Per vertex: whether a face of it is not clearly turned away (see [`turned_away`]).
+    near_front: Vec<bool>,
+    /// Faces skipped as turned away in the last frame.
+    culled: usize,
     poly: Vec<Vec3>,
     clipped: Vec<Vec3>,
     screen: Vec<Vec2>,
@@ -198,6 +232,12 @@ impl Renderer {
         8 * (pixels + samples)
     }
 
+    /// How many faces the last frame skipped as turned away ([`Culling::Closed`]); they
+    /// would have been hidden.
+    pub fn culled_faces(&self) -> usize {
+        self.culled
+    }
+
     /// Clears `fb` and draws `mesh` as seen by `camera` into it, at `fb`'s size.
     pub fn render(
         &mut self,
@@ -224,6 +264,7 @@ impl Renderer {
             return self.render_supersampled(scene, camera, options, fb, k);
         }
         fb.clear();
+        self.culled = 0;
         if fb.width() == 0 || fb.height() == 0 {
             return;
         }
@@ -246,6 +287,7 @@ impl Renderer {
                 .any(|m| m.unlit || (light.textures && m.texture.is_some()));
             match options.mode {
                 Mode::Solid => {
+                    self.prepare_culling(mesh, &placed, options.culling);
                     for i in 0..mesh.face_count() {
                         self.fill_face(mesh, i, &placed, &view, &proj, &light, fb);
                     }
@@ -336,6 +378,50 @@ impl Renderer {
         }
     }
 
+    /// Decides, for each closed part of `mesh` (see [`Culling::Closed`]), whether its
+    /// faces turned away may be skipped this frame: when the part is wholly in front of the
+    /// eye and inside the guard band (so the eye is outside it and every vertex is snapped
+    /// as the filler sees it). Marks the vertices of the faces that are not turned away,
+    /// so that a back face beside a front face (on the silhouette, where rounding could let
+    /// it win a pixel) is still drawn and the picture stays exactly the unculled one.
+    fn prepare_culling(&mut self, mesh: &Mesh, placed: &Placement, culling: Culling) {
+        self.facing.clear();
+        if culling == Culling::Off || mesh.face_count() == 0 {
+            return;
+        }
+        // A mirroring placement turns an outward winding inward.
+        let Some(sign) = placed.orientation() else {
+            return;
+        };
+        let parts = mesh.closed_parts();
+        if !parts.any_closed() {
+            return;
+        }
+        self.facing
+            .extend((0..parts.parts()).map(|p| parts.facing(p) * sign));
+        for (v, &simple) in self.simple.iter().enumerate() {
+            if !simple {
+                self.facing[parts.part_of(v as u32)] = 0;
+            }
+        }
+        self.near_front.clear();
+        self.near_front.resize(mesh.positions().len(), false);
+        for f in mesh.faces() {
+            let facing = self.facing[parts.part_of(f[0])];
+            if facing == 0 {
+                continue;
+            }
+            self.poly_fixed.clear();
+            self.poly_fixed
+                .extend(f.iter().map(|&v| self.fixed[v as usize]));
+            if !turned_away(&self.poly_fixed, facing) {
+                for &v in f {
+                    self.near_front[v as usize] = true;
+                }
+            }
+        }
+    }
+
     /// Copies face `f`'s camera-space vertices into `self.poly`.
     fn gather(&mut self, f: &[u32]) {
         self.poly.clear();
@@ -365,6 +451,16 @@ impl Renderer {
                 .extend(f.iter().map(|&v| self.fixed[v as usize]));
             if !PolygonFiller::may_cover(&self.poly_fixed, fb.width(), fb.height()) {
                 return; // between pixel centres or off the image
+            }
+            if let Some(&facing) = self
+                .facing
+                .get(mesh.closed_parts().part_of(f[0]))
+                .filter(|&&facing| facing != 0)
+                && turned_away(&self.poly_fixed, facing)
+                && !f.iter().any(|&v| self.near_front[v as usize])
+            {
+                self.culled += 1;
+                return; // hidden behind its part's own front faces
             }
         }
         self.gather(f);
@@ -514,6 +610,22 @@ impl Placement {
         }
     }
 
+    /// +1 when the placement keeps the winding of faces, −1 when it mirrors them, `None`
+    /// when it flattens them (or is not finite): the sign of its linear part's determinant.
+    fn orientation(&self) -> Option<i8> {
+        let Some(t) = self.transform else {
+            return Some(1);
+        };
+        let det = glam::Mat3::from_mat4(t).determinant();
+        if det > 0.0 && det.is_finite() {
+            Some(1)
+        } else if det < 0.0 && det.is_finite() {
+            Some(-1)
+        } else {
+            None
+        }
+    }
+
     /// A model-space point in the world.
     #[inline]
     fn point(&self, p: Vec3) -> Vec3 {
@@ -525,6 +637,22 @@ impl Placement {
     pub(crate) fn normal(&self, n: Vec3) -> Vec3 {
         self.normals.map_or(n, |m| m * n)
     }
+}
+
+/// Whether a face of a closed part wound outward (`facing` = 1) or inward (−1) is turned
+/// away from the eye, as its snapped screen polygon says: every fan triangle wound the
+/// back way. A triangle counter-clockwise seen from outside is clockwise on screen once
+/// y points down, so its cross product (b − a) × (c − a) < 0 when it faces the eye. Exact
+/// integer arithmetic on the same points the filler uses: the coverage of the part's
+/// front faces is then exactly that of all its faces (a closed surface covers every point
+/// of its image as often front as back), so only hidden pixels are skipped.
+fn turned_away(poly: &[Fixed], facing: i8) -> bool {
+    let a = poly[0];
+    poly.windows(2).skip(1).all(|bc| {
+        let (b, c) = (bc[0], bc[1]);
+        let cross = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+        cross * facing as i64 > 0
+    })
 }
 
 /// Hands each covered span `(y, x0, x1)` of a face to `shader`, with the face's inverse

@@ -95,7 +95,9 @@ pub fn draw(
         match load(spec) {
             Ok(mesh) => {
                 let camera = settings.camera(&mesh, pixels, Motion::Still);
-                renderer.render_scene(&[(&mesh, up)], &camera, &settings.render_options(), &mut fb);
+                // One frame per model: culling would not pay for finding the closed parts.
+                let options = settings.render_options().with_culling(tty3d::Culling::Off);
+                renderer.render_scene(&[(&mesh, up)], &camera, &options, &mut fb);
                 grid.put_frame_at(&fb, c0 as u16, r0 as u16, encoding);
             }
             Err(e) => {

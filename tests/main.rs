@@ -2,6 +2,7 @@
 
 mod cli;
 mod common;
+mod culling;
 mod frames;
 mod framing;
 mod fuzz;

@@ -5,6 +5,10 @@ use glam::{Vec2, Vec3};
 use crate::framebuffer::Rgb;
 use crate::texture::TextureMap;
 
+mod closed;
+
+pub(crate) use closed::ClosedParts;
+
 /// The colour given to faces that have no material: a soft sky blue.
 pub const DEFAULT_COLOR: Rgb = Rgb::new(120, 180, 240);
 
@@ -119,6 +123,8 @@ pub struct Mesh {
     texcoord_indices: Vec<u32>,
     segments: Vec<[u32; 2]>,
     materials: Vec<Material>,
+    /// Its closed parts, found when first asked for; forgotten when faces or positions change.
+    closed: std::sync::OnceLock<ClosedParts>,
 }
 
 /// A face corner without a normal, in [`Mesh::face_normals`].
@@ -149,6 +155,7 @@ impl Mesh {
             texcoord_indices: Vec::new(),
             segments: Vec::new(),
             materials: vec![Material::new("default", DEFAULT_COLOR)],
+            closed: std::sync::OnceLock::new(),
         }
     }
 
@@ -180,6 +187,7 @@ impl Mesh {
 
     /// Adds a vertex and returns its index; refuses NaN and infinite coordinates.
     pub fn add_vertex(&mut self, p: Vec3) -> Result<u32, MeshError> {
+        self.closed.take();
         if !p.is_finite() {
             return Err(MeshError::NonFinite(p));
         }
@@ -451,6 +459,7 @@ impl Mesh {
             return Err(MeshError::MaterialOutOfRange(material));
         }
         self.check_indices(vertices)?;
+        self.closed.take();
         self.indices.extend_from_slice(vertices);
         if !self.normal_indices.is_empty() {
             self.normal_indices
@@ -587,9 +596,16 @@ impl Mesh {
         } else {
             1.0
         };
+        self.closed.take();
         for p in &mut self.positions {
             *p = ((p.as_dvec3() - centre) * scale).as_vec3();
         }
+    }
+
+    /// Its closed, consistently oriented parts (found on the first call, then kept until
+    /// a face or a position changes).
+    pub(crate) fn closed_parts(&self) -> &ClosedParts {
+        self.closed.get_or_init(|| ClosedParts::of(self))
     }
 }
 
