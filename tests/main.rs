@@ -8,6 +8,7 @@ mod framing;
 mod fuzz;
 mod glyphs;
 mod lighting;
+mod loader_digests;
 mod loaders;
 mod models;
 mod previews;

@@ -68,6 +68,8 @@ pub(super) struct Lines<R> {
     newline: Option<u8>,
     next_line: usize,
     consumed: u64,
+    /// Bytes of the reader's buffer handed out as the last line, consumed on the next call.
+    pending: usize,
 }
 
 impl<R: BufRead> Lines<R> {
@@ -78,11 +80,34 @@ impl<R: BufRead> Lines<R> {
             newline: None,
             next_line: 1,
             consumed: 0,
+            pending: 0,
         }
     }
 
     /// The next logical line and the number (from 1) of its first physical line, or `None` at the end.
     pub(super) fn next_line(&mut self) -> Result<Option<(usize, &[u8])>, LineError> {
+        self.reader.consume(std::mem::take(&mut self.pending));
+        // The common case: a whole LF-ended line in the reader's buffer, handed out where
+        // it lies, without a copy. The first line (a byte-order mark, the kind of line
+        // break), a continued line and a line across the buffer's end take the way below.
+        if self.newline == Some(b'\n') {
+            let avail = self.reader.fill_buf().map_err(LineError::Io)?;
+            if let Some(at) = memchr::memchr(b'\n', avail) {
+                let end = if at > 0 && avail[at - 1] == b'\r' {
+                    at - 1
+                } else {
+                    at
+                };
+                if end == 0 || avail[end - 1] != b'\\' {
+                    self.pending = at + 1;
+                    self.consumed += (at + 1) as u64;
+                    let first = self.next_line;
+                    self.next_line += 1;
+                    let avail = self.reader.fill_buf().map_err(LineError::Io)?;
+                    return Ok(Some((first, &avail[..end])));
+                }
+            }
+        }
         self.buf.clear();
         let first = self.next_line;
         let mut any = false;
@@ -153,7 +178,8 @@ impl<R: BufRead> Lines<R> {
     }
 
     /// The reader, for a binary part that follows the text (a PLY body).
-    pub(super) fn into_inner(self) -> R {
+    pub(super) fn into_inner(mut self) -> R {
+        self.reader.consume(self.pending);
         self.reader
     }
 }
@@ -205,6 +231,31 @@ mod tests {
         assert_eq!(all(b"v 0 0\r0\nv 1 0 0\nf 1 2\n")[0].1, "v 0 0\r0");
         // A BOM is only skipped at the very start.
         assert_eq!(all(b"a\n\xef\xbb\xbfb")[1].1, "\u{feff}b");
+    }
+
+    proptest::proptest! {
+        /// Lines handed out from the reader's buffer are the lines read byte by byte,
+        /// whatever the buffer's size and wherever lines cross its end.
+        #[test]
+        fn lines_are_the_same_through_any_buffer(
+            body in proptest::collection::vec(proptest::sample::select(b"ab \\\r\n".to_vec()), 0..200),
+            capacity in 2usize..40,
+        ) {
+            // An LF in the first two bytes: the kind of line break is the same for every
+            // buffer size (it is judged from the first block).
+            let text = [&b"a\n"[..], &body].concat();
+            let read = |capacity: usize| {
+                let mut l = Lines::new(io::BufReader::with_capacity(capacity, &text[..]));
+                let mut got = Vec::new();
+                while let Some((n, line)) = l.next_line().unwrap() {
+                    got.push((n, line.to_vec()));
+                }
+                (got, l.consumed())
+            };
+            // Two bytes at a time, almost every line is copied; with 64 KiB, almost none.
+            proptest::prop_assert_eq!(read(capacity), read(2));
+            proptest::prop_assert_eq!(read(1 << 16), read(2));
+        }
     }
 
     /// Regression: a file without line breaks was held whole (a symlink to /dev/zero grew

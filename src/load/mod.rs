@@ -117,6 +117,15 @@ pub(crate) fn decode_image(bytes: &[u8]) -> Result<crate::texture::Texture, Stri
 
 /// A coordinate read as f64 as the mesh holds it, or what is wrong with it: not finite,
 /// or beyond what a 32-bit float holds (±3.4·10³⁸; `1e39` is finite, but not here).
+/// A decimal number read from bytes with the syntax and the value of Rust's
+/// `str::parse::<f64>` (sign, digits, point, exponent, `inf`, `infinity`, `nan` in any
+/// case), by `fast-float2`: no UTF-8 check and no `str` on the way. `None` where
+/// `str::parse` would fail (a test holds the two to the same answers).
+#[inline]
+pub(crate) fn parse_f64(tok: &[u8]) -> Option<f64> {
+    fast_float2::parse(tok).ok()
+}
+
 pub(crate) fn to_f32(v: f64) -> Result<f32, &'static str> {
     if !v.is_finite() {
         Err("expected a finite number")
@@ -329,4 +338,91 @@ pub fn open_model_with_progress(
         });
     }
     load_with_progress(path, progress)
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    /// What `str::parse::<f64>` makes of `tok`, as bits (NaN as one value).
+    fn std_bits(tok: &[u8]) -> Option<u64> {
+        let v = std::str::from_utf8(tok).ok()?.parse::<f64>().ok()?;
+        Some(if v.is_nan() {
+            f64::NAN.to_bits()
+        } else {
+            v.to_bits()
+        })
+    }
+
+    fn fast_bits(tok: &[u8]) -> Option<u64> {
+        let v = super::parse_f64(tok)?;
+        Some(if v.is_nan() {
+            f64::NAN.to_bits()
+        } else {
+            v.to_bits()
+        })
+    }
+
+    #[test]
+    fn the_fast_float_parser_reads_what_str_parse_reads() {
+        for tok in [
+            "0",
+            "-0",
+            "+1.5",
+            ".5",
+            "5.",
+            ".",
+            "+",
+            "-",
+            "e5",
+            "1e",
+            "1e+",
+            "1e-400",
+            "1e400",
+            "1.7976931348623157e308",
+            "1.8e308",
+            "inf",
+            "+inf",
+            "-Infinity",
+            "INF",
+            "infin",
+            "nan",
+            "NaN",
+            "-nan",
+            "1_0",
+            "0x10",
+            " 1",
+            "1 ",
+            "",
+            "00012",
+            "4.9e-324",
+            "123456789012345678901234567890",
+            "0.1e-5",
+            "1,5",
+            "١",
+        ] {
+            assert_eq!(
+                fast_bits(tok.as_bytes()),
+                std_bits(tok.as_bytes()),
+                "{tok:?}"
+            );
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(20_000))]
+
+        #[test]
+        fn the_fast_float_parser_agrees_on_any_token(tok in "[0-9.eE+\\-infatyINFATY_ x]{0,14}") {
+            prop_assert_eq!(fast_bits(tok.as_bytes()), std_bits(tok.as_bytes()));
+        }
+
+        #[test]
+        fn the_fast_float_parser_agrees_on_numbers(
+            neg in any::<bool>(), int in 0u64..1_000_000_000, frac in 0u64..u64::MAX, exp in -330i32..330,
+        ) {
+            let tok = format!("{}{int}.{frac}e{exp}", if neg { "-" } else { "" });
+            prop_assert_eq!(fast_bits(tok.as_bytes()), std_bits(tok.as_bytes()));
+        }
+    }
 }

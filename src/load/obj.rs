@@ -637,15 +637,12 @@ fn parse_xyz<'t>(
 
 /// A finite float, or a message naming what the token should have been.
 fn parse_finite(tok: &[u8], what: &str) -> Result<f32, String> {
-    let v = std::str::from_utf8(tok)
-        .ok()
-        .and_then(|s| s.parse::<f64>().ok())
-        .ok_or_else(|| {
-            format!(
-                "expected a number for the {what} coordinate, found `{}`",
-                shown(tok)
-            )
-        })?;
+    let v = super::parse_f64(tok).ok_or_else(|| {
+        format!(
+            "expected a number for the {what} coordinate, found `{}`",
+            shown(tok)
+        )
+    })?;
     super::to_f32(v).map_err(|problem| {
         format!(
             "{problem} for the {what} coordinate, found `{}`",

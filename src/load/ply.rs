@@ -503,9 +503,7 @@ impl<R: BufRead> Body<R> {
                 }
                 let tok = &tokens[*at];
                 *at += 1;
-                let v = std::str::from_utf8(tok)
-                    .ok()
-                    .and_then(|s| s.parse::<f64>().ok());
+                let v = super::parse_f64(tok);
                 v.ok_or_else(|| format!("expected a number ({ty:?}), found `{}`", shown(tok)))
             }
             Body::Binary {

@@ -307,18 +307,15 @@ pub(super) fn read_ascii(
                             .map(char::from)
                             .collect::<String>()
                     };
-                    let v: f64 = std::str::from_utf8(tok)
-                        .ok()
-                        .and_then(|s| s.parse().ok())
-                        .ok_or_else(|| {
-                            syntax(
-                                no,
-                                format!(
-                                    "expected a number for the {axis} coordinate, found `{}`",
-                                    shown()
-                                ),
-                            )
-                        })?;
+                    let v: f64 = super::parse_f64(tok).ok_or_else(|| {
+                        syntax(
+                            no,
+                            format!(
+                                "expected a number for the {axis} coordinate, found `{}`",
+                                shown()
+                            ),
+                        )
+                    })?;
                     // NaN and infinity skip the facet (below); a finite number too large
                     // for the mesh is an error.
                     *slot = match super::to_f32(v) {

@@ -1,0 +1,223 @@
+//! The loaders read the same meshes and say the same errors as the build before their
+//! fast paths: every seed of the fuzz corpus, a fixed set of mutations of each, and (when
+//! they are here) the shared models, each reduced to one line (a digest of every vertex
+//! bit for bit, every face, normal, texture coordinate, colour and material, or the
+//! error's message with its line number). The snapshots were made with the loaders
+//! before the fast paths; a change of a loader that changes a line must be looked at.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use tty3d::{LoadError, Loaded, Mesh};
+
+/// FNV-1a over 64 bits: a stable digest, the same on every machine.
+struct Digest(u64);
+
+impl Digest {
+    fn new() -> Self {
+        Digest(0xcbf2_9ce4_8422_2325)
+    }
+
+    fn bytes(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    fn u32(&mut self, v: u32) {
+        self.bytes(&v.to_le_bytes());
+    }
+
+    fn f32(&mut self, v: f32) {
+        self.u32(v.to_bits());
+    }
+}
+
+fn mesh_digest(mesh: &Mesh) -> u64 {
+    let mut d = Digest::new();
+    for p in mesh.positions() {
+        p.to_array().map(|c| d.f32(c));
+    }
+    d.bytes(b"|");
+    for n in mesh.normals() {
+        n.to_array().map(|c| d.f32(c));
+    }
+    d.bytes(b"|");
+    for t in mesh.texcoords() {
+        t.to_array().map(|c| d.f32(c));
+    }
+    d.bytes(b"|");
+    for c in mesh.vertex_colors() {
+        d.bytes(&[c.r, c.g, c.b]);
+    }
+    d.bytes(b"|");
+    for i in 0..mesh.face_count() {
+        d.u32(mesh.face(i).len() as u32);
+        mesh.face(i).iter().for_each(|&v| d.u32(v));
+        d.u32(mesh.face_material(i));
+        for corners in [mesh.face_normals(i), mesh.face_texcoords(i)] {
+            match corners {
+                Some(c) => c.iter().for_each(|&v| d.u32(v)),
+                None => d.bytes(b"-"),
+            }
+        }
+    }
+    d.bytes(b"|");
+    for s in mesh.segments() {
+        s.map(|v| d.u32(v));
+    }
+    for m in mesh.materials() {
+        d.bytes(m.name.as_bytes());
+        d.bytes(&[
+            m.diffuse.r,
+            m.diffuse.g,
+            m.diffuse.b,
+            m.unlit as u8,
+            m.texture.is_some() as u8,
+        ]);
+    }
+    d.0
+}
+
+fn line(name: &str, result: Result<Loaded, LoadError>) -> String {
+    match result {
+        Ok(loaded) => format!(
+            "{name}: {} vertices, {} faces, {} warnings, {:016x}",
+            loaded.mesh.positions().len(),
+            loaded.mesh.face_count(),
+            loaded.warnings.len(),
+            mesh_digest(&loaded.mesh)
+        ),
+        Err(e) => format!("{name}: {e}"),
+    }
+}
+
+fn seeds() -> Vec<(PathBuf, Vec<u8>)> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
+    let mut seeds: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .map(|p| {
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect();
+    seeds.sort();
+    seeds
+}
+
+/// A fixed sequence of pseudo-random numbers (xorshift64).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+/// Tokens spliced into the seeds: numbers at and past the limits, separators, keywords.
+const TOKENS: &[&[u8]] = &[
+    b"-1",
+    b"0",
+    b"4294967295",
+    b"99999999999999999999",
+    b"nan",
+    b"inf",
+    b"1e39",
+    b"-0",
+    b"/",
+    b"//",
+    b"\\\n",
+    b"\n",
+    b"\r\n",
+    b"\r",
+    b" ",
+    b"\t",
+    b"f ",
+    b"v ",
+    b"vn ",
+    b"vt ",
+    b"l ",
+    b"#",
+    b"1.5e-3",
+    b"+2",
+    b".5",
+    b"5.",
+    b"1e",
+    b"element vertex 3\n",
+    b"end_header\n",
+    b"facet normal 0 0 0\n",
+    b"vertex 1 2 3\n",
+    b"\xef\xbb\xbf",
+    b"\xff\xff\xff\xff",
+    b"\0",
+];
+
+fn mutate(bytes: &[u8], rng: &mut Rng) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    for _ in 0..1 + rng.below(4) {
+        let at = rng.below(b.len() + 1);
+        match rng.below(4) {
+            0 if !b.is_empty() => {
+                let i = at.min(b.len() - 1);
+                b[i] = rng.next() as u8;
+            }
+            1 => {
+                let t = TOKENS[rng.below(TOKENS.len())];
+                b.splice(at..at, t.iter().copied());
+            }
+            2 => {
+                let end = (at + 1 + rng.below(12)).min(b.len());
+                b.drain(at.min(end)..end);
+            }
+            _ => b.truncate(at.max(b.len() * 3 / 4)),
+        }
+    }
+    b
+}
+
+#[test]
+fn the_corpus_and_its_mutations_load_as_before() {
+    let mut out = String::new();
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    for (path, bytes) in seeds() {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let as_named = Path::new(&name);
+        writeln!(out, "{}", line(&name, tty3d::parse_model(&bytes, as_named))).unwrap();
+        for k in 0..100 {
+            let mutant = mutate(&bytes, &mut rng);
+            let label = format!("{name} #{k}");
+            writeln!(
+                out,
+                "{}",
+                line(&label, tty3d::parse_model(&mutant, as_named))
+            )
+            .unwrap();
+        }
+    }
+    insta::assert_snapshot!("corpus_digests", out);
+}
+
+#[test]
+fn the_shared_models_load_as_before() {
+    let Some(dir) = crate::common::shared_models() else {
+        return;
+    };
+    let mut files = crate::common::shared_model_files(&dir);
+    files.extend(crate::common::shared_model_files(&dir.join("textured")));
+    let mut out = String::new();
+    for path in files {
+        let name = path.strip_prefix(&dir).unwrap().display().to_string();
+        let result = tty3d::load(&path);
+        writeln!(out, "{}", line(&name, result)).unwrap();
+    }
+    insta::assert_snapshot!("shared_model_digests", out);
+}
