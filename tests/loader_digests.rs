@@ -36,15 +36,15 @@ impl Digest {
 fn mesh_digest(mesh: &Mesh) -> u64 {
     let mut d = Digest::new();
     for p in mesh.positions() {
-        p.to_array().map(|c| d.f32(c));
+        p.to_array().into_iter().for_each(|c| d.f32(c));
     }
     d.bytes(b"|");
     for n in mesh.normals() {
-        n.to_array().map(|c| d.f32(c));
+        n.to_array().into_iter().for_each(|c| d.f32(c));
     }
     d.bytes(b"|");
     for t in mesh.texcoords() {
-        t.to_array().map(|c| d.f32(c));
+        t.to_array().into_iter().for_each(|c| d.f32(c));
     }
     d.bytes(b"|");
     for c in mesh.vertex_colors() {
@@ -64,7 +64,7 @@ fn mesh_digest(mesh: &Mesh) -> u64 {
     }
     d.bytes(b"|");
     for s in mesh.segments() {
-        s.map(|v| d.u32(v));
+        s.iter().for_each(|&v| d.u32(v));
     }
     for m in mesh.materials() {
         d.bytes(m.name.as_bytes());
