@@ -452,10 +452,10 @@ impl Renderer {
             if !PolygonFiller::may_cover(&self.poly_fixed, fb.width(), fb.height()) {
                 return; // between pixel centres or off the image
             }
-            if let Some(&facing) = self
-                .facing
-                .get(mesh.closed_parts().part_of(f[0]))
-                .filter(|&&facing| facing != 0)
+            // (Culling::Off leaves `facing` empty, and the closed parts are never asked for.)
+            if !self.facing.is_empty()
+                && let facing = self.facing[mesh.closed_parts().part_of(f[0])]
+                && facing != 0
                 && turned_away(&self.poly_fixed, facing)
                 && !f.iter().any(|&v| self.near_front[v as usize])
             {
@@ -704,6 +704,26 @@ pub fn render(
 mod tests {
     use super::*;
     use crate::shapes;
+
+    /// Regression: a frame with culling off still found the mesh's closed parts (the
+    /// lookup ran before the check), a quarter of a one-frame run of the bunny.
+    #[test]
+    fn a_frame_without_culling_never_finds_the_closed_parts() {
+        let mut cube = shapes::builtin("cube").unwrap();
+        cube.fit_to_unit_sphere();
+        let camera = Camera {
+            distance: 3.0,
+            yaw: 30.0,
+            pitch: 20.0,
+            ..Camera::default()
+        };
+        let mut fb = Framebuffer::new(40, 24);
+        let off = RenderOptions::default().with_culling(Culling::Off);
+        Renderer::new().render(&cube, &camera, &off, &mut fb);
+        assert!(!cube.closed_parts_found());
+        Renderer::new().render(&cube, &camera, &RenderOptions::default(), &mut fb);
+        assert!(cube.closed_parts_found());
+    }
 
     fn square_at(z: f32, half: f32) -> Mesh {
         let mut m = Mesh::new();

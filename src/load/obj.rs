@@ -202,7 +202,7 @@ fn read_image(file: &Path) -> Result<crate::texture::Texture, String> {
 impl ObjParser<'_> {
     /// Handles one logical line; an `Err` is the message for a syntax error on it.
     fn statement(&mut self, line: &[u8], line_no: usize) -> Result<(), String> {
-        let line = match line.iter().position(|&b| b == b'#') {
+        let line = match memchr::memchr(b'#', line) {
             Some(i) => &line[..i],
             None => line,
         };
@@ -372,7 +372,15 @@ impl ObjParser<'_> {
 
     /// The zero-based vertex, texture-coordinate and normal indices ([`NO_NORMAL`] when
     /// none) of one `f` or `l` element: `v`, `v/vt`, `v//vn` or `v/vt/vn`.
+    #[inline]
     fn corner(&self, tok: &[u8]) -> Result<(u32, u32, u32), String> {
+        // The common form: a plain positive index, read in one pass.
+        if tok.len() <= 10 && !tok.is_empty() && tok.iter().all(u8::is_ascii_digit) {
+            let i = tok.iter().fold(0i64, |n, &d| n * 10 + (d - b'0') as i64);
+            if i > 0 && i <= self.mesh.positions().len() as i64 {
+                return Ok(((i - 1) as u32, NO_NORMAL, NO_NORMAL));
+            }
+        }
         let bad = || {
             format!(
                 "expected a vertex index (v, v/vt, v//vn or v/vt/vn), found `{}`",

@@ -607,6 +607,12 @@ impl Mesh {
     pub(crate) fn closed_parts(&self) -> &ClosedParts {
         self.closed.get_or_init(|| ClosedParts::of(self))
     }
+
+    /// Whether its closed parts have been found (and are kept).
+    #[cfg(test)]
+    pub(crate) fn closed_parts_found(&self) -> bool {
+        self.closed.get().is_some()
+    }
 }
 
 #[cfg(test)]
