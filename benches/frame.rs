@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use tty3d::{Camera, Framebuffer, Mesh, RenderOptions, Renderer};
+use tty3d::{Camera, Framebuffer, Mesh, RenderOptions, Renderer, Threads};
 
 fn fitted(mut mesh: Mesh) -> Mesh {
     mesh.fit_to_unit_sphere();
@@ -54,6 +54,32 @@ fn frames(c: &mut Criterion) {
     }
 }
 
+/// The 100,000-triangle sphere at 200x60 drawn by 1, 2 and 3 threads (same frame).
+fn threads(c: &mut Criterion) {
+    let sphere = tty3d::uv_sphere(250, 201);
+    let (cols, rows) = (200, 60);
+    let camera = Camera {
+        distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, cols, 2 * rows),
+        ..Camera::default()
+    };
+    let mut group = c.benchmark_group("threads/sphere-100k/200x60");
+    for n in [1, 2, 3] {
+        let options = RenderOptions::default().with_threads(Threads::new(n).expect("1 to 3"));
+        let mut renderer = Renderer::new();
+        let mut fb = Framebuffer::new(cols, 2 * rows);
+        let mut out = Vec::new();
+        group.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter(|| {
+                renderer.render(&sphere, &camera, &options, &mut fb);
+                out.clear();
+                tty3d::write_ansi(&fb, &mut out);
+                black_box(out.len())
+            })
+        });
+    }
+    group.finish();
+}
+
 /// The whole binary, process start to exit, printing one cube frame at 160x48 to a pipe.
 fn one_frame_process(c: &mut Criterion) {
     let exe = env!("CARGO_BIN_EXE_tty3d");
@@ -96,6 +122,6 @@ fn preview_process(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
-    targets = frames, one_frame_process, preview_process
+    targets = frames, threads, one_frame_process, preview_process
 }
 criterion_main!(benches);

@@ -150,6 +150,11 @@ pub struct Args {
     #[arg(long, default_value_t = 1, value_parser = parse_aa, value_name = "N")]
     pub aa: u32,
 
+    /// Threads to draw a big model with (16,384 faces or more), 1 to 256; the picture is
+    /// the same with any number [default: as many as the machine runs at once].
+    #[arg(long, value_parser = parse_threads, value_name = "N")]
+    pub threads: Option<u32>,
+
     /// A background colour, #rrggbb: painted behind the model, blended into smoothed edges.
     #[arg(long, value_parser = parse_colour, value_name = "#RRGGBB")]
     pub background: Option<Rgb>,
@@ -358,6 +363,18 @@ fn parse_aa(s: &str) -> Result<u32, String> {
         "1" | "2" | "4" => Ok(s.parse().unwrap_or(1)),
         _ => Err(format!("expected 1, 2 or 4, found `{s}`")),
     }
+}
+
+fn parse_threads(s: &str) -> Result<u32, String> {
+    s.parse::<u32>()
+        .ok()
+        .filter(|&n| tty3d::Threads::new(n).is_some())
+        .ok_or_else(|| {
+            format!(
+                "expected a whole number of threads from 1 to {}, found `{s}`",
+                tty3d::Threads::MAX
+            )
+        })
 }
 
 fn parse_light(s: &str) -> Result<Light, String> {
@@ -668,6 +685,11 @@ impl Settings {
             } else {
                 Textures::On
             })
+            .with_threads(
+                a.threads
+                    .and_then(tty3d::Threads::new)
+                    .unwrap_or_else(tty3d::Threads::available),
+            )
     }
 
     /// The camera for `mesh` (already fitted unless `--no-fit`) on an image of `pixels`

@@ -74,7 +74,8 @@ pub use load::{
 pub use mesh::{Material, Mesh, MeshError};
 pub use present::Presenter;
 pub use render::{
-    Antialias, Culling, Mode, PixelAspect, RenderOptions, Renderer, Textures, render,
+    Antialias, Culling, Mode, PARALLEL_FACES, PixelAspect, RenderOptions, Renderer, Textures,
+    Threads, render,
 };
 pub use shade::{Light, Lighting, Shading};
 pub use shapes::{BUILTIN_NAMES, builtin, to_obj, uv_sphere};

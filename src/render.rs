@@ -12,7 +12,7 @@ use crate::camera::{Camera, Projection, View};
 use crate::clip::{
     Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect, guard_band,
 };
-use crate::framebuffer::{Framebuffer, Rgb};
+use crate::framebuffer::{Band, Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
 use crate::shade::{
@@ -69,6 +69,43 @@ pub struct RenderOptions {
     pub textures: Textures,
     /// Whether faces turned away on closed parts are skipped (the picture is the same).
     pub culling: Culling,
+    /// How many threads a frame of a big scene may use (the picture is the same).
+    pub threads: Threads,
+}
+
+/// How many threads a frame may use: 1 (the default) draws on the calling thread alone.
+///
+/// Scenes of at least [`PARALLEL_FACES`] faces are then drawn by that many threads, each
+/// a share of the faces; smaller ones on the calling thread, where starting threads would
+/// not pay. The frame is the same, byte for byte, whatever the number.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Threads(u32);
+
+impl Default for Threads {
+    fn default() -> Self {
+        Threads(1)
+    }
+}
+
+impl Threads {
+    /// The most threads a frame may be split into.
+    pub const MAX: u32 = 256;
+
+    /// Up to `n` threads; `None` unless 1 ≤ n ≤ [`Threads::MAX`].
+    pub fn new(n: u32) -> Option<Threads> {
+        (1..=Self::MAX).contains(&n).then_some(Threads(n))
+    }
+
+    /// As many threads as the machine runs at once (1 when it cannot be told).
+    pub fn available() -> Threads {
+        let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Threads(n.clamp(1, Self::MAX as usize) as u32)
+    }
+
+    /// The number of threads.
+    pub fn get(self) -> u32 {
+        self.0
+    }
 }
 
 /// Whether faces turned away from the eye are skipped.
@@ -136,6 +173,12 @@ impl RenderOptions {
         self
     }
 
+    /// These options using up to `threads` threads for a frame of a big scene.
+    pub fn with_threads(mut self, threads: Threads) -> Self {
+        self.threads = threads;
+        self
+    }
+
     /// These options culling as `culling` says.
     pub fn with_culling(mut self, culling: Culling) -> Self {
         self.culling = culling;
@@ -179,20 +222,42 @@ impl Default for PixelAspect {
 /// a frame allocates nothing once the buffers have grown to the model's size.
 #[derive(Clone, Debug, Default)]
 pub struct Renderer {
+    /// The vertices of the mesh being drawn, as every thread sees them.
+    vertices: Vertices,
+    /// The working buffers of each thread.
+    scratch: Vec<Scratch>,
+    /// The image rendered at a higher resolution when anti-aliasing.
+    supersampled: Framebuffer,
+    /// The frames of the threads beyond the first, merged into the frame when drawn.
+    private: Vec<Framebuffer>,
+    /// Faces skipped as turned away in the last frame.
+    culled: usize,
+}
+
+/// The vertices of the mesh being drawn, transformed once a frame and read by every thread.
+#[derive(Clone, Debug, Default)]
+struct Vertices {
     /// Each vertex in camera space.
     camera_space: Vec<Vec3>,
     /// Each vertex in fixed-point pixels, valid where `simple` is true.
     fixed: Vec<Fixed>,
     /// In front of the near plane and inside the guard band: usable without clipping.
     simple: Vec<bool>,
-    /// Per part of the mesh being drawn: ±1 when its faces turned away are skipped this
-    /// frame (its winding, outward or inward, as placed), 0 when all are drawn; empty
-    /// when nothing is culled.
+    /// Per part of the mesh: ±1 when its faces turned away are skipped this frame (its
+    /// winding, outward or inward, as placed), 0 when all are drawn; empty when nothing
+    /// is culled.
     facing: Vec<i8>,
     /// Per vertex: whether a face of it is not clearly turned away (see [`turned_away`]).
     near_front: Vec<bool>,
-    /// Faces skipped as turned away in the last frame.
-    culled: usize,
+    /// A face's fixed-point corners while culling is prepared.
+    poly_fixed: Vec<Fixed>,
+}
+
+/// The working buffers of one thread: what one face needs on its way to pixels. Aligned
+/// to two cache lines, so that threads writing their own never share a line.
+#[derive(Clone, Debug, Default)]
+#[repr(align(128))]
+struct Scratch {
     poly: Vec<Vec3>,
     clipped: Vec<Vec3>,
     screen: Vec<Vec2>,
@@ -205,15 +270,34 @@ pub struct Renderer {
     corner_uvs: Vec<Vec2>,
     /// The vertex colours of the face being drawn, in linear light (lit).
     corner_colours: Vec<[f32; 3]>,
-    /// Whether the mesh being drawn has a material that is textured or unlit, so that its
-    /// faces must be asked whether they need the per-pixel shader.
-    pixel_materials: bool,
-    /// The image rendered at a higher resolution when anti-aliasing.
-    supersampled: Framebuffer,
     /// The covered spans (row, first, end) of the face being drawn.
     spans: Vec<(u32, u32, u32)>,
     filler: PolygonFiller,
+    /// Faces skipped as turned away by this thread.
+    culled: usize,
+    /// Its marks of the vertices of faces not turned away (see [`Vertices::near_front`]).
+    near_front: Vec<bool>,
 }
+
+/// Everything a thread needs to draw one mesh of the frame: shared, read-only.
+struct Pass<'a> {
+    mesh: &'a Mesh,
+    placed: &'a Placement,
+    view: &'a View,
+    proj: &'a Projection,
+    light: &'a LightSetup,
+    vertices: &'a Vertices,
+    mode: Mode,
+    /// Whether the mesh has a material that is textured or unlit, so that its faces must
+    /// be asked whether they need the per-pixel shader.
+    pixel_materials: bool,
+    /// The image's size in pixels.
+    size: (u32, u32),
+}
+
+/// The fewest faces a frame must have for its bands to be drawn by several threads:
+/// below it, starting the threads costs more than they save (see the README's figures).
+pub const PARALLEL_FACES: usize = 16_384;
 
 impl Renderer {
     /// A renderer with empty working buffers.
@@ -252,6 +336,13 @@ impl Renderer {
     /// Clears `fb` and draws every mesh of `scene`, each placed in the world by its
     /// transform (model → world), into one frame: the nearest surface wins across them
     /// as within one, and the depth cue spans them all.
+    ///
+    /// With [`RenderOptions::threads`] above 1 and a scene of at least [`PARALLEL_FACES`]
+    /// faces, the vertices are transformed in parallel, and each thread draws a share of
+    /// each mesh's faces into a frame of its own; those frames are merged pixel by pixel
+    /// by the same depth test. The test keeps the nearest sample and settles a tie by the
+    /// larger colour, whatever the order (it is a maximum), so the frame is the same,
+    /// byte for byte, with any number of threads.
     pub fn render_scene(
         &mut self,
         scene: &[(&Mesh, Mat4)],
@@ -278,38 +369,80 @@ impl Renderer {
         };
         let mut light = LightSetup::new(&options.lighting, &view, depth_range, options.background);
         light.textures = options.textures == Textures::On;
+        let faces: usize = scene.iter().map(|(m, _)| m.face_count()).sum();
+        let threads = if faces >= PARALLEL_FACES {
+            (options.threads.get() as usize).min(fb.height() as usize)
+        } else {
+            1
+        };
         for &(mesh, transform) in scene {
             let placed = Placement::of(transform);
-            self.transform_vertices(mesh, &placed, &view, &proj);
-            self.pixel_materials = mesh
-                .materials()
-                .iter()
-                .any(|m| m.unlit || (light.textures && m.texture.is_some()));
-            match options.mode {
-                Mode::Solid => {
-                    self.prepare_culling(mesh, &placed, options.culling);
-                    for i in 0..mesh.face_count() {
-                        self.fill_face(mesh, i, &placed, &view, &proj, &light, fb);
-                    }
-                }
-                Mode::Wireframe => {
-                    for i in 0..mesh.face_count() {
-                        self.gather(mesh.face(i));
-                        let base = face_colour(mesh, i, light.textures);
-                        let colour = flat_color(base, newell_normal(&self.poly));
-                        let f = mesh.face(i);
-                        for k in 0..f.len() {
-                            let (a, b) = (f[k], f[(k + 1) % f.len()]);
-                            self.segment(a, b, colour, &view, &proj, fb);
-                        }
-                    }
+            self.vertices
+                .transform(mesh, &placed, &view, &proj, threads);
+            if self.scratch.len() < threads {
+                self.scratch.resize_with(threads, Scratch::default);
+            }
+            if options.mode == Mode::Solid {
+                let (culling, scratch) = (options.culling, &mut self.scratch);
+                self.vertices
+                    .prepare_culling(mesh, &placed, culling, threads, scratch);
+            }
+            let pass = Pass {
+                mesh,
+                placed: &placed,
+                view: &view,
+                proj: &proj,
+                light: &light,
+                vertices: &self.vertices,
+                mode: options.mode,
+                pixel_materials: mesh
+                    .materials()
+                    .iter()
+                    .any(|m| m.unlit || (light.textures && m.texture.is_some())),
+                size: (fb.width(), fb.height()),
+            };
+            if self.scratch.len() < threads {
+                self.scratch.resize_with(threads, Scratch::default);
+            }
+            let (faces, segments) = (mesh.face_count(), mesh.segments().len());
+            if threads <= 1 {
+                pass.draw(&mut self.scratch[0], &mut fb.band(), 0..faces, 0..segments);
+                continue;
+            }
+            // Each thread draws its share of the faces into a frame of its own; the frames
+            // are then merged pixel by pixel with the same depth test.
+            self.private.resize_with(threads - 1, Framebuffer::default);
+            for p in &mut self.private {
+                if p.width() != fb.width() || p.height() != fb.height() {
+                    p.resize(fb.width(), fb.height());
+                } else {
+                    p.clear();
                 }
             }
-            let segment_colour = mesh.materials()[0].diffuse;
-            for &[a, b] in mesh.segments() {
-                self.segment(a, b, segment_colour, &view, &proj, fb);
+            let share = |k: usize, n: usize| k * n / threads..(k + 1) * n / threads;
+            std::thread::scope(|s| {
+                let mut scratch = self.scratch.iter_mut();
+                let own = scratch.next();
+                for (k, (private, scratch)) in self.private.iter_mut().zip(scratch).enumerate() {
+                    let pass = &pass;
+                    s.spawn(move || {
+                        let (f, g) = (share(k + 1, faces), share(k + 1, segments));
+                        pass.draw(scratch, &mut private.band(), f, g)
+                    });
+                }
+                if let Some(scratch) = own {
+                    pass.draw(scratch, &mut fb.band(), share(0, faces), share(0, segments));
+                }
+            });
+            for private in &self.private {
+                fb.merge(private);
             }
         }
+        self.culled = self
+            .scratch
+            .iter_mut()
+            .map(|s| std::mem::take(&mut s.culled))
+            .sum();
         if let Some(bg) = options.background {
             fb.fill_background(bg);
         }
@@ -346,36 +479,67 @@ impl Renderer {
         fb.resolve(&hi, k, need, options.background);
         self.supersampled = hi;
     }
+}
 
-    /// Camera space for every vertex, and fixed-point pixels for those that need no clipping.
-    fn transform_vertices(
+impl Vertices {
+    /// Camera space for every vertex, and fixed-point pixels for those that need no
+    /// clipping; in `threads` runs of vertices at once when more than one.
+    fn transform(
         &mut self,
         mesh: &Mesh,
         placed: &Placement,
         view: &View,
         proj: &Projection,
+        threads: usize,
     ) {
-        let near = view.near();
-        let guard = guard_band(proj);
-        self.camera_space.clear();
-        self.fixed.clear();
-        self.simple.clear();
-        for &p in mesh.positions() {
-            let c = view.to_camera(placed.point(p));
-            self.camera_space.push(c);
-            let s = if c.z <= -near {
-                proj.project(c)
-            } else {
-                Vec2::NAN
+        let n = mesh.positions().len();
+        self.camera_space.resize(n, Vec3::ZERO);
+        self.fixed.resize(n, Fixed { x: 0, y: 0 });
+        self.simple.resize(n, false);
+        let one =
+            |positions: &[Vec3], camera: &mut [Vec3], fixed: &mut [Fixed], simple: &mut [bool]| {
+                let near = view.near();
+                let guard = guard_band(proj);
+                for (((&p, c), f), s) in positions.iter().zip(camera).zip(fixed).zip(simple) {
+                    *c = view.to_camera(placed.point(p));
+                    let at = if c.z <= -near {
+                        proj.project(*c)
+                    } else {
+                        Vec2::NAN
+                    };
+                    *s = guard.contains(at); // false for NaN
+                    *f = if *s {
+                        Fixed::from_pixels(at)
+                    } else {
+                        Fixed { x: 0, y: 0 }
+                    };
+                }
             };
-            let simple = guard.contains(s); // false for NaN
-            self.simple.push(simple);
-            self.fixed.push(if simple {
-                Fixed::from_pixels(s)
-            } else {
-                Fixed { x: 0, y: 0 }
-            });
+        if threads <= 1 {
+            return one(
+                mesh.positions(),
+                &mut self.camera_space,
+                &mut self.fixed,
+                &mut self.simple,
+            );
         }
+        let chunk = n.div_ceil(threads).max(1);
+        std::thread::scope(|s| {
+            let mut runs = mesh
+                .positions()
+                .chunks(chunk)
+                .zip(self.camera_space.chunks_mut(chunk))
+                .zip(self.fixed.chunks_mut(chunk))
+                .zip(self.simple.chunks_mut(chunk));
+            let first = runs.next();
+            for (((p, c), f), v) in runs {
+                let one = &one;
+                s.spawn(move || one(p, c, f, v));
+            }
+            if let Some((((p, c), f), v)) = first {
+                one(p, c, f, v);
+            }
+        });
     }
 
     /// Decides, for each closed part of `mesh` (see [`Culling::Closed`]), whether its
@@ -384,7 +548,16 @@ impl Renderer {
     /// as the filler sees it). Marks the vertices of the faces that are not turned away,
     /// so that a back face beside a front face (on the silhouette, where rounding could let
     /// it win a pixel) is still drawn and the picture stays exactly the unculled one.
-    fn prepare_culling(&mut self, mesh: &Mesh, placed: &Placement, culling: Culling) {
+    /// With `threads` above 1 the faces are looked at by that many threads, each with
+    /// one of `scratch`'s buffers (it has at least that many).
+    fn prepare_culling(
+        &mut self,
+        mesh: &Mesh,
+        placed: &Placement,
+        culling: Culling,
+        threads: usize,
+        scratch: &mut [Scratch],
+    ) {
         self.facing.clear();
         if culling == Culling::Off || mesh.face_count() == 0 {
             return;
@@ -404,109 +577,174 @@ impl Renderer {
                 self.facing[parts.part_of(v as u32)] = 0;
             }
         }
+        let n = mesh.positions().len();
         self.near_front.clear();
-        self.near_front.resize(mesh.positions().len(), false);
-        for f in mesh.faces() {
-            let facing = self.facing[parts.part_of(f[0])];
-            if facing == 0 {
-                continue;
+        self.near_front.resize(n, false);
+        let faces = mesh.face_count();
+        let (facing, fixed) = (&self.facing, &self.fixed);
+        if threads <= 1 {
+            let (poly, marks) = (&mut self.poly_fixed, &mut self.near_front);
+            return mark_front(mesh, 0..faces, facing, fixed, poly, marks);
+        }
+        // Each thread marks from a share of the faces; the marks are then joined.
+        let share = |k: usize| k * faces / threads..(k + 1) * faces / threads;
+        let others = &mut scratch[1..threads];
+        std::thread::scope(|s| {
+            for (k, other) in others.iter_mut().enumerate() {
+                s.spawn(move || {
+                    other.near_front.clear();
+                    other.near_front.resize(n, false);
+                    let (poly, marks) = (&mut other.poly_fixed, &mut other.near_front);
+                    mark_front(mesh, share(k + 1), facing, fixed, poly, marks);
+                });
             }
-            self.poly_fixed.clear();
-            self.poly_fixed
-                .extend(f.iter().map(|&v| self.fixed[v as usize]));
-            if !turned_away(&self.poly_fixed, facing) {
-                for &v in f {
-                    self.near_front[v as usize] = true;
-                }
+            let (poly, marks) = (&mut self.poly_fixed, &mut self.near_front);
+            mark_front(mesh, share(0), facing, fixed, poly, marks);
+        });
+        for other in others.iter() {
+            for (mark, &theirs) in self.near_front.iter_mut().zip(&other.near_front) {
+                *mark |= theirs;
             }
         }
     }
+}
 
-    /// Copies face `f`'s camera-space vertices into `self.poly`.
-    fn gather(&mut self, f: &[u32]) {
-        self.poly.clear();
-        self.poly
-            .extend(f.iter().map(|&i| self.camera_space[i as usize]));
+/// Marks in `marks` the vertices of those faces `faces` of `mesh` that are on a part being
+/// culled (`facing`, per part) and not turned away, as their corners `fixed` say.
+fn mark_front(
+    mesh: &Mesh,
+    faces: std::ops::Range<usize>,
+    facing: &[i8],
+    fixed: &[Fixed],
+    poly: &mut Vec<Fixed>,
+    marks: &mut [bool],
+) {
+    let parts = mesh.closed_parts();
+    for i in faces {
+        let f = mesh.face(i);
+        let facing = facing[parts.part_of(f[0])];
+        if facing == 0 {
+            continue;
+        }
+        poly.clear();
+        poly.extend(f.iter().map(|&v| fixed[v as usize]));
+        if !turned_away(poly, facing) {
+            for &v in f {
+                marks[v as usize] = true;
+            }
+        }
+    }
+}
+
+impl Pass<'_> {
+    /// Draws the mesh's faces `faces` (filled or as edges) and segments `segments` into
+    /// `band`.
+    fn draw(
+        &self,
+        scratch: &mut Scratch,
+        band: &mut Band,
+        faces: std::ops::Range<usize>,
+        segments: std::ops::Range<usize>,
+    ) {
+        let mesh = self.mesh;
+        match self.mode {
+            Mode::Solid => {
+                for i in faces {
+                    self.fill_face(scratch, i, band);
+                }
+            }
+            Mode::Wireframe => {
+                for i in faces {
+                    let f = mesh.face(i);
+                    self.gather(scratch, f);
+                    let base = face_colour(mesh, i, self.light.textures);
+                    let colour = flat_color(base, newell_normal(&scratch.poly));
+                    for k in 0..f.len() {
+                        let (a, b) = (f[k], f[(k + 1) % f.len()]);
+                        self.segment(a, b, colour, band);
+                    }
+                }
+            }
+        }
+        let segment_colour = mesh.materials()[0].diffuse;
+        for &[a, b] in &mesh.segments()[segments] {
+            self.segment(a, b, segment_colour, band);
+        }
+    }
+
+    /// Copies face `f`'s camera-space vertices into `scratch.poly`.
+    fn gather(&self, scratch: &mut Scratch, f: &[u32]) {
+        scratch.poly.clear();
+        scratch
+            .poly
+            .extend(f.iter().map(|&i| self.vertices.camera_space[i as usize]));
     }
 
     /// Fills face `i` with a perspective-correct depth test: coverage by the filler, then
     /// colour span by span from the flat or the lit [`SpanShader`].
-    #[allow(clippy::too_many_arguments)]
-    fn fill_face(
-        &mut self,
-        mesh: &Mesh,
-        i: usize,
-        placed: &Placement,
-        view: &View,
-        proj: &Projection,
-        light: &LightSetup,
-        fb: &mut Framebuffer,
-    ) {
+    fn fill_face(&self, s: &mut Scratch, i: usize, band: &mut Band) {
+        let (mesh, vertices, proj, view, light) =
+            (self.mesh, self.vertices, self.proj, self.view, self.light);
         let f = mesh.face(i);
-        self.poly_fixed.clear();
-        let all_simple = f.iter().all(|&v| self.simple[v as usize]);
+        s.poly_fixed.clear();
+        let all_simple = f.iter().all(|&v| vertices.simple[v as usize]);
         if all_simple {
             // The common case: shared vertices snap to the same fixed point in every face.
-            self.poly_fixed
-                .extend(f.iter().map(|&v| self.fixed[v as usize]));
-            if !PolygonFiller::may_cover(&self.poly_fixed, fb.width(), fb.height()) {
+            s.poly_fixed
+                .extend(f.iter().map(|&v| vertices.fixed[v as usize]));
+            if !PolygonFiller::may_cover(&s.poly_fixed, band.width(), band.rows()) {
                 return; // between pixel centres or off the image
             }
             // (Culling::Off leaves `facing` empty, and the closed parts are never asked for.)
-            if !self.facing.is_empty()
-                && let facing = self.facing[mesh.closed_parts().part_of(f[0])]
+            if !vertices.facing.is_empty()
+                && let facing = vertices.facing[mesh.closed_parts().part_of(f[0])]
                 && facing != 0
-                && turned_away(&self.poly_fixed, facing)
-                && !f.iter().any(|&v| self.near_front[v as usize])
+                && turned_away(&s.poly_fixed, facing)
+                && !f.iter().any(|&v| vertices.near_front[v as usize])
             {
-                self.culled += 1;
+                s.culled += 1;
                 return; // hidden behind its part's own front faces
             }
         }
-        self.gather(f);
+        self.gather(s, f);
         if !all_simple {
-            clip_polygon_near(&self.poly, view.near(), &mut self.clipped);
-            self.screen.clear();
-            self.screen
-                .extend(self.clipped.iter().map(|&c| proj.project(c)));
+            clip_polygon_near(&s.poly, view.near(), &mut s.clipped);
+            s.screen.clear();
+            s.screen.extend(s.clipped.iter().map(|&c| proj.project(c)));
             let guard = guard_band(proj);
-            let pts = if self.screen.iter().all(|&s| guard.contains(s)) {
-                &self.screen
+            let pts = if s.screen.iter().all(|&p| guard.contains(p)) {
+                &s.screen
             } else {
                 clip_polygon_rect(
-                    &self.screen,
+                    &s.screen,
                     guard,
-                    &mut self.screen_scratch,
-                    &mut self.screen_clipped,
+                    &mut s.screen_scratch,
+                    &mut s.screen_clipped,
                 );
-                &self.screen_clipped
+                &s.screen_clipped
             };
-            self.poly_fixed
-                .extend(pts.iter().map(|&s| Fixed::from_pixels(s)));
+            s.poly_fixed
+                .extend(pts.iter().map(|&p| Fixed::from_pixels(p)));
         }
         // Coverage first: most faces of a detailed model cover no pixel centre at terminal
         // resolution, and those need no shading at all.
-        self.spans.clear();
-        let spans = &mut self.spans;
-        self.filler
-            .fill(&self.poly_fixed, fb.width(), fb.height(), |y, x0, x1| {
+        s.spans.clear();
+        let spans = &mut s.spans;
+        s.filler
+            .fill(&s.poly_fixed, band.width(), band.rows(), |y, x0, x1| {
                 spans.push((y, x0, x1))
             });
-        if self.spans.is_empty() {
+        if s.spans.is_empty() {
             return;
         }
-        let normal = newell_normal(&self.poly);
+        let normal = newell_normal(&s.poly);
         if normal == Vec3::ZERO || !normal.is_finite() {
             return; // zero area in camera space
         }
         let colour = flat_color(mesh.face_color(i), normal);
-        let centroid = self.poly.iter().copied().sum::<Vec3>() / self.poly.len() as f32;
+        let centroid = s.poly.iter().copied().sum::<Vec3>() / s.poly.len() as f32;
         // The face's depth range, from its nearest and farthest vertex as drawn.
-        let drawn = if all_simple {
-            &self.poly
-        } else {
-            &self.clipped
-        };
+        let drawn = if all_simple { &s.poly } else { &s.clipped };
         let (near_z, far_z) = drawn
             .iter()
             .fold((f32::NEG_INFINITY, f32::INFINITY), |(hi, lo), p| {
@@ -514,21 +752,22 @@ impl Renderer {
             });
         let plane = DepthPlane::new(normal, centroid, proj, (1.0 / -far_z, 1.0 / -near_z));
         if light.classic && !(self.pixel_materials && needs_pixels(mesh, i, light.textures)) {
-            return shade_spans(&self.spans, &plane, &FlatShader(colour), fb);
+            return shade_spans(&s.spans, &plane, &FlatShader(colour), band);
         }
+        let placed = self.placed;
         let face = FaceShading::new(
             mesh,
             i,
-            &self.poly,
+            &s.poly,
             normal,
             &|n| view.direction_to_camera(placed.normal(n)),
             light,
-            &mut self.corner_normals,
-            &mut self.corner_uvs,
-            &mut self.corner_colours,
+            &mut s.corner_normals,
+            &mut s.corner_uvs,
+            &mut s.corner_colours,
         );
         // A textured triangle wholly in front takes its coordinates from the pixel.
-        let uv_plane = match (all_simple, &self.poly[..], &self.corner_uvs[..]) {
+        let uv_plane = match (all_simple, &s.poly[..], &s.corner_uvs[..]) {
             (true, &[a, b, c], &[ta, tb, tc]) => UvPlane::new(
                 [a, b, c].map(|p| proj.project(p)),
                 [a, b, c].map(|p| -p.z),
@@ -538,29 +777,24 @@ impl Renderer {
         };
         let shader = LitShader {
             face,
-            poly: &self.poly,
-            corner_normals: &self.corner_normals,
-            corner_uvs: &self.corner_uvs,
-            corner_colours: &self.corner_colours,
+            poly: &s.poly,
+            corner_normals: &s.corner_normals,
+            corner_uvs: &s.corner_uvs,
+            corner_colours: &s.corner_colours,
             row_step: plane.row_step(),
             uv_plane,
             light,
             proj,
         };
-        shade_spans(&self.spans, &plane, &shader, fb);
+        shade_spans(&s.spans, &plane, &shader, band);
     }
 
-    /// Draws the edge from vertex `a` to vertex `b`: near-clipped, depth-tested, exact endpoints.
-    fn segment(
-        &mut self,
-        a: u32,
-        b: u32,
-        colour: Rgb,
-        view: &View,
-        proj: &Projection,
-        fb: &mut Framebuffer,
-    ) {
-        let (ca, cb) = (self.camera_space[a as usize], self.camera_space[b as usize]);
+    /// Draws the edge from vertex `a` to vertex `b`: near-clipped, depth-tested, exact
+    /// endpoints.
+    fn segment(&self, a: u32, b: u32, colour: Rgb, band: &mut Band) {
+        let (view, proj) = (self.view, self.proj);
+        let camera_space = &self.vertices.camera_space;
+        let (ca, cb) = (camera_space[a as usize], camera_space[b as usize]);
         let Some((ca, cb)) = clip_segment_near(ca, cb, view.near()) else {
             return;
         };
@@ -569,7 +803,7 @@ impl Renderer {
         // Only the part over the image (and one pixel around it) is walked.
         let rect = Rect {
             min: Vec2::splat(-1.0),
-            max: Vec2::new(fb.width() as f32 + 1.0, fb.height() as f32 + 1.0),
+            max: Vec2::new(self.size.0 as f32 + 1.0, self.size.1 as f32 + 1.0),
         };
         let Some((t0, t1)) = clip_segment_rect(sa, sb, rect) else {
             return;
@@ -581,7 +815,7 @@ impl Renderer {
         let pixel = |p: Vec2| (p.x.floor() as i32, p.y.floor() as i32);
         line_pixels(pixel(pa), pixel(pb), |x, y, t| {
             if x >= 0 && y >= 0 {
-                fb.plot(x as u32, y as u32, za + (zb - za) * t, colour);
+                band.plot(x as u32, y as u32, za + (zb - za) * t, colour);
             }
         });
     }
@@ -661,11 +895,11 @@ fn shade_spans(
     spans: &[(u32, u32, u32)],
     plane: &DepthPlane,
     shader: &impl SpanShader,
-    fb: &mut Framebuffer,
+    band: &mut Band,
 ) {
     for &(y, x0, x1) in spans {
         let (inv, step) = plane.span(x0, x1, y);
-        shader.shade_span(fb, y, x0, x1, inv, step);
+        shader.shade_span(band, y, x0, x1, inv, step);
     }
 }
 
@@ -845,7 +1079,7 @@ mod tests {
             .map(|&c| Fixed::from_pixels(proj.project(c)))
             .collect();
         let mut covered = 0;
-        PolygonFiller::default().fill(&fixed, 60, 40, |y, x0, x1| {
+        PolygonFiller::default().fill(&fixed, 60, 0..40, |y, x0, x1| {
             for x in x0..x1 {
                 covered += 1;
                 assert!(fb.pixel(x, y).is_some(), "({x}, {y}) covered but not drawn");

@@ -16,4 +16,5 @@ mod properties;
 mod roundtrip;
 mod screen;
 mod textures;
+mod threads;
 mod viewer;

@@ -66,12 +66,14 @@ struct Edge {
 
 impl Edge {
     /// The edge from `top` to `bottom` (top.y < bottom.y), or `None` when it crosses no
-    /// row centre of an image `height` rows tall.
-    fn new(top: Fixed, bottom: Fixed, height: i64) -> Option<Edge> {
+    /// row centre of the rows `rows`.
+    fn new(top: Fixed, bottom: Fixed, rows: (i64, i64)) -> Option<Edge> {
         let (dx, dy) = (bottom.x - top.x, bottom.y - top.y);
-        // Rows whose centre j·S + S/2 lies in [top.y, bottom.y): top inclusive, bottom exclusive.
-        let first = ceil_div(top.y - HALF, SUBPIXEL).max(0);
-        let end = ceil_div(bottom.y - HALF, SUBPIXEL).min(height);
+        // Rows whose centre j·S + S/2 lies in [top.y, bottom.y): top inclusive, bottom
+        // exclusive. Its crossing on the first of them is found directly (not stepped to),
+        // and exactly, so a band of rows gets the spans the whole image has there.
+        let first = ceil_div(top.y - HALF, SUBPIXEL).max(rows.0);
+        let end = ceil_div(bottom.y - HALF, SUBPIXEL).min(rows.1);
         if first >= end {
             return None;
         }
@@ -118,7 +120,8 @@ pub struct PolygonFiller {
 
 impl PolygonFiller {
     /// Calls `span(y, x0, x1)` for every run of covered pixels `x0..x1` (x1 exclusive) of
-    /// row `y`, clipped to a `width × height` image, rows in increasing order.
+    /// row `y`, clipped to an image `width` pixels wide and to the rows `rows`, rows in
+    /// increasing order.
     ///
     /// The polygon is closed (last vertex joins the first) and may be concave; a
     /// self-intersecting one is filled by the even–odd rule. Horizontal edges and
@@ -127,9 +130,10 @@ impl PolygonFiller {
         &mut self,
         polygon: &[Fixed],
         width: u32,
-        height: u32,
+        rows: std::ops::Range<u32>,
         mut span: impl FnMut(u32, u32, u32),
     ) {
+        let rows = (rows.start as i64, rows.end as i64);
         self.edges.clear();
         let Some(&last) = polygon.last() else {
             return;
@@ -147,7 +151,7 @@ impl PolygonFiller {
             if top.y == bottom.y {
                 continue;
             }
-            if let Some(e) = Edge::new(top, bottom, height as i64) {
+            if let Some(e) = Edge::new(top, bottom, rows) {
                 j0 = j0.min(e.first);
                 j1 = j1.max(e.end);
                 self.edges.push(e);
@@ -173,10 +177,10 @@ impl PolygonFiller {
         }
     }
 
-    /// Whether the polygon's bounding box holds a pixel centre of a `width × height`
-    /// image: a cheap test that skips most sub-pixel and off-screen faces before any
-    /// shading is done for them.
-    pub fn may_cover(polygon: &[Fixed], width: u32, height: u32) -> bool {
+    /// Whether the polygon's bounding box holds a pixel centre of the rows `rows` of an
+    /// image `width` pixels wide: a cheap test that skips most sub-pixel and off-screen
+    /// faces before any shading is done for them.
+    pub fn may_cover(polygon: &[Fixed], width: u32, rows: std::ops::Range<u32>) -> bool {
         let Some(&first) = polygon.first() else {
             return false;
         };
@@ -188,10 +192,11 @@ impl PolygonFiller {
             hi.y = hi.y.max(p.y);
         }
         // Centres k·S + S/2 in [lo, hi): k from ⌈(lo − S/2)/S⌉ up to ⌈(hi − S/2)/S⌉, within the image.
-        let any = |lo: i64, hi: i64, n: u32| {
-            ceil_div(lo - HALF, SUBPIXEL).max(0) < ceil_div(hi - HALF, SUBPIXEL).min(n as i64)
+        let any = |lo: i64, hi: i64, from: u32, to: u32| {
+            ceil_div(lo - HALF, SUBPIXEL).max(from as i64)
+                < ceil_div(hi - HALF, SUBPIXEL).min(to as i64)
         };
-        any(lo.x, hi.x, width) && any(lo.y, hi.y, height)
+        any(lo.x, hi.x, 0, width) && any(lo.y, hi.y, rows.start, rows.end)
     }
 }
 
@@ -221,7 +226,7 @@ mod tests {
         let mut counts = vec![0u32; (w * h) as usize];
         let mut filler = PolygonFiller::default();
         for p in polys {
-            filler.fill(p, w, h, |y, x0, x1| {
+            filler.fill(p, w, 0..h, |y, x0, x1| {
                 for x in x0..x1 {
                     counts[(y * w + x) as usize] += 1;
                 }
@@ -346,19 +351,41 @@ mod tests {
     fn may_cover_skips_boxes_without_a_pixel_centre() {
         // Between the centres of pixels 0 and 1 (x in [0.6, 1.4]): no centre inside.
         let thin = vec![px(0.6, 0.0), px(1.4, 0.0), px(1.0, 3.0)];
-        assert!(!PolygonFiller::may_cover(&thin, 4, 4));
+        assert!(!PolygonFiller::may_cover(&thin, 4, 0..4));
         assert!(PolygonFiller::may_cover(
             &[px(0.4, 0.0), px(1.4, 0.0), px(1.0, 3.0)],
             4,
-            4
+            0..4
         ));
         // Off the image.
         assert!(!PolygonFiller::may_cover(
             &[px(5.0, 0.0), px(9.0, 0.0), px(7.0, 3.0)],
             4,
-            4
+            0..4
         ));
-        assert!(!PolygonFiller::may_cover(&[], 4, 4));
+        assert!(!PolygonFiller::may_cover(&[], 4, 0..4));
+        // Off a band of rows: rows 0 to 2 have centres in it, rows 3 and on do not.
+        let tall = [px(0.0, 0.0), px(4.0, 0.0), px(2.0, 3.0)];
+        assert!(PolygonFiller::may_cover(&tall, 4, 2..4));
+        assert!(!PolygonFiller::may_cover(&tall, 4, 3..8));
+    }
+
+    proptest! {
+        /// Filled band by band, a polygon covers exactly what it covers filled whole.
+        #[test]
+        fn bands_of_rows_get_exactly_the_spans_of_the_whole(
+            pts in prop::collection::vec((-20f32..60.0, -20f32..60.0), 3..9),
+            cut in 0u32..40,
+        ) {
+            let poly: Vec<Fixed> = pts.iter().map(|&(x, y)| px(x, y)).collect();
+            let mut filler = PolygonFiller::default();
+            let mut whole = Vec::new();
+            filler.fill(&poly, 40, 0..40, |y, x0, x1| whole.push((y, x0, x1)));
+            let mut banded = Vec::new();
+            filler.fill(&poly, 40, 0..cut, |y, x0, x1| banded.push((y, x0, x1)));
+            filler.fill(&poly, 40, cut..40, |y, x0, x1| banded.push((y, x0, x1)));
+            prop_assert_eq!(whole, banded);
+        }
     }
 
     proptest! {
@@ -369,7 +396,7 @@ mod tests {
             d in (-9000i64..9000, 1i64..9000),
         ) {
             let (top, bottom) = (Fixed { x: top.0, y: top.1 }, Fixed { x: top.0 + d.0, y: top.1 + d.1 });
-            if let Some(mut e) = Edge::new(top, bottom, 1000) {
+            if let Some(mut e) = Edge::new(top, bottom, (0, 1000)) {
                 for j in e.first..e.end {
                     let cy = j * SUBPIXEL + HALF;
                     let n = top.x * d.1 + (cy - top.y) * d.0 - HALF * d.1;
