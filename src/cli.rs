@@ -151,7 +151,8 @@ pub struct Args {
     pub aa: u32,
 
     /// Threads to draw a big model with (16,384 faces or more), 1 to 256; the picture is
-    /// the same with any number [default: as many as the machine runs at once].
+    /// the same with any number [default: as many as the machine runs at once in the
+    /// viewer and recordings, 1 for one frame].
     #[arg(long, value_parser = parse_threads, value_name = "N")]
     pub threads: Option<u32>,
 
@@ -690,6 +691,17 @@ impl Settings {
                     .and_then(tty3d::Threads::new)
                     .unwrap_or_else(tty3d::Threads::available),
             )
+    }
+
+    /// [`Settings::render_options`] for a single frame: one thread unless `--threads`
+    /// asks for more (a frame is mostly its model's loading, and a preview pays for the
+    /// CPU time of every file it shows).
+    pub fn one_frame_options(&self) -> RenderOptions {
+        let options = self.render_options();
+        match self.args.threads {
+            Some(_) => options,
+            None => options.with_threads(tty3d::Threads::default()),
+        }
     }
 
     /// The camera for `mesh` (already fitted unless `--no-fit`) on an image of `pixels`

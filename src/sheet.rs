@@ -96,7 +96,9 @@ pub fn draw(
             Ok(mesh) => {
                 let camera = settings.camera(&mesh, pixels, Motion::Still);
                 // One frame per model: culling would not pay for finding the closed parts.
-                let options = settings.render_options().with_culling(tty3d::Culling::Off);
+                let options = settings
+                    .one_frame_options()
+                    .with_culling(tty3d::Culling::Off);
                 renderer.render_scene(&[(&mesh, up)], &camera, &options, &mut fb);
                 grid.put_frame_at(&fb, c0 as u16, r0 as u16, encoding);
             }

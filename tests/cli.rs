@@ -1256,3 +1256,47 @@ fn output_html_is_the_frame_as_a_page() {
         assert!(text.contains(&sgr), "#{hex} is not a colour of the frame");
     }
 }
+
+/// `--threads N` draws the same frame as one thread; a bad count is a usage error.
+#[test]
+fn threads_give_the_same_frame_and_a_bad_count_is_a_usage_error() {
+    // The 100,000 faces of a fine sphere, written as OBJ: over the size where threads are used.
+    let mesh = tty3d::uv_sphere(250, 201);
+    assert!(mesh.face_count() >= tty3d::PARALLEL_FACES);
+    let path = temp_file("threads", "sphere.obj", &tty3d::to_obj(&mesh, "sphere"));
+    let p = path.to_str().unwrap();
+    let one = tty3d(&[
+        p,
+        "--frame",
+        "--size",
+        "60x20",
+        "--threads",
+        "1",
+        "--yaw",
+        "33",
+    ]);
+    assert!(one.status.success(), "{}", stderr(&one));
+    for n in ["2", "3", "7"] {
+        let many = tty3d(&[
+            p,
+            "--frame",
+            "--size",
+            "60x20",
+            "--threads",
+            n,
+            "--yaw",
+            "33",
+        ]);
+        assert!(many.status.success(), "{}", stderr(&many));
+        assert_eq!(many.stdout, one.stdout, "--threads {n}");
+    }
+    for bad in ["0", "257", "two", "-1"] {
+        let o = tty3d(&["cube", "--frame", "--threads", bad]);
+        assert_eq!(o.status.code(), Some(2), "--threads {bad}");
+        assert!(
+            stderr(&o).contains("expected a whole number of threads from 1 to 256"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}
