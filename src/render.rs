@@ -119,7 +119,9 @@ pub enum Culling {
     /// On each part of a mesh that is closed and consistently wound (every edge shared by
     /// two faces, once in each direction) and wholly in front of the eye, the faces whose
     /// screen winding is the back one are skipped, except those beside a front face.
-    /// Open or inconsistent parts (a teapot's lid, a scan with holes) draw every face.
+    /// Open or inconsistent parts (a teapot's lid, a scan with holes) draw every face,
+    /// and so does a mesh of more than 8 faces a pixel, where most faces cover no pixel
+    /// centre and culling would cost more than it saves.
     #[default]
     Closed,
     /// Every face is drawn.
@@ -295,6 +297,9 @@ struct Pass<'a> {
     size: (u32, u32),
 }
 
+/// Above this many faces a pixel, a mesh is drawn without culling, which would not pay.
+const CULL_FACES_PER_PIXEL: u64 = 8;
+
 /// The fewest faces a frame must have for its bands to be drawn by several threads:
 /// below it, starting the threads costs more than they save (see the README's figures).
 pub const PARALLEL_FACES: usize = 16_384;
@@ -383,7 +388,13 @@ impl Renderer {
                 self.scratch.resize_with(threads, Scratch::default);
             }
             if options.mode == Mode::Solid {
-                let (culling, scratch) = (options.culling, &mut self.scratch);
+                // With many faces a pixel, most cover no pixel centre and are skipped
+                // before culling would look at them: then its pass over the faces costs
+                // more than it saves (the 1M-triangle sphere at 200x60: 17.7 → 24.9 ms).
+                let dense = mesh.face_count() as u64
+                    > CULL_FACES_PER_PIXEL * fb.width() as u64 * fb.height() as u64;
+                let culling = if dense { Culling::Off } else { options.culling };
+                let scratch = &mut self.scratch;
                 self.vertices
                     .prepare_culling(mesh, &placed, culling, threads, scratch);
             }
