@@ -127,6 +127,16 @@ pub struct Mesh {
     closed: std::sync::OnceLock<ClosedParts>,
 }
 
+/// The largest distance of `points` from `centre`, in f64: the root of the largest
+/// squared distance (the root is monotonic, so it is the largest root, bit for bit), one
+/// square root in all.
+fn farthest(points: impl Iterator<Item = Vec3>, centre: glam::DVec3) -> f64 {
+    points
+        .map(|p| p.as_dvec3().distance_squared(centre))
+        .fold(0.0, f64::max)
+        .sqrt()
+}
+
 /// A face corner without a normal, in [`Mesh::face_normals`].
 pub(crate) const NO_NORMAL: u32 = u32::MAX;
 
@@ -559,11 +569,23 @@ impl Mesh {
         Some(used.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
     }
 
+    /// The vertices that faces or segments use, each once, in order: every vertex when
+    /// all are used (the common case, found in one pass over the indices), so that the
+    /// passes over them read the positions in order rather than once a face corner.
     fn used_positions(&self) -> impl Iterator<Item = Vec3> + '_ {
-        self.indices
+        let mut used = vec![false; self.positions.len()];
+        let mut count = 0;
+        for &i in self.indices.iter().chain(self.segments.iter().flatten()) {
+            let seen = &mut used[i as usize];
+            count += !*seen as usize;
+            *seen = true;
+        }
+        let all = count == self.positions.len();
+        self.positions
             .iter()
-            .chain(self.segments.iter().flatten())
-            .map(|&i| self.positions[i as usize])
+            .zip(used)
+            .filter(move |&(_, u)| all || u)
+            .map(|(&p, _)| p)
     }
 
     /// The radius of the smallest sphere about `centre` holding every used vertex.
@@ -571,10 +593,7 @@ impl Mesh {
     /// Computed in f64, so that coordinates of 1e30 do not overflow and of 1e-30 do not
     /// vanish when squared.
     pub fn radius_about(&self, centre: Vec3) -> f32 {
-        let c = centre.as_dvec3();
-        self.used_positions()
-            .map(|p| p.as_dvec3().distance(c))
-            .fold(0.0, f64::max) as f32
+        farthest(self.used_positions(), centre.as_dvec3()) as f32
     }
 
     /// Centres the model on its bounding box and scales it to fit the unit sphere.
@@ -587,10 +606,7 @@ impl Mesh {
             return;
         };
         let centre = (lo.as_dvec3() + hi.as_dvec3()) * 0.5;
-        let r = self
-            .used_positions()
-            .map(|p| p.as_dvec3().distance(centre))
-            .fold(0.0, f64::max);
+        let r = farthest(self.used_positions(), centre);
         let scale = if r > 0.0 && r.is_finite() {
             1.0 / r
         } else {
