@@ -202,13 +202,7 @@ fn read_image(file: &Path) -> Result<crate::texture::Texture, String> {
 impl ObjParser<'_> {
     /// Handles one logical line; an `Err` is the message for a syntax error on it.
     fn statement(&mut self, line: &[u8], line_no: usize) -> Result<(), String> {
-        let line = match memchr::memchr(b'#', line) {
-            Some(i) => &line[..i],
-            None => line,
-        };
-        let mut tokens = line
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|t| !t.is_empty());
+        let mut tokens = Tokens(line);
         let Some(keyword) = tokens.next() else {
             return Ok(());
         };
@@ -628,6 +622,31 @@ fn resolve(i: i64, count: usize, what: &str) -> Result<u32, String> {
     Ok(zero_based as u32)
 }
 
+/// The words of a line up to its comment: runs of bytes between ASCII whitespace,
+/// ending at the first `#`. (The same words as cutting the line at its first `#` and
+/// splitting the rest at whitespace, in one pass with no search ahead.)
+struct Tokens<'a>(&'a [u8]);
+
+impl<'a> Iterator for Tokens<'a> {
+    type Item = &'a [u8];
+
+    #[inline]
+    fn next(&mut self) -> Option<&'a [u8]> {
+        let start = self.0.iter().position(|b| !b.is_ascii_whitespace())?;
+        let rest = &self.0[start..];
+        if rest[0] == b'#' {
+            self.0 = &[];
+            return None;
+        }
+        let len = rest
+            .iter()
+            .position(|&b| b.is_ascii_whitespace() || b == b'#')
+            .unwrap_or(rest.len());
+        self.0 = &rest[len..];
+        Some(&rest[..len])
+    }
+}
+
 /// The three finite coordinates after `keyword`, or a message naming the one missing or bad.
 fn parse_xyz<'t>(
     tokens: &mut impl Iterator<Item = &'t [u8]>,
@@ -687,6 +706,23 @@ mod tests {
 
     fn error(text: &str) -> String {
         parse(text).err().map(|e| e.to_string()).unwrap_or_default()
+    }
+
+    proptest::proptest! {
+        /// The words of a line are those of cutting it at its first `#` and splitting at
+        /// whitespace.
+        #[test]
+        fn tokens_are_the_words_before_the_comment(
+            line in proptest::collection::vec(proptest::sample::select(b"ab1 \t\x0c#/".to_vec()), 0..40),
+        ) {
+            let cut = match line.iter().position(|&b| b == b'#') {
+                Some(i) => &line[..i],
+                None => &line[..],
+            };
+            let words: Vec<&[u8]> =
+                cut.split(|b| b.is_ascii_whitespace()).filter(|t| !t.is_empty()).collect();
+            proptest::prop_assert_eq!(Tokens(&line).collect::<Vec<_>>(), words);
+        }
     }
 
     #[test]
