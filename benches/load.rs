@@ -113,6 +113,15 @@ fn load_and_render(c: &mut Criterion) {
             black_box(out.len())
         })
     });
+    let two = RenderOptions::default().with_threads(tty3d::Threads::new(2).expect("2 threads"));
+    group.bench_function("render+encode/200x60/2-threads", |b| {
+        b.iter(|| {
+            renderer.render(&fitted, &camera, &two, &mut fb);
+            out.clear();
+            tty3d::write_ansi(&fb, &mut out);
+            black_box(out.len())
+        })
+    });
     group.finish();
     let _ = std::fs::remove_dir_all(obj.parent().unwrap());
 }

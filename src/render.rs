@@ -245,6 +245,8 @@ struct Vertices {
     fixed: Vec<Fixed>,
     /// In front of the near plane and inside the guard band: usable without clipping.
     simple: Vec<bool>,
+    /// Each simple vertex's [`Fixed::first_centres`]; [`NOT_SIMPLE`] for the others.
+    centres: Vec<[i32; 2]>,
     /// Per part of the mesh: ±1 when its faces turned away are skipped this frame (its
     /// winding, outward or inward, as placed), 0 when all are drawn; empty when nothing
     /// is culled.
@@ -296,6 +298,9 @@ struct Pass<'a> {
     /// The image's size in pixels.
     size: (u32, u32),
 }
+
+/// The [`Vertices::centres`] of a vertex that needs clipping (no pixel is this far off).
+const NOT_SIMPLE: [i32; 2] = [i32::MIN, i32::MIN];
 
 /// Above this many faces a pixel, a mesh is drawn without culling, which would not pay.
 const CULL_FACES_PER_PIXEL: u64 = 8;
@@ -507,31 +512,38 @@ impl Vertices {
         self.camera_space.resize(n, Vec3::ZERO);
         self.fixed.resize(n, Fixed { x: 0, y: 0 });
         self.simple.resize(n, false);
-        let one =
-            |positions: &[Vec3], camera: &mut [Vec3], fixed: &mut [Fixed], simple: &mut [bool]| {
-                let near = view.near();
-                let guard = guard_band(proj);
-                for (((&p, c), f), s) in positions.iter().zip(camera).zip(fixed).zip(simple) {
-                    *c = view.to_camera(placed.point(p));
-                    let at = if c.z <= -near {
-                        proj.project(*c)
-                    } else {
-                        Vec2::NAN
-                    };
-                    *s = guard.contains(at); // false for NaN
-                    *f = if *s {
-                        Fixed::from_pixels(at)
-                    } else {
-                        Fixed { x: 0, y: 0 }
-                    };
-                }
-            };
+        self.centres.resize(n, NOT_SIMPLE);
+        let one = |positions: &[Vec3],
+                   camera: &mut [Vec3],
+                   fixed: &mut [Fixed],
+                   simple: &mut [bool],
+                   centres: &mut [[i32; 2]]| {
+            let near = view.near();
+            let guard = guard_band(proj);
+            let out = camera.iter_mut().zip(fixed).zip(simple).zip(centres);
+            for (&p, (((c, f), s), centre)) in positions.iter().zip(out) {
+                *c = view.to_camera(placed.point(p));
+                let at = if c.z <= -near {
+                    proj.project(*c)
+                } else {
+                    Vec2::NAN
+                };
+                *s = guard.contains(at); // false for NaN
+                *f = if *s {
+                    Fixed::from_pixels(at)
+                } else {
+                    Fixed { x: 0, y: 0 }
+                };
+                *centre = if *s { f.first_centres() } else { NOT_SIMPLE };
+            }
+        };
         if threads <= 1 {
             return one(
                 mesh.positions(),
                 &mut self.camera_space,
                 &mut self.fixed,
                 &mut self.simple,
+                &mut self.centres,
             );
         }
         let chunk = n.div_ceil(threads).max(1);
@@ -541,14 +553,15 @@ impl Vertices {
                 .chunks(chunk)
                 .zip(self.camera_space.chunks_mut(chunk))
                 .zip(self.fixed.chunks_mut(chunk))
-                .zip(self.simple.chunks_mut(chunk));
+                .zip(self.simple.chunks_mut(chunk))
+                .zip(self.centres.chunks_mut(chunk));
             let first = runs.next();
-            for (((p, c), f), v) in runs {
+            for ((((p, c), f), v), e) in runs {
                 let one = &one;
-                s.spawn(move || one(p, c, f, v));
+                s.spawn(move || one(p, c, f, v, e));
             }
-            if let Some((((p, c), f), v)) = first {
-                one(p, c, f, v);
+            if let Some(((((p, c), f), v), e)) = first {
+                one(p, c, f, v, e);
             }
         });
     }
@@ -698,14 +711,22 @@ impl Pass<'_> {
             (self.mesh, self.vertices, self.proj, self.view, self.light);
         let f = mesh.face(i);
         s.poly_fixed.clear();
-        let all_simple = f.iter().all(|&v| vertices.simple[v as usize]);
+        // The corners' first pixel centres: the box test without the corners themselves.
+        let (mut lo, mut hi) = ([i32::MAX; 2], [i32::MIN; 2]);
+        let mut all_simple = true;
+        for &v in f {
+            let c = vertices.centres[v as usize];
+            all_simple &= c != NOT_SIMPLE;
+            lo = [lo[0].min(c[0]), lo[1].min(c[1])];
+            hi = [hi[0].max(c[0]), hi[1].max(c[1])];
+        }
         if all_simple {
+            if !PolygonFiller::may_cover_centres(lo, hi, band.width(), band.rows()) {
+                return; // between pixel centres or off the image
+            }
             // The common case: shared vertices snap to the same fixed point in every face.
             s.poly_fixed
                 .extend(f.iter().map(|&v| vertices.fixed[v as usize]));
-            if !PolygonFiller::may_cover(&s.poly_fixed, band.width(), band.rows()) {
-                return; // between pixel centres or off the image
-            }
             // (Culling::Off leaves `facing` empty, and the closed parts are never asked for.)
             if !vertices.facing.is_empty()
                 && let facing = vertices.facing[mesh.closed_parts().part_of(f[0])]

@@ -43,6 +43,21 @@ impl Fixed {
     }
 }
 
+impl Fixed {
+    /// The first pixel column and row whose centres lie at or right of and at or below
+    /// this point: ⌈(x − S/2)/S⌉ and ⌈(y − S/2)/S⌉. A polygon's bounding box holds a
+    /// centre of column i when min ≤ i < max of its corners' columns (⌈·⌉ is monotonic),
+    /// and alike for rows: [`PolygonFiller::may_cover`] from numbers made once a vertex.
+    #[inline]
+    pub fn first_centres(self) -> [i32; 2] {
+        // |x|, |y| < 2³² (the renderer's guard band), so the pixel numbers fit an i32.
+        [
+            ceil_div(self.x - HALF, SUBPIXEL) as i32,
+            ceil_div(self.y - HALF, SUBPIXEL) as i32,
+        ]
+    }
+}
+
 /// An edge oriented downwards (top.y < bottom.y), stepped row by row in exact integers.
 ///
 /// For the row with centre cy the first pixel at or right of the crossing
@@ -177,9 +192,25 @@ impl PolygonFiller {
         }
     }
 
+    /// [`PolygonFiller::may_cover`] from the corners' [`Fixed::first_centres`]: `lo` and
+    /// `hi` their least and greatest column and row.
+    #[inline]
+    pub fn may_cover_centres(
+        lo: [i32; 2],
+        hi: [i32; 2],
+        width: u32,
+        rows: std::ops::Range<u32>,
+    ) -> bool {
+        let any = |lo: i32, hi: i32, from: u32, to: u32| {
+            (lo as i64).max(from as i64) < (hi as i64).min(to as i64)
+        };
+        any(lo[0], hi[0], 0, width) && any(lo[1], hi[1], rows.start, rows.end)
+    }
+
     /// Whether the polygon's bounding box holds a pixel centre of the rows `rows` of an
     /// image `width` pixels wide: a cheap test that skips most sub-pixel and off-screen
     /// faces before any shading is done for them.
+    #[cfg(test)]
     pub fn may_cover(polygon: &[Fixed], width: u32, rows: std::ops::Range<u32>) -> bool {
         let Some(&first) = polygon.first() else {
             return false;
@@ -371,6 +402,23 @@ mod tests {
     }
 
     proptest! {
+        /// The test from the corners' first centres is the test from the corners.
+        #[test]
+        fn may_cover_from_first_centres_is_may_cover(
+            pts in prop::collection::vec((-30f32..50.0, -30f32..50.0), 1..6),
+            rows in (0u32..20, 0u32..30),
+        ) {
+            let poly: Vec<Fixed> = pts.iter().map(|&(x, y)| px(x, y)).collect();
+            let cells: Vec<[i32; 2]> = poly.iter().map(|p| p.first_centres()).collect();
+            let lo = [0, 1].map(|k| cells.iter().map(|c| c[k]).min().unwrap());
+            let hi = [0, 1].map(|k| cells.iter().map(|c| c[k]).max().unwrap());
+            let rows = rows.0..rows.0 + rows.1;
+            prop_assert_eq!(
+                PolygonFiller::may_cover_centres(lo, hi, 20, rows.clone()),
+                PolygonFiller::may_cover(&poly, 20, rows)
+            );
+        }
+
         /// Filled band by band, a polygon covers exactly what it covers filled whole.
         #[test]
         fn bands_of_rows_get_exactly_the_spans_of_the_whole(
