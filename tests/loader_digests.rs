@@ -6,7 +6,7 @@
 //! before the fast paths; a change of a loader that changes a line must be looked at.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use tty3d::{LoadError, Loaded, Mesh};
 
@@ -92,21 +92,6 @@ fn line(name: &str, result: Result<Loaded, LoadError>) -> String {
     }
 }
 
-fn seeds() -> Vec<(PathBuf, Vec<u8>)> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
-    let mut seeds: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(&dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .map(|p| {
-            let bytes = std::fs::read(&p).unwrap();
-            (p, bytes)
-        })
-        .collect();
-    seeds.sort();
-    seeds
-}
-
 /// A fixed sequence of pseudo-random numbers (xorshift64).
 struct Rng(u64);
 
@@ -188,7 +173,7 @@ fn mutate(bytes: &[u8], rng: &mut Rng) -> Vec<u8> {
 fn the_corpus_and_its_mutations_load_as_before() {
     let mut out = String::new();
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
-    for (path, bytes) in seeds() {
+    for (path, bytes) in crate::fuzz::corpus() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let as_named = Path::new(&name);
         writeln!(out, "{}", line(&name, tty3d::parse_model(&bytes, as_named))).unwrap();
