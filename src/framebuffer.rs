@@ -66,75 +66,6 @@ fn depth_test_key(key: &mut Key, depth: &mut f32, inv_depth: f32, colour: Key) {
     }
 }
 
-/// Rows `top..bottom` of a [`Framebuffer`] to draw into (the renderer draws into the
-/// whole image as one band). Coordinates are the whole image's; pixels outside the band
-/// are ignored.
-#[derive(Debug)]
-pub(crate) struct Band<'a> {
-    width: u32,
-    top: u32,
-    bottom: u32,
-    colour: &'a mut [Key],
-    depth: &'a mut [f32],
-}
-
-impl Band<'_> {
-    /// The image's width.
-    #[inline]
-    pub(crate) fn width(&self) -> u32 {
-        self.width
-    }
-
-    /// The band's rows.
-    #[inline]
-    pub(crate) fn rows(&self) -> std::ops::Range<u32> {
-        self.top..self.bottom
-    }
-
-    /// [`Framebuffer::plot`] within the band.
-    #[inline]
-    pub(crate) fn plot(&mut self, x: u32, y: u32, inv_depth: f32, colour: Rgb) {
-        if x < self.width && y >= self.top && y < self.bottom {
-            let i = ((y - self.top) * self.width + x) as usize;
-            depth_test(&mut self.colour[i], &mut self.depth[i], inv_depth, colour);
-        }
-    }
-
-    /// [`Band::plot`] for a run of pixels `x0..x1` of row `y` (within the band) whose
-    /// depth starts at `inv_depth` (at the first pixel's centre) and grows by `step`.
-    #[inline]
-    pub(crate) fn plot_span(
-        &mut self,
-        y: u32,
-        x0: u32,
-        x1: u32,
-        mut inv_depth: f32,
-        step: f32,
-        colour: Rgb,
-    ) {
-        let row = ((y - self.top) * self.width) as usize;
-        let range = row + x0 as usize..row + x1 as usize;
-        for (key, depth) in self.colour[range.clone()]
-            .iter_mut()
-            .zip(&mut self.depth[range])
-        {
-            depth_test(key, depth, inv_depth, colour);
-            inv_depth += step;
-        }
-    }
-
-    /// Whether a sample at inverse depth `inv_depth` could be drawn at (x, y) (it is not
-    /// behind what is there; a tie is settled by colour), so a shader can skip the
-    /// colours of hidden pixels.
-    #[inline]
-    pub(crate) fn may_win(&self, x: u32, y: u32, inv_depth: f32) -> bool {
-        x < self.width
-            && y >= self.top
-            && y < self.bottom
-            && inv_depth >= self.depth[((y - self.top) * self.width + x) as usize]
-    }
-}
-
 /// The key of a background pixel (no colour fits in 24 bits this large).
 pub(crate) const NONE_KEY: Key = u32::MAX;
 
@@ -339,16 +270,35 @@ impl Framebuffer {
         depth_test(&mut self.colour[i], &mut self.depth[i], inv_depth, colour);
     }
 
-    /// The whole image as one [`Band`].
-    pub(crate) fn band(&mut self) -> Band<'_> {
-        let rows = self.height;
-        Band {
-            width: self.width,
-            top: 0,
-            bottom: rows,
-            colour: &mut self.colour,
-            depth: &mut self.depth,
+    /// [`Framebuffer::plot`] for a run of pixels `x0..x1` of row `y` whose depth starts at
+    /// `inv_depth` (at the first pixel's centre) and grows by `step` per pixel.
+    #[inline]
+    pub(crate) fn plot_span(
+        &mut self,
+        y: u32,
+        x0: u32,
+        x1: u32,
+        mut inv_depth: f32,
+        step: f32,
+        colour: Rgb,
+    ) {
+        let row = (y * self.width) as usize;
+        let range = row + x0 as usize..row + x1 as usize;
+        for (key, depth) in self.colour[range.clone()]
+            .iter_mut()
+            .zip(&mut self.depth[range])
+        {
+            depth_test(key, depth, inv_depth, colour);
+            inv_depth += step;
         }
+    }
+
+    /// Whether a sample at inverse depth `inv_depth` could be drawn at (x, y) (it is not
+    /// behind what is there; a tie is settled by colour), so a shader can skip the
+    /// colours of hidden pixels.
+    #[inline]
+    pub(crate) fn may_win(&self, x: u32, y: u32, inv_depth: f32) -> bool {
+        x < self.width && y < self.height && inv_depth >= self.depth[(y * self.width + x) as usize]
     }
 
     /// Merges `other` (of the same size) into this frame: each of its drawn pixels goes

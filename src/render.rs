@@ -12,7 +12,7 @@ use crate::camera::{Camera, Projection, View};
 use crate::clip::{
     Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect, guard_band,
 };
-use crate::framebuffer::{Band, Framebuffer, Rgb};
+use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
 use crate::shade::{
@@ -305,7 +305,7 @@ const NOT_SIMPLE: [i32; 2] = [i32::MIN, i32::MIN];
 /// Above this many faces a pixel, a mesh is drawn without culling, which would not pay.
 const CULL_FACES_PER_PIXEL: u64 = 8;
 
-/// The fewest faces a frame must have for its bands to be drawn by several threads:
+/// The fewest faces a frame must have to be drawn by several threads:
 /// below it, starting the threads costs more than they save (see the README's figures).
 pub const PARALLEL_FACES: usize = 16_384;
 
@@ -422,7 +422,7 @@ impl Renderer {
             }
             let (faces, segments) = (mesh.face_count(), mesh.segments().len());
             if threads <= 1 {
-                pass.draw(&mut self.scratch[0], &mut fb.band(), 0..faces, 0..segments);
+                pass.draw(&mut self.scratch[0], fb, 0..faces, 0..segments);
                 continue;
             }
             // Each thread draws its share of the faces into a frame of its own; the frames
@@ -443,11 +443,11 @@ impl Renderer {
                     let pass = &pass;
                     s.spawn(move || {
                         let (f, g) = (share(k + 1, faces), share(k + 1, segments));
-                        pass.draw(scratch, &mut private.band(), f, g)
+                        pass.draw(scratch, private, f, g)
                     });
                 }
                 if let Some(scratch) = own {
-                    pass.draw(scratch, &mut fb.band(), share(0, faces), share(0, segments));
+                    pass.draw(scratch, fb, share(0, faces), share(0, segments));
                 }
             });
             for private in &self.private {
@@ -662,11 +662,11 @@ fn mark_front(
 
 impl Pass<'_> {
     /// Draws the mesh's faces `faces` (filled or as edges) and segments `segments` into
-    /// `band`.
+    /// `fb`.
     fn draw(
         &self,
         scratch: &mut Scratch,
-        band: &mut Band,
+        fb: &mut Framebuffer,
         faces: std::ops::Range<usize>,
         segments: std::ops::Range<usize>,
     ) {
@@ -674,7 +674,7 @@ impl Pass<'_> {
         match self.mode {
             Mode::Solid => {
                 for i in faces {
-                    self.fill_face(scratch, i, band);
+                    self.fill_face(scratch, i, fb);
                 }
             }
             Mode::Wireframe => {
@@ -685,14 +685,14 @@ impl Pass<'_> {
                     let colour = flat_color(base, newell_normal(&scratch.poly));
                     for k in 0..f.len() {
                         let (a, b) = (f[k], f[(k + 1) % f.len()]);
-                        self.segment(a, b, colour, band);
+                        self.segment(a, b, colour, fb);
                     }
                 }
             }
         }
         let segment_colour = mesh.materials()[0].diffuse;
         for &[a, b] in &mesh.segments()[segments] {
-            self.segment(a, b, segment_colour, band);
+            self.segment(a, b, segment_colour, fb);
         }
     }
 
@@ -706,7 +706,7 @@ impl Pass<'_> {
 
     /// Fills face `i` with a perspective-correct depth test: coverage by the filler, then
     /// colour span by span from the flat or the lit [`SpanShader`].
-    fn fill_face(&self, s: &mut Scratch, i: usize, band: &mut Band) {
+    fn fill_face(&self, s: &mut Scratch, i: usize, fb: &mut Framebuffer) {
         let (mesh, vertices, proj, view, light) =
             (self.mesh, self.vertices, self.proj, self.view, self.light);
         let f = mesh.face(i);
@@ -721,7 +721,7 @@ impl Pass<'_> {
             hi = [hi[0].max(c[0]), hi[1].max(c[1])];
         }
         if all_simple {
-            if !PolygonFiller::may_cover_centres(lo, hi, band.width(), band.rows()) {
+            if !PolygonFiller::may_cover_centres(lo, hi, fb.width(), 0..fb.height()) {
                 return; // between pixel centres or off the image
             }
             // The common case: shared vertices snap to the same fixed point in every face.
@@ -763,7 +763,7 @@ impl Pass<'_> {
         s.spans.clear();
         let spans = &mut s.spans;
         s.filler
-            .fill(&s.poly_fixed, band.width(), band.rows(), |y, x0, x1| {
+            .fill(&s.poly_fixed, fb.width(), 0..fb.height(), |y, x0, x1| {
                 spans.push((y, x0, x1))
             });
         if s.spans.is_empty() {
@@ -784,7 +784,7 @@ impl Pass<'_> {
             });
         let plane = DepthPlane::new(normal, centroid, proj, (1.0 / -far_z, 1.0 / -near_z));
         if light.classic && !(self.pixel_materials && needs_pixels(mesh, i, light.textures)) {
-            return shade_spans(&s.spans, &plane, &FlatShader(colour), band);
+            return shade_spans(&s.spans, &plane, &FlatShader(colour), fb);
         }
         let placed = self.placed;
         let face = FaceShading::new(
@@ -818,12 +818,12 @@ impl Pass<'_> {
             light,
             proj,
         };
-        shade_spans(&s.spans, &plane, &shader, band);
+        shade_spans(&s.spans, &plane, &shader, fb);
     }
 
     /// Draws the edge from vertex `a` to vertex `b`: near-clipped, depth-tested, exact
     /// endpoints.
-    fn segment(&self, a: u32, b: u32, colour: Rgb, band: &mut Band) {
+    fn segment(&self, a: u32, b: u32, colour: Rgb, fb: &mut Framebuffer) {
         let (view, proj) = (self.view, self.proj);
         let camera_space = &self.vertices.camera_space;
         let (ca, cb) = (camera_space[a as usize], camera_space[b as usize]);
@@ -847,7 +847,7 @@ impl Pass<'_> {
         let pixel = |p: Vec2| (p.x.floor() as i32, p.y.floor() as i32);
         line_pixels(pixel(pa), pixel(pb), |x, y, t| {
             if x >= 0 && y >= 0 {
-                band.plot(x as u32, y as u32, za + (zb - za) * t, colour);
+                fb.plot(x as u32, y as u32, za + (zb - za) * t, colour);
             }
         });
     }
@@ -927,11 +927,11 @@ fn shade_spans(
     spans: &[(u32, u32, u32)],
     plane: &DepthPlane,
     shader: &impl SpanShader,
-    band: &mut Band,
+    fb: &mut Framebuffer,
 ) {
     for &(y, x0, x1) in spans {
         let (inv, step) = plane.span(x0, x1, y);
-        shader.shade_span(band, y, x0, x1, inv, step);
+        shader.shade_span(fb, y, x0, x1, inv, step);
     }
 }
 

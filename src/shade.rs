@@ -4,7 +4,7 @@ use glam::{Vec2, Vec3};
 
 use crate::camera::{Projection, View};
 use crate::fmath::{pow01, root};
-use crate::framebuffer::{Band, Rgb};
+use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::texture::TextureMap;
 
@@ -724,14 +724,14 @@ pub(crate) fn needs_pixels(mesh: &Mesh, i: usize, textures: bool) -> bool {
 pub(crate) trait SpanShader {
     /// Colours pixels `x0..x1` of row `y` (depth-tested in `fb`), whose inverse depth is
     /// `inv` at the centre of x0 and grows by `step` a pixel.
-    fn shade_span(&self, fb: &mut Band, y: u32, x0: u32, x1: u32, inv: f32, step: f32);
+    fn shade_span(&self, fb: &mut Framebuffer, y: u32, x0: u32, x1: u32, inv: f32, step: f32);
 }
 
 /// One colour for the whole face: the frame contract's flat headlight, on sRGB bytes.
 pub(crate) struct FlatShader(pub(crate) Rgb);
 
 impl SpanShader for FlatShader {
-    fn shade_span(&self, fb: &mut Band, y: u32, x0: u32, x1: u32, inv: f32, step: f32) {
+    fn shade_span(&self, fb: &mut Framebuffer, y: u32, x0: u32, x1: u32, inv: f32, step: f32) {
         fb.plot_span(y, x0, x1, inv, step, self.0);
     }
 }
@@ -761,7 +761,7 @@ pub(crate) struct LitShader<'a> {
 }
 
 impl SpanShader for LitShader<'_> {
-    fn shade_span(&self, fb: &mut Band, y: u32, x0: u32, x1: u32, inv: f32, step: f32) {
+    fn shade_span(&self, fb: &mut Framebuffer, y: u32, x0: u32, x1: u32, inv: f32, step: f32) {
         let mut inv = inv;
         let (cy, row_step) = (y as f32 + 0.5, self.row_step);
         let corners = (self.corner_normals, self.corner_colours);
