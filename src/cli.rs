@@ -1034,6 +1034,21 @@ mod tests {
         cell_aspect: Some(2.5),
     };
 
+    /// Regression: one frame took the machine's thread count (main asked for the
+    /// viewer's options), costing a preview CPU time for nothing.
+    #[test]
+    fn one_frame_takes_one_thread_unless_asked() {
+        let one = tty3d::Threads::default();
+        let s = settings(&["--frame"], TTY, &[]);
+        assert_eq!(s.one_frame_options().threads, one);
+        assert_eq!(s.render_options().threads, tty3d::Threads::available());
+        let s = settings(&["--frame", "--threads", "3"], TTY, &[]);
+        assert_eq!(
+            s.one_frame_options().threads,
+            tty3d::Threads::new(3).unwrap()
+        );
+    }
+
     #[test]
     fn settings_are_resolved_from_arguments_environment_and_terminal() {
         let s = settings(&[], TTY, &[("COLORTERM", "truecolor")]);

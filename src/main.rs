@@ -201,8 +201,11 @@ fn render(
     let camera = settings.camera(&mesh, pixels, cli::Motion::Still);
     let mut fb = tty3d::Framebuffer::new(pixels.0, pixels.1);
     let up = tty3d::UpAxis::from(args.up).to_world();
-    // One frame: finding the closed parts to cull would cost more than it saves.
-    let options = settings.render_options().with_culling(tty3d::Culling::Off);
+    // One frame: finding the closed parts to cull would cost more than it saves, and
+    // threads (unless asked for) cost a preview CPU time for little.
+    let options = settings
+        .one_frame_options()
+        .with_culling(tty3d::Culling::Off);
     tty3d::Renderer::new().render_scene(&[(&mesh, up)], &camera, &options, &mut fb);
     let mut out = Vec::new();
     if target.is_png() {
