@@ -103,6 +103,7 @@ pub(super) fn read_ply(
     let mut body = match format {
         Format::Ascii => Body::Ascii {
             lines,
+            text: Vec::new(),
             tokens: Vec::new(),
             at: 0,
             line: header_lines,
@@ -467,8 +468,10 @@ fn index(i: f64, mesh: &Mesh) -> Result<u32, String> {
 enum Body<R> {
     Ascii {
         lines: Lines<R>,
-        /// The current line's tokens.
-        tokens: Vec<Vec<u8>>,
+        /// The current line, copied (the reader's buffer moves on).
+        text: Vec<u8>,
+        /// Its tokens, as ranges of `text`: no allocation a token.
+        tokens: Vec<(usize, usize)>,
         at: usize,
         line: usize,
     },
@@ -484,24 +487,34 @@ impl<R: BufRead> Body<R> {
         match self {
             Body::Ascii {
                 lines,
+                text,
                 tokens,
                 at,
                 line,
             } => {
                 while *at >= tokens.len() {
-                    let Some((no, text)) = lines.next_line().map_err(|e| e.to_string())? else {
+                    let Some((no, next)) = lines.next_line().map_err(|e| e.to_string())? else {
                         return Err("expected more values, found the end of the file".into());
                     };
                     *line = no;
+                    text.clear();
+                    text.extend_from_slice(next);
                     tokens.clear();
-                    tokens.extend(
-                        text.split(|b| b.is_ascii_whitespace())
-                            .filter(|t| !t.is_empty())
-                            .map(<[u8]>::to_vec),
-                    );
+                    let mut start = None;
+                    for (i, b) in text.iter().chain([&b' ']).enumerate() {
+                        match (b.is_ascii_whitespace(), start) {
+                            (false, None) => start = Some(i),
+                            (true, Some(s)) => {
+                                tokens.push((s, i));
+                                start = None;
+                            }
+                            _ => {}
+                        }
+                    }
                     *at = 0;
                 }
-                let tok = &tokens[*at];
+                let (start, end) = tokens[*at];
+                let tok = &text[start..end];
                 *at += 1;
                 let v = super::parse_f64(tok);
                 v.ok_or_else(|| format!("expected a number ({ty:?}), found `{}`", shown(tok)))
