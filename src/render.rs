@@ -380,7 +380,12 @@ impl Renderer {
         let mut light = LightSetup::new(&options.lighting, &view, depth_range, options.background);
         light.textures = options.textures == Textures::On;
         let faces: usize = scene.iter().map(|(m, _)| m.face_count()).sum();
-        let threads = if faces >= PARALLEL_FACES {
+        // A platform without threads (wasm32-unknown-unknown) says so here, rather than
+        // by a panic when one is started.
+        let threads = if faces >= PARALLEL_FACES
+            && options.threads.get() > 1
+            && std::thread::available_parallelism().is_ok()
+        {
             (options.threads.get() as usize).min(fb.height() as usize)
         } else {
             1
