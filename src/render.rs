@@ -77,7 +77,9 @@ pub struct RenderOptions {
 ///
 /// Scenes of at least [`PARALLEL_FACES`] faces are then drawn by that many threads, each
 /// a share of the faces; smaller ones on the calling thread, where starting threads would
-/// not pay. The frame is the same, byte for byte, whatever the number.
+/// not pay. Each thread past the first draws into a frame of its own (8 bytes a pixel),
+/// so a huge image is drawn by fewer (those frames are held to 256 MiB in all). The
+/// frame is the same, byte for byte, whatever the number.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Threads(u32);
 
@@ -305,6 +307,10 @@ const NOT_SIMPLE: [i32; 2] = [i32::MIN, i32::MIN];
 /// Above this many faces a pixel, a mesh is drawn without culling, which would not pay.
 const CULL_FACES_PER_PIXEL: u64 = 8;
 
+/// The most bytes the frames of the threads past the first may take together (8 a pixel
+/// each): a huge image is drawn by fewer threads rather than by many copies of it.
+const PRIVATE_FRAME_BYTES: u64 = 256 << 20;
+
 /// The fewest faces a frame must have to be drawn by several threads:
 /// below it, starting the threads costs more than they save (see the README's figures).
 pub const PARALLEL_FACES: usize = 16_384;
@@ -379,17 +385,8 @@ impl Renderer {
         };
         let mut light = LightSetup::new(&options.lighting, &view, depth_range, options.background);
         light.textures = options.textures == Textures::On;
-        let faces: usize = scene.iter().map(|(m, _)| m.face_count()).sum();
-        // A platform without threads (wasm32-unknown-unknown) says so here, rather than
-        // by a panic when one is started.
-        let threads = if faces >= PARALLEL_FACES
-            && options.threads.get() > 1
-            && std::thread::available_parallelism().is_ok()
-        {
-            (options.threads.get() as usize).min(fb.height() as usize)
-        } else {
-            1
-        };
+        let scene_faces: usize = scene.iter().map(|(m, _)| m.face_count()).sum();
+        let threads = thread_count(options.threads, scene_faces, fb.width(), fb.height());
         for &(mesh, transform) in scene {
             let placed = Placement::of(transform);
             self.vertices
@@ -422,9 +419,6 @@ impl Renderer {
                     .any(|m| m.unlit || (light.textures && m.texture.is_some())),
                 size: (fb.width(), fb.height()),
             };
-            if self.scratch.len() < threads {
-                self.scratch.resize_with(threads, Scratch::default);
-            }
             let (faces, segments) = (mesh.face_count(), mesh.segments().len());
             if threads <= 1 {
                 pass.draw(&mut self.scratch[0], fb, 0..faces, 0..segments);
@@ -926,6 +920,21 @@ fn turned_away(poly: &[Fixed], facing: i8) -> bool {
     })
 }
 
+/// How many threads draw a frame of `width × height` pixels of a scene of `faces` faces
+/// when `threads` are allowed: 1 below [`PARALLEL_FACES`]; else as many as allowed, held
+/// so that the frames of the threads past the first fit in [`PRIVATE_FRAME_BYTES`]. A
+/// platform without threads (wasm32-unknown-unknown) says so here, rather than by a panic
+/// when one is started.
+fn thread_count(threads: Threads, faces: usize, width: u32, height: u32) -> usize {
+    if faces < PARALLEL_FACES || threads.get() == 1 || std::thread::available_parallelism().is_err()
+    {
+        return 1;
+    }
+    let frame = 8 * width as u64 * height as u64;
+    let by_memory = 1 + PRIVATE_FRAME_BYTES / frame.max(1);
+    (threads.get() as u64).min(by_memory) as usize
+}
+
 /// Hands each covered span `(y, x0, x1)` of a face to `shader`, with the face's inverse
 /// depth along it from `plane`.
 fn shade_spans(
@@ -975,6 +984,18 @@ pub fn render(
 mod tests {
     use super::*;
     use crate::shapes;
+
+    #[test]
+    fn threads_are_used_for_big_scenes_and_held_to_the_memory_of_their_frames() {
+        let four = Threads::new(4).unwrap();
+        assert_eq!(thread_count(four, PARALLEL_FACES - 1, 200, 120), 1);
+        assert_eq!(thread_count(Threads::default(), 1 << 20, 200, 120), 1);
+        assert_eq!(thread_count(four, PARALLEL_FACES, 200, 120), 4);
+        // 4096 × 4096 pixels are 128 MiB a frame: two more fit in 256 MiB.
+        assert_eq!(thread_count(four, 1 << 20, 4096, 4096), 3);
+        // A frame past the limit on its own is drawn by one thread.
+        assert_eq!(thread_count(four, 1 << 20, 8192, 8192), 1);
+    }
 
     /// Regression: a frame with culling off still found the mesh's closed parts (the
     /// lookup ran before the check), a quarter of a one-frame run of the bunny.
