@@ -5,7 +5,8 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
 
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, BenchmarkId, Criterion, criterion_group, criterion_main};
 use tty3d::{Camera, Framebuffer, Mesh, RenderOptions, Renderer, Threads};
 
 fn fitted(mut mesh: Mesh) -> Mesh {
@@ -13,24 +14,43 @@ fn fitted(mut mesh: Mesh) -> Mesh {
     mesh
 }
 
+/// Benchmarks `id` in `group`: `mesh` rendered with `options` at `cols × rows` cells
+/// (framed as the unit sphere) and encoded, buffers reused across iterations.
+fn render_and_encode(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    id: BenchmarkId,
+    mesh: &Mesh,
+    options: &RenderOptions,
+    (cols, rows): (u32, u32),
+) {
+    let camera = Camera {
+        distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, cols, 2 * rows),
+        ..Camera::default()
+    };
+    let mut renderer = Renderer::new();
+    let mut fb = Framebuffer::new(cols, 2 * rows);
+    let mut out = Vec::new();
+    group.bench_function(id, |b| {
+        b.iter(|| {
+            renderer.render(mesh, &camera, options, &mut fb);
+            out.clear();
+            tty3d::write_ansi(&fb, &mut out);
+            black_box(out.len())
+        })
+    });
+}
+
 fn bench_model(c: &mut Criterion, name: &str, mesh: &Mesh, sizes: &[(u32, u32)]) {
     let mut group = c.benchmark_group(format!("render+encode/{name}"));
     for &(cols, rows) in sizes {
-        let camera = Camera {
-            distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, cols, 2 * rows),
-            ..Camera::default()
-        };
-        let mut renderer = Renderer::new();
-        let mut fb = Framebuffer::new(cols, 2 * rows);
-        let mut out = Vec::new();
-        group.bench_function(BenchmarkId::from_parameter(format!("{cols}x{rows}")), |b| {
-            b.iter(|| {
-                renderer.render(mesh, &camera, &RenderOptions::default(), &mut fb);
-                out.clear();
-                tty3d::write_ansi(&fb, &mut out);
-                black_box(out.len())
-            })
-        });
+        let id = BenchmarkId::from_parameter(format!("{cols}x{rows}"));
+        render_and_encode(
+            &mut group,
+            id,
+            mesh,
+            &RenderOptions::default(),
+            (cols, rows),
+        );
     }
     group.finish();
 }
@@ -57,25 +77,11 @@ fn frames(c: &mut Criterion) {
 /// The 100,000-triangle sphere at 200x60 drawn by 1, 2 and 3 threads (same frame).
 fn threads(c: &mut Criterion) {
     let sphere = tty3d::uv_sphere(250, 201);
-    let (cols, rows) = (200, 60);
-    let camera = Camera {
-        distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, cols, 2 * rows),
-        ..Camera::default()
-    };
     let mut group = c.benchmark_group("threads/sphere-100k/200x60");
     for n in [1, 2, 3] {
         let options = RenderOptions::default().with_threads(Threads::new(n).expect("1 to 3"));
-        let mut renderer = Renderer::new();
-        let mut fb = Framebuffer::new(cols, 2 * rows);
-        let mut out = Vec::new();
-        group.bench_function(BenchmarkId::from_parameter(n), |b| {
-            b.iter(|| {
-                renderer.render(&sphere, &camera, &options, &mut fb);
-                out.clear();
-                tty3d::write_ansi(&fb, &mut out);
-                black_box(out.len())
-            })
-        });
+        let id = BenchmarkId::from_parameter(n);
+        render_and_encode(&mut group, id, &sphere, &options, (200, 60));
     }
     group.finish();
 }
