@@ -32,9 +32,71 @@ fn image_seeds() -> [Vec<u8>; 2] {
     [crate::common::png_image(16, 16, &rgb), jpeg]
 }
 
+/// Bytes spliced into the seeds: numbers at and past the limits, separators, keywords.
+pub const TOKENS: &[&[u8]] = &[
+    b"-1",
+    b"0",
+    b"4294967295",
+    b"99999999999999999999",
+    b"nan",
+    b"inf",
+    b"1e39",
+    b"-0",
+    b"/",
+    b"//",
+    b"\\\n",
+    b"\n",
+    b"\r\n",
+    b"\0",
+    b" ",
+    b"f ",
+    b"v ",
+    b"vn ",
+    b"l ",
+    b"usemtl ",
+    b"element vertex 1000000\n",
+    b"property list uint int vertex_indices\n",
+    b"facet normal 0 0 0\n",
+    b"outer loop\n",
+    b"endloop\n",
+    b"vertex 1 2 3\n",
+    b"\xff\xff\xff\xff",
+    // The classes of input that once misbehaved: a byte-order mark, lone CRs,
+    // upper-case keywords, numbers past f32, PLY faces of two, lines without end.
+    b"\xef\xbb\xbf",
+    b"\r",
+    b"SOLID ",
+    b"OUTER LOOP\n",
+    b"1e308",
+    b"3.5e38",
+    b"2 0 1\n",
+    b"property float w\n",
+    b"mtllib x.mtl\n",
+    // glTF: numbers that overflow counts and offsets, and the JSON's own punctuation.
+    b"\"count\": 4294967295",
+    b"\"byteOffset\": 4294967290,",
+    b"{",
+    b"}",
+    b"[",
+    b"\"",
+    b"glTF",
+    b"\x02\0\0\0",
+    // Text forms the loaders read in their own ways: a tab, a comment, number syntax.
+    b"\t",
+    b"vt ",
+    b"#",
+    b"1.5e-3",
+    b"+2",
+    b".5",
+    b"5.",
+    b"1e",
+    b"element vertex 3\n",
+    b"end_header\n",
+];
+
 /// One edit of a seed.
 #[derive(Clone, Debug)]
-enum Edit {
+pub enum Edit {
     Set(usize, u8),
     Insert(usize, Vec<u8>),
     Remove(usize, usize),
@@ -43,55 +105,7 @@ enum Edit {
 }
 
 fn edit() -> impl Strategy<Value = Edit> {
-    let tokens = prop::sample::select(vec![
-        &b"-1"[..],
-        b"0",
-        b"4294967295",
-        b"99999999999999999999",
-        b"nan",
-        b"inf",
-        b"1e39",
-        b"-0",
-        b"/",
-        b"//",
-        b"\\\n",
-        b"\n",
-        b"\r\n",
-        b"\0",
-        b" ",
-        b"f ",
-        b"v ",
-        b"vn ",
-        b"l ",
-        b"usemtl ",
-        b"element vertex 1000000\n",
-        b"property list uint int vertex_indices\n",
-        b"facet normal 0 0 0\n",
-        b"outer loop\n",
-        b"endloop\n",
-        b"vertex 1 2 3\n",
-        b"\xff\xff\xff\xff",
-        // The classes of input that once misbehaved: a byte-order mark, lone CRs,
-        // upper-case keywords, numbers past f32, PLY faces of two, lines without end.
-        b"\xef\xbb\xbf",
-        b"\r",
-        b"SOLID ",
-        b"OUTER LOOP\n",
-        b"1e308",
-        b"3.5e38",
-        b"2 0 1\n",
-        b"property float w\n",
-        b"mtllib x.mtl\n",
-        // glTF: numbers that overflow counts and offsets, and the JSON's own punctuation.
-        b"\"count\": 4294967295",
-        b"\"byteOffset\": 4294967290,",
-        b"{",
-        b"}",
-        b"[",
-        b"\"",
-        b"glTF",
-        b"\x02\0\0\0",
-    ]);
+    let tokens = prop::sample::select(TOKENS.to_vec());
     prop_oneof![
         (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Set(i, b)),
         (any::<usize>(), tokens.prop_map(<[u8]>::to_vec)).prop_map(|(i, t)| Edit::Insert(i, t)),
@@ -101,7 +115,8 @@ fn edit() -> impl Strategy<Value = Edit> {
     ]
 }
 
-fn apply(mut b: Vec<u8>, edits: &[Edit]) -> Vec<u8> {
+/// `b` with `edits` made in turn (positions taken modulo its length).
+pub fn apply(mut b: Vec<u8>, edits: &[Edit]) -> Vec<u8> {
     for e in edits {
         let at = |i: usize, len: usize| if len == 0 { 0 } else { i % (len + 1) };
         match e {

@@ -108,65 +108,21 @@ impl Rng {
     }
 }
 
-/// Tokens spliced into the seeds: numbers at and past the limits, separators, keywords.
-const TOKENS: &[&[u8]] = &[
-    b"-1",
-    b"0",
-    b"4294967295",
-    b"99999999999999999999",
-    b"nan",
-    b"inf",
-    b"1e39",
-    b"-0",
-    b"/",
-    b"//",
-    b"\\\n",
-    b"\n",
-    b"\r\n",
-    b"\r",
-    b" ",
-    b"\t",
-    b"f ",
-    b"v ",
-    b"vn ",
-    b"vt ",
-    b"l ",
-    b"#",
-    b"1.5e-3",
-    b"+2",
-    b".5",
-    b"5.",
-    b"1e",
-    b"element vertex 3\n",
-    b"end_header\n",
-    b"facet normal 0 0 0\n",
-    b"vertex 1 2 3\n",
-    b"\xef\xbb\xbf",
-    b"\xff\xff\xff\xff",
-    b"\0",
-];
-
+/// One to four of the fuzz tests' edits, drawn from `rng`.
 fn mutate(bytes: &[u8], rng: &mut Rng) -> Vec<u8> {
-    let mut b = bytes.to_vec();
-    for _ in 0..1 + rng.below(4) {
-        let at = rng.below(b.len() + 1);
-        match rng.below(4) {
-            0 if !b.is_empty() => {
-                let i = at.min(b.len() - 1);
-                b[i] = rng.next() as u8;
+    use crate::fuzz::{Edit, TOKENS};
+    let edits: Vec<Edit> = (0..1 + rng.below(4))
+        .map(|_| {
+            let at = rng.next() as usize;
+            match rng.below(4) {
+                0 => Edit::Set(at, rng.next() as u8),
+                1 => Edit::Insert(at, TOKENS[rng.below(TOKENS.len())].to_vec()),
+                2 => Edit::Remove(at, 1 + rng.below(12)),
+                _ => Edit::Truncate(bytes.len() * 3 / 4 + rng.below(bytes.len() / 4 + 1)),
             }
-            1 => {
-                let t = TOKENS[rng.below(TOKENS.len())];
-                b.splice(at..at, t.iter().copied());
-            }
-            2 => {
-                let end = (at + 1 + rng.below(12)).min(b.len());
-                b.drain(at.min(end)..end);
-            }
-            _ => b.truncate(at.max(b.len() * 3 / 4)),
-        }
-    }
-    b
+        })
+        .collect();
+    crate::fuzz::apply(bytes.to_vec(), &edits)
 }
 
 #[test]
