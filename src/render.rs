@@ -243,11 +243,11 @@ pub struct Renderer {
 struct Vertices {
     /// Each vertex in camera space.
     camera_space: Vec<Vec3>,
-    /// Each vertex in fixed-point pixels, valid where `simple` is true.
+    /// Each vertex in fixed-point pixels, valid where it is simple (see `centres`).
     fixed: Vec<Fixed>,
-    /// In front of the near plane and inside the guard band: usable without clipping.
-    simple: Vec<bool>,
-    /// Each simple vertex's [`Fixed::first_centres`]; [`NOT_SIMPLE`] for the others.
+    /// Each simple vertex's [`Fixed::first_centres`], [`NOT_SIMPLE`] for the others: a
+    /// vertex is simple when it is in front of the near plane and inside the guard band,
+    /// so usable without clipping.
     centres: Vec<[i32; 2]>,
     /// Per part of the mesh: ±1 when its faces turned away are skipped this frame (its
     /// winding, outward or inward, as placed), 0 when all are drawn; empty when nothing
@@ -510,30 +510,32 @@ impl Vertices {
         let n = mesh.positions().len();
         self.camera_space.resize(n, Vec3::ZERO);
         self.fixed.resize(n, Fixed { x: 0, y: 0 });
-        self.simple.resize(n, false);
         self.centres.resize(n, NOT_SIMPLE);
         let one = |positions: &[Vec3],
                    camera: &mut [Vec3],
                    fixed: &mut [Fixed],
-                   simple: &mut [bool],
                    centres: &mut [[i32; 2]]| {
             let near = view.near();
             let guard = guard_band(proj);
-            let out = camera.iter_mut().zip(fixed).zip(simple).zip(centres);
-            for (&p, (((c, f), s), centre)) in positions.iter().zip(out) {
+            let out = camera.iter_mut().zip(fixed).zip(centres);
+            for (&p, ((c, f), centre)) in positions.iter().zip(out) {
                 *c = view.to_camera(placed.point(p));
                 let at = if c.z <= -near {
                     proj.project(*c)
                 } else {
                     Vec2::NAN
                 };
-                *s = guard.contains(at); // false for NaN
-                *f = if *s {
+                let simple = guard.contains(at); // false for NaN
+                *f = if simple {
                     Fixed::from_pixels(at)
                 } else {
                     Fixed { x: 0, y: 0 }
                 };
-                *centre = if *s { f.first_centres() } else { NOT_SIMPLE };
+                *centre = if simple {
+                    f.first_centres()
+                } else {
+                    NOT_SIMPLE
+                };
             }
         };
         if threads <= 1 {
@@ -541,7 +543,6 @@ impl Vertices {
                 mesh.positions(),
                 &mut self.camera_space,
                 &mut self.fixed,
-                &mut self.simple,
                 &mut self.centres,
             );
         }
@@ -552,15 +553,14 @@ impl Vertices {
                 .chunks(chunk)
                 .zip(self.camera_space.chunks_mut(chunk))
                 .zip(self.fixed.chunks_mut(chunk))
-                .zip(self.simple.chunks_mut(chunk))
                 .zip(self.centres.chunks_mut(chunk));
             let first = runs.next();
-            for ((((p, c), f), v), e) in runs {
+            for (((p, c), f), e) in runs {
                 let one = &one;
-                s.spawn(move || one(p, c, f, v, e));
+                s.spawn(move || one(p, c, f, e));
             }
-            if let Some(((((p, c), f), v), e)) = first {
-                one(p, c, f, v, e);
+            if let Some((((p, c), f), e)) = first {
+                one(p, c, f, e);
             }
         });
     }
@@ -595,8 +595,8 @@ impl Vertices {
         }
         self.facing
             .extend((0..parts.parts()).map(|p| parts.facing(p) * sign));
-        for (v, &simple) in self.simple.iter().enumerate() {
-            if !simple {
+        for (v, &centre) in self.centres.iter().enumerate() {
+            if centre == NOT_SIMPLE {
                 self.facing[parts.part_of(v as u32)] = 0;
             }
         }
@@ -926,8 +926,10 @@ fn turned_away(poly: &[Fixed], facing: i8) -> bool {
 /// platform without threads (wasm32-unknown-unknown) says so here, rather than by a panic
 /// when one is started.
 fn thread_count(threads: Threads, faces: usize, width: u32, height: u32) -> usize {
-    if faces < PARALLEL_FACES || threads.get() == 1 || std::thread::available_parallelism().is_err()
-    {
+    // Asked once: on Linux the answer is read from files (the process's cgroup).
+    static HAS_THREADS: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let has_threads = || *HAS_THREADS.get_or_init(|| std::thread::available_parallelism().is_ok());
+    if faces < PARALLEL_FACES || threads.get() == 1 || !has_threads() {
         return 1;
     }
     let frame = 8 * width as u64 * height as u64;
