@@ -124,9 +124,59 @@ fn block_row(
     out: &mut Vec<u8>,
 ) {
     let mut pen = Pen::default();
+    if set == GlyphSet::Half && !(quantize && encoding.dithers()) {
+        return half_row(&mut pen, quantize, encoding, lines, row, cols, out);
+    }
     for c in 0..cols {
         let block = encoding.block_in(set, quantize, lines, c, row);
         pen.block(out, block, encoding.quantizer());
+    }
+}
+
+/// A row of half blocks, undithered (the default): each run of cells with the same two
+/// pixels is written once and then repeated as its glyph alone, since the pen already
+/// holds the run's colours (and the same orientation wins again: it needs no change).
+#[inline(always)]
+fn half_row(
+    pen: &mut Pen,
+    quantize: bool,
+    encoding: &mut Encoding,
+    lines: &[&[Key]; 4],
+    row: u32,
+    cols: u32,
+    out: &mut Vec<u8>,
+) {
+    // The last cell row of an odd-height image has no bottom pixels: the terminal's.
+    let (top, bottom) = (lines[0], lines[1]);
+    let at = |line: &[Key], c: usize| line.get(c).copied().unwrap_or(NONE_KEY);
+    let cols = cols as usize;
+    let mut c = 0;
+    while c < cols {
+        let (t, b) = (at(top, c), at(bottom, c));
+        let block = encoding.block_in(GlyphSet::Half, quantize, lines, c as u32, row);
+        let glyph = pen.block(out, block, encoding.quantizer());
+        c += 1;
+        let run = if top.len() >= cols && bottom.len() >= cols {
+            top[c..cols]
+                .iter()
+                .zip(&bottom[c..cols])
+                .take_while(|&(&x, &y)| x == t && y == b)
+                .count()
+        } else {
+            (c..cols)
+                .take_while(|&k| at(top, k) == t && at(bottom, k) == b)
+                .count()
+        };
+        c += run;
+        if glyph.is_ascii() {
+            out.resize(out.len() + run, glyph as u8);
+        } else {
+            let mut buf = [0u8; 4];
+            let bytes = glyph.encode_utf8(&mut buf).as_bytes();
+            for _ in 0..run {
+                out.extend_from_slice(bytes);
+            }
+        }
     }
 }
 
@@ -179,16 +229,15 @@ impl Pen {
                 pattern,
                 fg,
                 bg,
-            } => self.block(
-                out,
-                Block {
+            } => {
+                let block = Block {
                     set,
                     pattern,
                     fg: key_of(fg),
                     bg: key_of(bg),
-                },
-                q,
-            ),
+                };
+                self.block(out, block, q);
+            }
         }
     }
 
@@ -270,9 +319,9 @@ impl Pen {
     }
 
     /// Writes one glyph cell: the glyph or its inverse with the colours swapped, whichever
-    /// needs fewer colour changes (the glyph itself on a tie).
+    /// needs fewer colour changes (the glyph itself on a tie); returns the character written.
     #[inline(always)]
-    pub(crate) fn block(&mut self, out: &mut Vec<u8>, block: Block, q: &mut Quantizer) {
+    pub(crate) fn block(&mut self, out: &mut Vec<u8>, block: Block, q: &mut Quantizer) -> char {
         let Block {
             set,
             mut pattern,
@@ -285,7 +334,7 @@ impl Pen {
                 *self = Pen::default();
             }
             out.push(b' ');
-            return;
+            return ' ';
         }
         if pattern != 0 && fg != NONE_KEY && bg != NONE_KEY && set != GlyphSet::Braille {
             let changes = |f: Key, b: Key| (self.fg != f) as u8 + (self.bg != b) as u8;
@@ -301,7 +350,9 @@ impl Pen {
             fg
         };
         self.set(out, fg, bg, q);
-        push_glyph(out, set, pattern);
+        let glyph = set.glyph(pattern);
+        push_char(out, glyph);
+        glyph
     }
 
     /// Sets the foreground to `fg` and the background to `bg` ([`ANY`]: leave it;
@@ -398,12 +449,6 @@ const DECIMAL: [[u8; 4]; 256] = {
     }
     t
 };
-
-/// Appends the character of `pattern` in `set`.
-#[inline(always)]
-fn push_glyph(out: &mut Vec<u8>, set: GlyphSet, pattern: u8) {
-    push_char(out, set.glyph(pattern));
-}
 
 /// Appends `ch` in UTF-8; each length is a copy of known size (no call to `memcpy`).
 #[inline(always)]
@@ -559,6 +604,62 @@ mod tests {
             general.push(b'\n');
         }
         assert_eq!(String::from_utf8(general).unwrap(), to_ansi(&fb));
+    }
+
+    /// The encoder's bytes for `fb`, made cell by cell by `Pen::cell` (no runs).
+    fn cell_by_cell(fb: &Framebuffer, enc: &mut Encoding) -> Vec<u8> {
+        let mut out = Vec::new();
+        let colour = enc.depth() != ColorDepth::None;
+        let (w, h) = enc.glyphs().cell_size();
+        for r in 0..fb.height().div_ceil(h) {
+            let mut pen = Pen::default();
+            let lines = enc.lines(fb, r);
+            for c in 0..fb.width().div_ceil(w) {
+                let cell = enc.cell_in(&lines, c, r);
+                pen.cell(&mut out, cell, enc.quantizer());
+            }
+            if colour {
+                out.extend_from_slice(RESET);
+            }
+            out.push(b'\n');
+        }
+        out
+    }
+
+    proptest::proptest! {
+        /// Runs of equal cells written as repeated glyphs give the bytes that writing
+        /// each cell gives: frames of few colours (long runs, runs of spaces, runs that
+        /// swap the glyph), odd heights, every depth, dithered or not.
+        #[test]
+        fn runs_of_equal_cells_give_the_bytes_of_cell_by_cell(
+            w in 1u32..40,
+            h in 1u32..9,
+            pixels in proptest::collection::vec(0usize..4, 40 * 9),
+            run in 1usize..12,
+            depth in 0usize..4,
+            dither: bool,
+        ) {
+            let colours = [None, Some(A), Some(B), Some(Rgb::new(10, 20, 31))];
+            let mut fb = Framebuffer::new(w, h);
+            for y in 0..h {
+                for x in 0..w {
+                    // Each pixel repeats its left neighbour's colour in runs of `run`.
+                    let k = (y * w + x / run as u32 * run as u32) as usize;
+                    fb.set_pixel(x, y, colours[pixels[k % pixels.len()]]);
+                }
+            }
+            let depth = [
+                ColorDepth::TrueColor,
+                ColorDepth::Ansi256,
+                ColorDepth::Ansi16,
+                ColorDepth::None,
+            ][depth];
+            let mut enc = Encoding::new(super::super::GlyphSet::Half, depth, dither);
+            let expected = cell_by_cell(&fb, &mut enc);
+            let mut runs = Vec::new();
+            enc.encode_into(&fb, &mut runs);
+            proptest::prop_assert_eq!(String::from_utf8(runs).unwrap(), String::from_utf8(expected).unwrap());
+        }
     }
 
     #[test]

@@ -91,6 +91,12 @@ impl Encoding {
         self.cell_in(&lines, col, row)
     }
 
+    /// Whether colours are ordered-dithered (so equal pixels may show differently).
+    #[inline]
+    pub(crate) fn dithers(&self) -> bool {
+        self.dither
+    }
+
     /// The pixel rows of cell row `row` (empty past the bottom of the image).
     #[inline]
     pub(crate) fn lines<'f>(&self, fb: &'f Framebuffer, row: u32) -> [&'f [Key]; 4] {
