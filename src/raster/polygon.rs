@@ -140,15 +140,42 @@ impl PolygonFiller {
     ///
     /// The polygon is closed (last vertex joins the first) and may be concave; a
     /// self-intersecting one is filled by the even–odd rule. Horizontal edges and
-    /// zero-area polygons cover nothing.
+    /// zero-area polygons cover nothing. A triangle of at most 4 × 4 pixel centres (most
+    /// faces of a detailed model) has each centre tested; any other polygon has its edges
+    /// stepped down the rows. Both give the same spans.
     pub fn fill(
         &mut self,
         polygon: &[Fixed],
         width: u32,
         rows: std::ops::Range<u32>,
-        mut span: impl FnMut(u32, u32, u32),
+        span: impl FnMut(u32, u32, u32),
     ) {
         let rows = (rows.start as i64, rows.end as i64);
+        if let &[a, b, c] = polygon {
+            // The pixel centres of the triangle's bounding box, within the image.
+            let [fa, fb, fc] = [a, b, c].map(Fixed::first_centres);
+            let lo = |k: usize| fa[k].min(fb[k]).min(fc[k]) as i64;
+            let hi = |k: usize| fa[k].max(fb[k]).max(fc[k]) as i64;
+            let (x0, x1) = (lo(0).max(0), hi(0).min(width as i64));
+            let (y0, y1) = (lo(1).max(rows.0), hi(1).min(rows.1));
+            if x0 >= x1 || y0 >= y1 {
+                return; // no centre inside the box, so none inside the triangle
+            }
+            if x1 - x0 <= SMALL_TRIANGLE && y1 - y0 <= SMALL_TRIANGLE {
+                return small_triangle([a, b, c], (x0, x1), (y0, y1), span);
+            }
+        }
+        self.fill_by_edges(polygon, width, rows, span);
+    }
+
+    /// [`PolygonFiller::fill`] by stepping every edge down the rows: any polygon.
+    fn fill_by_edges(
+        &mut self,
+        polygon: &[Fixed],
+        width: u32,
+        rows: (i64, i64),
+        mut span: impl FnMut(u32, u32, u32),
+    ) {
         self.edges.clear();
         let Some(&last) = polygon.last() else {
             return;
@@ -228,6 +255,69 @@ impl PolygonFiller {
                 < ceil_div(hi - HALF, SUBPIXEL).min(to as i64)
         };
         any(lo.x, hi.x, 0, width) && any(lo.y, hi.y, rows.start, rows.end)
+    }
+}
+
+/// The most columns and rows of pixel centres a triangle's bounding box may span to be
+/// filled by testing each centre ([`small_triangle`]) rather than by stepping its edges:
+/// the faces of a detailed model at terminal resolution cover a few pixels, or none.
+const SMALL_TRIANGLE: i64 = 4;
+
+/// [`PolygonFiller::fill`] of a triangle whose box of pixel centres `cols × rows` (within
+/// the image) spans at most [`SMALL_TRIANGLE`] of each: every centre of a 4 × 4 block is
+/// tested without a branch or a division, and the spans are read from the bits.
+///
+/// An edge (oriented down) crosses row j when its centre is in [top.y, bottom.y), and the
+/// filler's crossing pixel is i = ⌈N/D⌉ (see [`Edge`]); for a centre c of column i_c,
+/// i_c ≥ ⌈N/D⌉ ⟺ i_c·D ≥ N ⟺ E(c) = (cx − top.x)·dy − (cy − top.y)·dx ≥ 0, the edge
+/// function. The filler covers i_c when it lies in [i₁, i₂) of the sorted crossings:
+/// when an odd number of the row's edges have E ≥ 0 (the even–odd rule, ties included).
+/// A triangle's covered centres on a row are one run, so the spans are the filler's.
+fn small_triangle(
+    poly: [Fixed; 3],
+    cols: (i64, i64),
+    rows: (i64, i64),
+    mut span: impl FnMut(u32, u32, u32),
+) {
+    const N: i64 = SMALL_TRIANGLE;
+    let (cx0, cy0) = (cols.0 * SUBPIXEL + HALF, rows.0 * SUBPIXEL + HALF);
+    // Bit c of row r: whether centre (cols.0 + c, rows.0 + r) is inside.
+    let mut inside = [0u8; N as usize];
+    let mut prev = poly[2];
+    for cur in poly {
+        let (top, bottom) = if prev.y < cur.y {
+            (prev, cur)
+        } else {
+            (cur, prev)
+        };
+        prev = cur;
+        // A horizontal edge has first = end: it crosses no row centre.
+        let first = ceil_div(top.y - HALF, SUBPIXEL);
+        let end = ceil_div(bottom.y - HALF, SUBPIXEL);
+        let (dx, dy) = (bottom.x - top.x, bottom.y - top.y);
+        // E at the block's first centre; it grows by S·dy a column and falls by S·dx a row.
+        let e0 = (cx0 - top.x) * dy - (cy0 - top.y) * dx;
+        for (r, bits) in inside.iter_mut().enumerate() {
+            let j = rows.0 + r as i64;
+            let crosses = (j >= first && j < end) as u8;
+            let e = e0 - r as i64 * SUBPIXEL * dx;
+            let mut row = 0u8;
+            for c in 0..N {
+                row |= ((e + c * SUBPIXEL * dy >= 0) as u8) << c;
+            }
+            *bits ^= row & crosses.wrapping_neg();
+        }
+    }
+    let in_box = (1u8 << (cols.1 - cols.0)) - 1;
+    for (r, &bits) in inside.iter().enumerate().take((rows.1 - rows.0) as usize) {
+        let mut bits = bits & in_box;
+        while bits != 0 {
+            let start = bits.trailing_zeros();
+            let len = (bits >> start).trailing_ones();
+            let x0 = (cols.0 + start as i64) as u32;
+            span((rows.0 + r as i64) as u32, x0, x0 + len);
+            bits &= !((((1u16 << len) - 1) as u8) << start);
+        }
     }
 }
 
@@ -417,6 +507,35 @@ mod tests {
                 PolygonFiller::may_cover_centres(lo, hi, 20, rows.clone()),
                 PolygonFiller::may_cover(&poly, 20, rows)
             );
+        }
+
+        /// Small triangles, filled centre by centre, get the spans of the edge stepper:
+        /// slivers, zero-area and axis-aligned ones, corners on pixel centres and edges,
+        /// boxes cut by the image's sides and by row ranges.
+        #[test]
+        fn small_triangles_get_the_spans_of_the_edge_stepper(
+            origin in (-4i64..24, -4i64..24),
+            offsets in prop::collection::vec((-1300i64..1300, -1300i64..1300), 3),
+            snap in 0usize..3,
+            rows in (0u32..22, 0u32..22),
+        ) {
+            // On the sub-pixel grid, on half pixels (centres) or on whole pixels (edges).
+            let grid = [1, HALF, SUBPIXEL][snap];
+            let poly: Vec<Fixed> = offsets
+                .iter()
+                .map(|&(dx, dy)| Fixed {
+                    x: origin.0 * SUBPIXEL + dx / grid * grid,
+                    y: origin.1 * SUBPIXEL + dy / grid * grid,
+                })
+                .collect();
+            let rows = rows.0.min(rows.1)..rows.0.max(rows.1);
+            let mut filler = PolygonFiller::default();
+            let mut fast = Vec::new();
+            filler.fill(&poly, 20, rows.clone(), |y, x0, x1| fast.push((y, x0, x1)));
+            let mut stepped = Vec::new();
+            let range = (rows.start as i64, rows.end as i64);
+            filler.fill_by_edges(&poly, 20, range, |y, x0, x1| stepped.push((y, x0, x1)));
+            prop_assert_eq!(fast, stepped);
         }
 
         /// Filled band by band, a polygon covers exactly what it covers filled whole.
