@@ -69,22 +69,7 @@ pub(super) fn read_obj(
     path: &Path,
     progress: &mut dyn FnMut(u64),
 ) -> Result<Loaded, LoadError> {
-    let mut p = ObjParser {
-        path,
-        mesh: Mesh::new(),
-        warnings: Vec::new(),
-        materials: HashMap::new(),
-        unknown_materials: HashSet::new(),
-        libraries: HashSet::new(),
-        missing_library: false,
-        current_material: 0,
-        face: Vec::new(),
-        face_normals: Vec::new(),
-        face_texcoords: Vec::new(),
-        normal_count: 0,
-        texcoord_count: 0,
-        textures: Textures::default(),
-    };
+    let mut p = ObjParser::new(path);
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;
     while let Some((line_no, line)) = lines.next_line().map_err(|e| e.into_load_error(path))? {
@@ -199,9 +184,40 @@ fn read_image(file: &Path) -> Result<crate::texture::Texture, String> {
     super::decode_image(&bytes)
 }
 
-impl ObjParser<'_> {
+impl<'a> ObjParser<'a> {
+    /// A parser of the file `path` before its first line.
+    fn new(path: &'a Path) -> Self {
+        ObjParser {
+            path,
+            mesh: Mesh::new(),
+            warnings: Vec::new(),
+            materials: HashMap::new(),
+            unknown_materials: HashSet::new(),
+            libraries: HashSet::new(),
+            missing_library: false,
+            current_material: 0,
+            face: Vec::new(),
+            face_normals: Vec::new(),
+            face_texcoords: Vec::new(),
+            normal_count: 0,
+            texcoord_count: 0,
+            textures: Textures::default(),
+        }
+    }
+
     /// Handles one logical line; an `Err` is the message for a syntax error on it.
     fn statement(&mut self, line: &[u8], line_no: usize) -> Result<(), String> {
+        // Most lines of a big model: a face of plain vertex numbers.
+        if let [b'f', b' ' | b'\t', corners @ ..] = line
+            && let Some(added) = self.plain_face(corners)
+        {
+            return added;
+        }
+        self.any_statement(line, line_no)
+    }
+
+    /// [`ObjParser::statement`] without the fast path for plain faces.
+    fn any_statement(&mut self, line: &[u8], line_no: usize) -> Result<(), String> {
         let mut tokens = Tokens(line);
         let Some(keyword) = tokens.next() else {
             return Ok(());
@@ -320,6 +336,45 @@ impl ObjParser<'_> {
             )
         };
         added.map_err(|e| e.to_string())
+    }
+
+    /// The face `f` whose `corners` are three or more plain vertex numbers (1 to the
+    /// vertices so far, at most 10 digits, between ASCII whitespace), added in one pass
+    /// over the bytes; `None`, having added nothing, for any other line, which the
+    /// general reader then reads (and gives its error).
+    #[inline]
+    fn plain_face(&mut self, corners: &[u8]) -> Option<Result<(), String>> {
+        self.face.clear();
+        let vertices = self.mesh.positions().len() as u64;
+        let mut rest = corners;
+        loop {
+            let start = rest.iter().position(|b| !b.is_ascii_whitespace());
+            let Some(start) = start else { break };
+            rest = &rest[start..];
+            let digits = rest
+                .iter()
+                .position(|b| !b.is_ascii_digit())
+                .unwrap_or(rest.len());
+            let after = rest.get(digits).copied();
+            if digits == 0 || digits > 10 || after.is_some_and(|b| !b.is_ascii_whitespace()) {
+                return None; // `/`, `-`, `#`, a long or a bad number
+            }
+            let v = rest[..digits]
+                .iter()
+                .fold(0u64, |n, &d| n * 10 + (d - b'0') as u64);
+            if v == 0 || v > vertices {
+                return None;
+            }
+            self.face.push((v - 1) as u32);
+            rest = &rest[digits..];
+        }
+        if self.face.len() < 3 {
+            return None;
+        }
+        let added = self
+            .mesh
+            .add_face_with_material(&self.face, self.current_material);
+        Some(added.map_err(|e| e.to_string()))
     }
 
     /// `l` with two or more vertices: a segment between each pair in turn.
@@ -709,6 +764,37 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// Face lines read by the fast path for plain vertex numbers give the faces, or
+        /// the errors, of the general reader: numbers out of range, zero, signs, slashes,
+        /// comments, long numbers, odd whitespace, too few corners.
+        #[test]
+        fn plain_faces_read_as_the_general_reader_reads_them(
+            words in proptest::collection::vec(
+                proptest::sample::select(vec![
+                    "1", "2", "3", "4", "5", "6", "05", "0", "-1", "12345678901", "0000000004",
+                    "18446744073709551619", // 2⁶⁴ + 3
+                    "1/2", "2//1", "#", "3#", "x", "", " ", "\t", "\x0c", "\x0b", "\r",
+                ]),
+                0..9,
+            ),
+            start in proptest::sample::select(vec!["f ", "f\t", "f", " f "]),
+        ) {
+            let line = format!("{start}{}", words.join(" "));
+            let path = Path::new("t.obj");
+            let (mut fast, mut general) = (ObjParser::new(path), ObjParser::new(path));
+            for p in [&mut fast, &mut general] {
+                for v in 0..5 {
+                    p.statement(format!("v {v} 0 {}", v * v).as_bytes(), v + 1).unwrap();
+                }
+                p.statement(b"vn 0 0 1", 6).unwrap();
+            }
+            let a = fast.statement(line.as_bytes(), 7);
+            let b = general.any_statement(line.as_bytes(), 7);
+            proptest::prop_assert_eq!(a, b, "{:?}", line);
+            let faces = |p: &ObjParser| (0..p.mesh.face_count()).map(|i| p.mesh.face(i).to_vec()).collect::<Vec<_>>();
+            proptest::prop_assert_eq!(faces(&fast), faces(&general));
+        }
+
         /// The words of a line are those of cutting it at its first `#` and splitting at
         /// whitespace.
         #[test]
