@@ -127,6 +127,12 @@ pub struct Mesh {
     closed: std::sync::OnceLock<ClosedParts>,
 }
 
+/// The axis-aligned bounds (min, max) of `points`, `None` when there are none.
+fn bounds_of(mut points: impl Iterator<Item = Vec3>) -> Option<(Vec3, Vec3)> {
+    let first = points.next()?;
+    Some(points.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+}
+
 /// The largest distance of `points` from `centre`, in f64: the root of the largest
 /// squared distance (the root is monotonic, so it is the largest root, bit for bit), one
 /// square root in all.
@@ -564,15 +570,12 @@ impl Mesh {
     /// The axis-aligned bounds (min, max) of the vertices that faces or segments use,
     /// or `None` when nothing uses a vertex.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
-        let mut used = self.used_positions();
-        let first = used.next()?;
-        Some(used.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+        bounds_of(self.used_positions(&self.used()))
     }
 
-    /// The vertices that faces or segments use, each once, in order: every vertex when
-    /// all are used (the common case, found in one pass over the indices), so that the
-    /// passes over them read the positions in order rather than once a face corner.
-    fn used_positions(&self) -> impl Iterator<Item = Vec3> + '_ {
+    /// Which vertices faces or segments use: `None` when all are (the common case),
+    /// found in one pass over the indices.
+    fn used(&self) -> Option<Vec<bool>> {
         let mut used = vec![false; self.positions.len()];
         let mut count = 0;
         for &i in self.indices.iter().chain(self.segments.iter().flatten()) {
@@ -580,11 +583,25 @@ impl Mesh {
             count += !*seen as usize;
             *seen = true;
         }
-        let all = count == self.positions.len();
+        (count < self.positions.len()).then_some(used)
+    }
+
+    /// The vertices that faces or segments use (`used`, from [`Mesh::used`]), each once,
+    /// in order: so that the passes over them read the positions in order rather than
+    /// once a face corner.
+    fn used_positions<'a>(
+        &'a self,
+        used: &'a Option<Vec<bool>>,
+    ) -> impl Iterator<Item = Vec3> + 'a {
+        let marks = used
+            .iter()
+            .flatten()
+            .copied()
+            .chain(std::iter::repeat(true));
         self.positions
             .iter()
-            .zip(used)
-            .filter(move |&(_, u)| all || u)
+            .zip(marks)
+            .filter(|&(_, u)| u)
             .map(|(&p, _)| p)
     }
 
@@ -593,7 +610,7 @@ impl Mesh {
     /// Computed in f64, so that coordinates of 1e30 do not overflow and of 1e-30 do not
     /// vanish when squared.
     pub fn radius_about(&self, centre: Vec3) -> f32 {
-        farthest(self.used_positions(), centre.as_dvec3()) as f32
+        farthest(self.used_positions(&self.used()), centre.as_dvec3()) as f32
     }
 
     /// Centres the model on its bounding box and scales it to fit the unit sphere.
@@ -602,11 +619,12 @@ impl Mesh {
     /// distance of a used vertex from c, all in f64. A model that is a single point is
     /// only moved; a flat one is scaled like any other.
     pub fn fit_to_unit_sphere(&mut self) {
-        let Some((lo, hi)) = self.bounds() else {
+        let used = self.used();
+        let Some((lo, hi)) = bounds_of(self.used_positions(&used)) else {
             return;
         };
         let centre = (lo.as_dvec3() + hi.as_dvec3()) * 0.5;
-        let r = farthest(self.used_positions(), centre);
+        let r = farthest(self.used_positions(&used), centre);
         let scale = if r > 0.0 && r.is_finite() {
             1.0 / r
         } else {
