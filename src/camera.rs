@@ -269,15 +269,21 @@ impl Camera {
             ];
             SLICES
         ];
-        for &p in points {
-            let [r, u, back] = place(p);
-            let e = &mut extremes[slice(back)];
-            for (k, (v, high)) in [(r, true), (r, false), (u, true), (u, false)]
-                .into_iter()
-                .enumerate()
-            {
-                if (high && v > e[k][0]) || (!high && v < e[k][0]) {
-                    e[k] = [v, back];
+        // Only an axis that does not limit needs them (see `centre` below); most often
+        // that is one of the two, and a model that fills both needs no second pass.
+        let fills = |k: f64, (hi, lo): (f64, f64)| (hi - lo) / (2.0 * k) >= depth;
+        let need = [!fills(a, (hi_r, lo_r)), !fills(b, (hi_u, lo_u))];
+        if need[0] || need[1] {
+            for &p in points {
+                let [r, u, back] = place(p);
+                let e = &mut extremes[slice(back)];
+                for (k, (v, high)) in [(r, true), (r, false), (u, true), (u, false)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if need[k / 2] && ((high && v > e[k][0]) || (!high && v < e[k][0])) {
+                        e[k] = [v, back];
+                    }
                 }
             }
         }
@@ -298,7 +304,7 @@ impl Camera {
                 })
         };
         let centre = |axis: usize, k: f64, (hi, lo): (f64, f64)| {
-            if (hi - lo) / (2.0 * k) >= depth {
+            if fills(k, (hi, lo)) {
                 return (hi + lo) / 2.0;
             }
             let (mut small, mut large) = (0.0f64, k);
