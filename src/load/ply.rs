@@ -68,6 +68,8 @@ struct Element {
     /// The header line that declares it.
     line: usize,
     properties: Vec<Property>,
+    /// The bytes of one binary record when all its properties are scalars.
+    scalar_bytes: Option<usize>,
 }
 
 impl Element {
@@ -216,6 +218,7 @@ fn read_header<R: BufRead>(
                     count,
                     line: no,
                     properties: Vec::new(),
+                    scalar_bytes: Some(0),
                 });
             }
             (_, Some(b"property")) => {
@@ -233,6 +236,10 @@ fn read_header<R: BufRead>(
                 } else {
                     let ty = Scalar::parse(first).ok_or_else(bad)?;
                     Property::Scalar(t.next().ok_or_else(bad)?.to_vec(), ty)
+                };
+                e.scalar_bytes = match prop {
+                    Property::Scalar(_, ty) => e.scalar_bytes.map(|n| n + ty.size()),
+                    Property::List(..) => None,
                 };
                 e.properties.push(prop);
             }
@@ -305,24 +312,27 @@ fn read_record<R: BufRead>(
     r.float_colour = false;
     r.has_list = false;
     r.list.clear();
+    // A binary record of scalars only (vertices, mostly) decoded from the reader's buffer
+    // at once when it is all there.
+    if let Some(size) = e.scalar_bytes
+        && let Some((bytes, big_endian)) = body.buffered(size)
+    {
+        let mut at = 0;
+        for p in &e.properties {
+            if let Property::Scalar(name, ty) = p {
+                let v = decode(*ty, &bytes[at..at + ty.size()], big_endian);
+                at += ty.size();
+                r.scalar(name, *ty, v);
+            }
+        }
+        body.consume(size);
+        return Ok(());
+    }
     for p in &e.properties {
         match p {
             Property::Scalar(name, ty) => {
                 let v = body.value(*ty).map_err(|m| body.error(path, within(m)))?;
-                match name.as_slice() {
-                    b"x" => r.xyz[0] = v,
-                    b"y" => r.xyz[1] = v,
-                    b"z" => r.xyz[2] = v,
-                    b"red" | b"r" => r.rgb[0] = Some(v),
-                    b"green" | b"g" => r.rgb[1] = Some(v),
-                    b"blue" | b"b" => r.rgb[2] = Some(v),
-                    _ => {}
-                }
-                r.float_colour |= matches!(ty, Scalar::F32 | Scalar::F64)
-                    && matches!(
-                        name.as_slice(),
-                        b"red" | b"green" | b"blue" | b"r" | b"g" | b"b"
-                    );
+                r.scalar(name, *ty, v);
             }
             Property::List(name, len_ty, item_ty) => {
                 let len = body
@@ -337,19 +347,36 @@ fn read_record<R: BufRead>(
                     ));
                 }
                 let wanted = matches!(name.as_slice(), b"vertex_indices" | b"vertex_index");
-                for _ in 0..len as u64 {
-                    let v = body
-                        .value(*item_ty)
-                        .map_err(|m| body.error(path, within(m)))?;
+                let list = &mut r.list;
+                body.values(*item_ty, len as u64, |v| {
                     if wanted {
-                        r.list.push(v);
+                        list.push(v);
                     }
-                }
+                })
+                .map_err(|m| body.error(path, within(m)))?;
                 r.has_list |= wanted;
             }
         }
     }
     Ok(())
+}
+
+impl Record {
+    /// Keeps the value `v` of the scalar property `name` of type `ty` if a model uses it.
+    #[inline]
+    fn scalar(&mut self, name: &[u8], ty: Scalar, v: f64) {
+        match name {
+            b"x" => self.xyz[0] = v,
+            b"y" => self.xyz[1] = v,
+            b"z" => self.xyz[2] = v,
+            b"red" | b"r" => self.rgb[0] = Some(v),
+            b"green" | b"g" => self.rgb[1] = Some(v),
+            b"blue" | b"b" => self.rgb[2] = Some(v),
+            _ => {}
+        }
+        self.float_colour |= matches!(ty, Scalar::F32 | Scalar::F64)
+            && matches!(name, b"red" | b"green" | b"blue" | b"r" | b"g" | b"b");
+    }
 }
 
 /// The mesh as the records build it.
@@ -455,12 +482,39 @@ impl Builder {
 
 fn index(i: f64, mesh: &Mesh) -> Result<u32, String> {
     let n = mesh.positions().len();
-    if i >= 0.0 && i.fract() == 0.0 && (i as usize) < n {
+    // Whole (the truncation gives it back) and in range, without a call to libm's trunc.
+    if i >= 0.0 && i < n as f64 && (i as usize) as f64 == i {
         Ok(i as u32)
     } else {
         Err(format!(
             "vertex index {i} is out of range: {n} vertices come before it"
         ))
+    }
+}
+
+/// A binary value of `ty` from its `bytes` (as many as its size), in the file's byte order.
+#[inline]
+fn decode(ty: Scalar, bytes: &[u8], big_endian: bool) -> f64 {
+    // The value's bytes little-endian first, in an array of its size (a copy of known
+    // length, not a call to `memcpy`).
+    fn le<const N: usize>(bytes: &[u8], big_endian: bool) -> [u8; N] {
+        let mut b = [0u8; N];
+        b.copy_from_slice(&bytes[..N]);
+        if big_endian {
+            b.reverse();
+        }
+        b
+    }
+    let b = bytes;
+    match ty {
+        Scalar::I8 => b[0] as i8 as f64,
+        Scalar::U8 => b[0] as f64,
+        Scalar::I16 => i16::from_le_bytes(le(b, big_endian)) as f64,
+        Scalar::U16 => u16::from_le_bytes(le(b, big_endian)) as f64,
+        Scalar::I32 => i32::from_le_bytes(le(b, big_endian)) as f64,
+        Scalar::U32 => u32::from_le_bytes(le(b, big_endian)) as f64,
+        Scalar::F32 => f32::from_le_bytes(le(b, big_endian)) as f64,
+        Scalar::F64 => f64::from_le_bytes(le(b, big_endian)),
     }
 }
 
@@ -530,20 +584,62 @@ impl<R: BufRead> Body<R> {
                     format!("expected {n} more bytes ({ty:?}), found the end of the file")
                 })?;
                 *offset += n as u64;
-                if *big_endian {
-                    b[..n].reverse();
-                }
-                Ok(match ty {
-                    Scalar::I8 => b[0] as i8 as f64,
-                    Scalar::U8 => b[0] as f64,
-                    Scalar::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
-                    Scalar::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
-                    Scalar::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-                    Scalar::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-                    Scalar::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-                    Scalar::F64 => f64::from_le_bytes(b),
-                })
+                Ok(decode(ty, &b[..n], *big_endian))
             }
+        }
+    }
+
+    /// `count` values of `ty` in a row, each handed to `each`: in binary, decoded
+    /// straight from the reader's buffer as far as it holds whole values (a value cut
+    /// by the buffer's end, or by the file's, is read as [`Body::value`] reads it, with
+    /// its error).
+    fn values(&mut self, ty: Scalar, count: u64, mut each: impl FnMut(f64)) -> Result<(), String> {
+        let mut left = count;
+        while left > 0 {
+            if let Body::Binary {
+                reader,
+                big_endian,
+                offset,
+            } = self
+            {
+                let n = ty.size();
+                let buf = reader.fill_buf().map_err(|e| e.to_string())?;
+                let whole = (buf.len() / n).min(left.min(usize::MAX as u64) as usize);
+                if whole > 0 {
+                    for b in buf[..whole * n].chunks_exact(n) {
+                        each(decode(ty, b, *big_endian));
+                    }
+                    reader.consume(whole * n);
+                    *offset += (whole * n) as u64;
+                    left -= whole as u64;
+                    continue;
+                }
+            }
+            each(self.value(ty)?);
+            left -= 1;
+        }
+        Ok(())
+    }
+
+    /// The next `n` bytes of a binary body when the reader's buffer already holds them
+    /// (filling it first if it is empty), without consuming them; `None` otherwise.
+    fn buffered(&mut self, n: usize) -> Option<(&[u8], bool)> {
+        match self {
+            Body::Binary {
+                reader, big_endian, ..
+            } => {
+                let buf = reader.fill_buf().ok()?;
+                (buf.len() >= n).then(|| (&buf[..n], *big_endian))
+            }
+            Body::Ascii { .. } => None,
+        }
+    }
+
+    /// Moves a binary body past `n` bytes that [`Body::buffered`] showed.
+    fn consume(&mut self, n: usize) {
+        if let Body::Binary { reader, offset, .. } = self {
+            reader.consume(n);
+            *offset += n as u64;
         }
     }
 
@@ -566,6 +662,108 @@ impl<R: BufRead> Body<R> {
                 path: path.to_path_buf(),
                 message: format!("byte {offset}: {message}"),
             },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// What a read gives: every position's bits, the faces and colours, or the error.
+    fn outcome(read: Result<Loaded, LoadError>) -> Result<String, String> {
+        let m = read.map_err(|e| e.to_string())?.mesh;
+        let bits: Vec<[u32; 3]> = m
+            .positions()
+            .iter()
+            .map(|p| p.to_array().map(f32::to_bits))
+            .collect();
+        let faces: Vec<&[u32]> = m.faces().collect();
+        Ok(format!("{bits:?} {faces:?} {:?}", m.vertex_colors()))
+    }
+
+    /// A binary PLY of `vertices` (x, y, z as floats, a double, then a colour byte) and
+    /// of `lists` (as `face` or `tristrips`, length type uchar or int, items int or
+    /// ushort), in either byte order.
+    fn binary(
+        big_endian: bool,
+        vertices: &[[f32; 3]],
+        lists: &[Vec<i16>],
+        strips: bool,
+        wide: bool,
+    ) -> Vec<u8> {
+        let order = if big_endian { "big" } else { "little" };
+        let (element, len, item) = (
+            if strips { "tristrips" } else { "face" },
+            if wide { "int" } else { "uchar" },
+            if wide { "ushort" } else { "int" },
+        );
+        let mut b = format!(
+            "ply\nformat binary_{order}_endian 1.0\nelement vertex {}\nproperty float x\nproperty double w\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement {element} {}\nproperty list {len} {item} vertex_indices\nend_header\n",
+            vertices.len(),
+            lists.len()
+        )
+        .into_bytes();
+        let put = |b: &mut Vec<u8>, le: &[u8]| {
+            let mut v = le.to_vec();
+            if big_endian {
+                v.reverse();
+            }
+            b.extend_from_slice(&v);
+        };
+        for (k, v) in vertices.iter().enumerate() {
+            put(&mut b, &v[0].to_le_bytes());
+            put(&mut b, &(k as f64).to_le_bytes());
+            put(&mut b, &v[1].to_le_bytes());
+            put(&mut b, &v[2].to_le_bytes());
+            b.extend_from_slice(&[k as u8, 7, 200]);
+        }
+        for list in lists {
+            if wide {
+                put(&mut b, &(list.len() as i32).to_le_bytes());
+            } else {
+                b.push(list.len() as u8);
+            }
+            for &i in list {
+                if wide {
+                    put(&mut b, &(i as u16).to_le_bytes());
+                } else {
+                    put(&mut b, &(i as i32).to_le_bytes());
+                }
+            }
+        }
+        b
+    }
+
+    proptest! {
+        /// Records and lists decoded straight from the reader's buffer give what reading
+        /// value by value gives (a reader with a one-byte buffer never holds a whole
+        /// value): the same mesh, or the same error at the same byte, for files cut
+        /// anywhere, in both byte orders.
+        #[test]
+        fn buffered_binary_values_read_as_one_value_at_a_time(
+            big_endian: bool,
+            vertices in prop::collection::vec(prop::array::uniform3(-1e3f32..1e3), 1..6),
+            lists in prop::collection::vec(prop::collection::vec(-1i16..8, 0..7), 1..5),
+            strips: bool,
+            wide: bool,
+            cut in 0.0f64..1.2,
+            capacity in 2usize..40,
+        ) {
+            let bytes = binary(big_endian, &vertices, &lists, strips, wide);
+            let header = bytes.iter().position(|&b| b == b'\n').unwrap_or(0);
+            let keep = ((bytes.len() as f64 * cut) as usize).clamp(header, bytes.len());
+            let bytes = &bytes[..keep];
+            let size = Some(bytes.len() as u64);
+            let path = Path::new("t.ply");
+            let read = |capacity: usize| {
+                let reader = std::io::BufReader::with_capacity(capacity, bytes);
+                outcome(read_ply(reader, size, path, &mut |_| {}))
+            };
+            let one_at_a_time = read(1);
+            prop_assert_eq!(&outcome(read_ply(bytes, size, path, &mut |_| {})), &one_at_a_time);
+            prop_assert_eq!(&read(capacity), &one_at_a_time);
         }
     }
 }

@@ -476,7 +476,11 @@ impl Mesh {
         }
         self.check_indices(vertices)?;
         self.closed.take();
-        self.indices.extend_from_slice(vertices);
+        match *vertices {
+            // Most faces: three copies rather than a call to `memcpy` for 12 bytes.
+            [a, b, c] => self.indices.extend([a, b, c]),
+            _ => self.indices.extend_from_slice(vertices),
+        }
         if !self.normal_indices.is_empty() {
             self.normal_indices
                 .extend(std::iter::repeat_n(NO_NORMAL, vertices.len()));
