@@ -737,8 +737,8 @@ impl Pass<'_> {
                 return; // hidden behind its part's own front faces
             }
         }
-        self.gather(s, f);
         if !all_simple {
+            self.gather(s, f);
             clip_polygon_near(&s.poly, view.near(), &mut s.clipped);
             s.screen.clear();
             s.screen.extend(s.clipped.iter().map(|&c| proj.project(c)));
@@ -767,6 +767,9 @@ impl Pass<'_> {
             });
         if s.spans.is_empty() {
             return;
+        }
+        if all_simple {
+            self.gather(s, f); // only now: most faces stop at the coverage
         }
         let normal = newell_normal(&s.poly);
         if normal == Vec3::ZERO || !normal.is_finite() {
