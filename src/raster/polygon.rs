@@ -264,8 +264,9 @@ impl PolygonFiller {
 const SMALL_TRIANGLE: i64 = 4;
 
 /// [`PolygonFiller::fill`] of a triangle whose box of pixel centres `cols × rows` (within
-/// the image) spans at most [`SMALL_TRIANGLE`] of each: every centre of a 4 × 4 block is
-/// tested without a branch or a division, and the spans are read from the bits.
+/// the image) spans at most [`SMALL_TRIANGLE`] of each: every centre of the box's rows,
+/// four columns of each, is tested without a branch or a division, and the spans are
+/// read from the bits.
 ///
 /// An edge (oriented down) crosses row j when its centre is in [top.y, bottom.y), and the
 /// filler's crossing pixel is i = ⌈N/D⌉ (see [`Edge`]); for a centre c of column i_c,
@@ -281,6 +282,7 @@ fn small_triangle(
 ) {
     const N: i64 = SMALL_TRIANGLE;
     let (cx0, cy0) = (cols.0 * SUBPIXEL + HALF, rows.0 * SUBPIXEL + HALF);
+    let height = (rows.1 - rows.0) as usize;
     // Bit c of row r: whether centre (cols.0 + c, rows.0 + r) is inside.
     let mut inside = [0u8; N as usize];
     let mut prev = poly[2];
@@ -297,7 +299,7 @@ fn small_triangle(
         let (dx, dy) = (bottom.x - top.x, bottom.y - top.y);
         // E at the block's first centre; it grows by S·dy a column and falls by S·dx a row.
         let e0 = (cx0 - top.x) * dy - (cy0 - top.y) * dx;
-        for (r, bits) in inside.iter_mut().enumerate() {
+        for (r, bits) in inside.iter_mut().enumerate().take(height) {
             let j = rows.0 + r as i64;
             let crosses = (j >= first && j < end) as u8;
             let e = e0 - r as i64 * SUBPIXEL * dx;
@@ -309,7 +311,7 @@ fn small_triangle(
         }
     }
     let in_box = (1u8 << (cols.1 - cols.0)) - 1;
-    for (r, &bits) in inside.iter().enumerate().take((rows.1 - rows.0) as usize) {
+    for (r, &bits) in inside.iter().enumerate().take(height) {
         let mut bits = bits & in_box;
         while bits != 0 {
             let start = bits.trailing_zeros();
