@@ -629,7 +629,8 @@ mod tests {
     proptest::proptest! {
         /// Runs of equal cells written as repeated glyphs give the bytes that writing
         /// each cell gives: frames of few colours (long runs, runs of spaces, runs that
-        /// swap the glyph), odd heights, every depth, dithered or not.
+        /// swap the glyph), sizes that cut cells, every glyph set and depth, dithered or
+        /// not (only half blocks have runs; the other sets are held to the same bytes).
         #[test]
         fn runs_of_equal_cells_give_the_bytes_of_cell_by_cell(
             w in 1u32..40,
@@ -638,6 +639,12 @@ mod tests {
             run in 1usize..12,
             depth in 0usize..4,
             dither: bool,
+            set in proptest::sample::select(vec![
+                super::super::GlyphSet::Half,
+                super::super::GlyphSet::Quadrant,
+                super::super::GlyphSet::Sextant,
+                super::super::GlyphSet::Braille,
+            ]),
         ) {
             let colours = [None, Some(A), Some(B), Some(Rgb::new(10, 20, 31))];
             let mut fb = Framebuffer::new(w, h);
@@ -654,7 +661,7 @@ mod tests {
                 ColorDepth::Ansi16,
                 ColorDepth::None,
             ][depth];
-            let mut enc = Encoding::new(super::super::GlyphSet::Half, depth, dither);
+            let mut enc = Encoding::new(set, depth, dither);
             let expected = cell_by_cell(&fb, &mut enc);
             let mut runs = Vec::new();
             enc.encode_into(&fb, &mut runs);
