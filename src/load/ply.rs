@@ -596,14 +596,15 @@ impl<R: BufRead> Body<R> {
     fn values(&mut self, ty: Scalar, count: u64, mut each: impl FnMut(f64)) -> Result<(), String> {
         let mut left = count;
         while left > 0 {
+            // (A read error is left to `Body::value`, which reports it as it always has.)
             if let Body::Binary {
                 reader,
                 big_endian,
                 offset,
             } = self
+                && let Ok(buf) = reader.fill_buf()
             {
                 let n = ty.size();
-                let buf = reader.fill_buf().map_err(|e| e.to_string())?;
                 let whole = (buf.len() / n).min(left.min(usize::MAX as u64) as usize);
                 if whole > 0 {
                     for b in buf[..whole * n].chunks_exact(n) {
