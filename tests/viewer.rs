@@ -874,53 +874,60 @@ fn the_still_picture_after_turning_is_the_exact_frame() {
     );
 }
 
-/// `--max-rate` holds what the viewer writes to the cap, within 10% over 3 s of
-/// spinning: exact frames, far larger than the cap allows at 30 a second, are spaced so
-/// that the bytes a second are the cap; moving frames that adapt stay under it.
+/// `--max-rate` holds what the viewer writes to the cap over 3 s of spinning: exact
+/// frames, far larger than the cap allows at 30 a second, and moving frames that adapt.
+/// The cap is an upper bound that a slow or busy machine cannot break (it only writes
+/// less), so that is what is held here, with room for the tenth of a second of credit
+/// and one frame straddling the window's end; that frames are spaced to use the whole
+/// cap is timing, held with a made-up clock by the link's unit tests.
 #[test]
 fn max_rate_holds_the_bytes_a_second_to_the_cap() {
-    let rate = |args: &[&str]| {
+    let check = |args: &[&str], cap: f64| {
         let mut v = Viewer::spawn(args, 100, 30);
         v.wait_for("the torus", shows_a_model);
         std::thread::sleep(Duration::from_secs(2)); // past the first, whole frame
-        let before = v.bytes.load(Ordering::SeqCst);
+        let before = v.raw.lock().unwrap().len();
         let start = Instant::now();
         std::thread::sleep(Duration::from_secs(3));
-        let n = v.bytes.load(Ordering::SeqCst) - before;
+        let (window, elapsed) = (v.raw.lock().unwrap()[before..].to_vec(), start.elapsed());
         v.send(b"q");
         assert!(v.wait_exit().success());
-        n as f64 / start.elapsed().as_secs_f64()
+        // The frames that began in the window, and the largest of them.
+        let starts: Vec<usize> = (0..window.len())
+            .filter(|&i| window[i..].starts_with(FRAME_START))
+            .collect();
+        let largest = starts
+            .iter()
+            .zip(starts.iter().skip(1).chain([&window.len()]))
+            .map(|(a, b)| b - a)
+            .max()
+            .unwrap_or(0);
+        let allowed = cap * (elapsed.as_secs_f64() + 0.1) + largest as f64;
+        let what = args.join(" ");
+        assert!(
+            window.len() as f64 <= allowed,
+            "{what}: {} bytes in {elapsed:?}, more than the cap's {allowed:.0}",
+            window.len()
+        );
+        assert!(
+            starts.len() >= 2,
+            "{what}: the spin stopped under the cap ({} frames in {elapsed:?})",
+            starts.len()
+        );
     };
-    let cap = 80_000.0;
-    let exact = rate(&[
+    let spin = [
         "torus",
         "--spin",
         "90",
         "--color",
         "truecolor",
         "--max-rate",
-        "80000",
-        "--quality",
-        "exact",
-    ]);
-    assert!(
-        (exact / cap - 1.0).abs() <= 0.1,
-        "exact frames: {exact:.0} bytes a second against a cap of {cap}"
+    ];
+    check(
+        &[&spin[..], &["80000", "--quality", "exact"]].concat(),
+        80_000.0,
     );
-    let cap = 12_000.0;
-    let adapted = rate(&[
-        "torus",
-        "--spin",
-        "90",
-        "--color",
-        "truecolor",
-        "--max-rate",
-        "12000",
-    ]);
-    assert!(
-        adapted <= cap * 1.1,
-        "adapted frames: {adapted:.0} bytes a second against a cap of {cap}"
-    );
+    check(&[&spin[..], &["12000"]].concat(), 12_000.0);
 }
 
 /// `TTY3D_TRACE` notes every frame written, with its camera.
