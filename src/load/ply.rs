@@ -54,11 +54,39 @@ impl Scalar {
     }
 }
 
+/// What a model takes from a property, found once from its name in the header.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Role {
+    /// `x`, `y` or `z`: axis 0, 1 or 2 of a vertex.
+    Axis(usize),
+    /// `red`, `green` or `blue` (or `r`, `g`, `b`): channel 0, 1 or 2 of its colour.
+    Colour(usize),
+    /// The list `vertex_indices` (or `vertex_index`) of a face or strip.
+    Indices,
+    /// Anything else: read past.
+    Unused,
+}
+
+impl Role {
+    fn of(name: &[u8], list: bool) -> Role {
+        match (name, list) {
+            (b"x", false) => Role::Axis(0),
+            (b"y", false) => Role::Axis(1),
+            (b"z", false) => Role::Axis(2),
+            (b"red" | b"r", false) => Role::Colour(0),
+            (b"green" | b"g", false) => Role::Colour(1),
+            (b"blue" | b"b", false) => Role::Colour(2),
+            (b"vertex_indices" | b"vertex_index", true) => Role::Indices,
+            _ => Role::Unused,
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 enum Property {
-    Scalar(Vec<u8>, Scalar),
-    /// A list: name, length type, item type.
-    List(Vec<u8>, Scalar, Scalar),
+    Scalar(Vec<u8>, Scalar, Role),
+    /// A list: its length type, item type and role (its name is needed no more).
+    List(Scalar, Scalar, Role),
 }
 
 #[derive(Clone, Debug)]
@@ -77,7 +105,7 @@ impl Element {
     fn has(&self, name: &[u8]) -> bool {
         self.properties
             .iter()
-            .any(|p| matches!(p, Property::Scalar(n, _) if n == name))
+            .any(|p| matches!(p, Property::Scalar(n, ..) if n == name))
     }
 }
 
@@ -119,27 +147,58 @@ pub(super) fn read_ply(
     let mut built = Builder::default();
     let mut record = Record::default();
     for e in &elements {
+        let kind = Kind::of(&e.name);
+        // Room for what the counts promise, once they are known to fit in the file (a
+        // record takes at least a byte); a stream's buffers grow as its data comes.
+        if let Some(count) = size.map(|_| e.count as usize) {
+            match kind {
+                Kind::Vertex => built.mesh.reserve_vertices(count),
+                Kind::Face => built.mesh.reserve_faces(count, 3 * count),
+                Kind::Strips | Kind::Other => {}
+            }
+        }
         for k in 0..e.count {
             if k % 65536 == 0 {
                 progress(body.position_bytes());
             }
-            read_record(&mut body, e, k, size, path, &mut record)?;
+            let strips = (kind == Kind::Strips).then_some(&mut built);
+            read_record(&mut body, e, k, size, path, &mut record, strips)?;
             let at = |m: String| body.error(path, m);
-            match e.name.as_slice() {
-                b"vertex" => built
+            match kind {
+                Kind::Vertex => built
                     .vertex(&record)
                     .map_err(|m| at(format!("vertex {k}: {m}")))?,
-                b"face" if record.has_list => built
+                Kind::Face if record.has_list => built
                     .face(&record)
                     .map_err(|m| at(format!("face {k}: {m}")))?,
-                b"tristrips" if record.has_list => built
-                    .tristrips(&record)
+                Kind::Strips if record.has_list => built
+                    .end_strips()
                     .map_err(|m| at(format!("tristrips {k}: {m}")))?,
                 _ => {}
             }
         }
     }
     built.finish(path)
+}
+
+/// The elements a model is built from, told apart by name once an element.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    Vertex,
+    Face,
+    Strips,
+    Other,
+}
+
+impl Kind {
+    fn of(name: &[u8]) -> Kind {
+        match name {
+            b"vertex" => Kind::Vertex,
+            b"face" => Kind::Face,
+            b"tristrips" => Kind::Strips,
+            _ => Kind::Other,
+        }
+    }
 }
 
 /// What the header says: the body's format and the elements it holds, and how many
@@ -232,13 +291,15 @@ fn read_header<R: BufRead>(
                 let prop = if first == b"list" {
                     let len = t.next().and_then(Scalar::parse).ok_or_else(bad)?;
                     let item = t.next().and_then(Scalar::parse).ok_or_else(bad)?;
-                    Property::List(t.next().ok_or_else(bad)?.to_vec(), len, item)
+                    let name = t.next().ok_or_else(bad)?;
+                    Property::List(len, item, Role::of(name, true))
                 } else {
                     let ty = Scalar::parse(first).ok_or_else(bad)?;
-                    Property::Scalar(t.next().ok_or_else(bad)?.to_vec(), ty)
+                    let name = t.next().ok_or_else(bad)?;
+                    Property::Scalar(name.to_vec(), ty, Role::of(name, false))
                 };
                 e.scalar_bytes = match prop {
-                    Property::Scalar(_, ty) => e.scalar_bytes.map(|n| n + ty.size()),
+                    Property::Scalar(_, ty, _) => e.scalar_bytes.map(|n| n + ty.size()),
                     Property::List(..) => None,
                 };
                 e.properties.push(prop);
@@ -289,7 +350,8 @@ struct Record {
 }
 
 /// Reads element `e`'s `k`-th record into `r` (the properties a model uses; the others
-/// read past).
+/// read past). With `strips`, the indices go straight to its strips instead of `r.list`
+/// (a scan's one strip record holds its whole mesh: no list of it is kept).
 fn read_record<R: BufRead>(
     body: &mut Body<R>,
     e: &Element,
@@ -297,6 +359,7 @@ fn read_record<R: BufRead>(
     size: Option<u64>,
     path: &Path,
     r: &mut Record,
+    mut strips: Option<&mut Builder>,
 ) -> Result<(), LoadError> {
     // A value that is missing or bad, with the element it belongs to.
     let within = |m: String| {
@@ -319,24 +382,24 @@ fn read_record<R: BufRead>(
     {
         let mut at = 0;
         for p in &e.properties {
-            if let Property::Scalar(name, ty) = p {
-                let v = decode(*ty, &bytes[at..at + ty.size()], big_endian);
+            if let &Property::Scalar(_, ty, role) = p {
+                let v = decode(ty, &bytes[at..at + ty.size()], big_endian);
                 at += ty.size();
-                r.scalar(name, *ty, v);
+                r.scalar(role, ty, v);
             }
         }
         body.consume(size);
         return Ok(());
     }
     for p in &e.properties {
-        match p {
-            Property::Scalar(name, ty) => {
-                let v = body.value(*ty).map_err(|m| body.error(path, within(m)))?;
-                r.scalar(name, *ty, v);
+        match *p {
+            Property::Scalar(_, ty, role) => {
+                let v = body.value(ty).map_err(|m| body.error(path, within(m)))?;
+                r.scalar(role, ty, v);
             }
-            Property::List(name, len_ty, item_ty) => {
+            Property::List(len_ty, item_ty, role) => {
                 let len = body
-                    .value(*len_ty)
+                    .value(len_ty)
                     .map_err(|m| body.error(path, within(m)))?;
                 // A list cannot hold more items than the file has bytes.
                 let most = size.unwrap_or(u32::MAX as u64) as f64;
@@ -346,15 +409,17 @@ fn read_record<R: BufRead>(
                         format!("a list length of {len} does not fit in the file"),
                     ));
                 }
-                let wanted = matches!(name.as_slice(), b"vertex_indices" | b"vertex_index");
-                let list = &mut r.list;
-                body.values(*item_ty, len as u64, |v| {
-                    if wanted {
-                        list.push(v);
+                let (n, list) = (len as u64, &mut r.list);
+                match (role, strips.as_deref_mut()) {
+                    (Role::Indices, Some(built)) => {
+                        built.strip_room(n);
+                        body.values(item_ty, n, |v| built.strip_item(v))
                     }
-                })
+                    (Role::Indices, None) => body.values(item_ty, n, |v| list.push(v)),
+                    _ => body.values(item_ty, n, |_| {}),
+                }
                 .map_err(|m| body.error(path, within(m)))?;
-                r.has_list |= wanted;
+                r.has_list |= role == Role::Indices;
             }
         }
     }
@@ -362,20 +427,17 @@ fn read_record<R: BufRead>(
 }
 
 impl Record {
-    /// Keeps the value `v` of the scalar property `name` of type `ty` if a model uses it.
+    /// Keeps the value `v` of a scalar property of type `ty` if a model uses it (`role`).
     #[inline]
-    fn scalar(&mut self, name: &[u8], ty: Scalar, v: f64) {
-        match name {
-            b"x" => self.xyz[0] = v,
-            b"y" => self.xyz[1] = v,
-            b"z" => self.xyz[2] = v,
-            b"red" | b"r" => self.rgb[0] = Some(v),
-            b"green" | b"g" => self.rgb[1] = Some(v),
-            b"blue" | b"b" => self.rgb[2] = Some(v),
-            _ => {}
+    fn scalar(&mut self, role: Role, ty: Scalar, v: f64) {
+        match role {
+            Role::Axis(k) => self.xyz[k] = v,
+            Role::Colour(k) => {
+                self.rgb[k] = Some(v);
+                self.float_colour |= matches!(ty, Scalar::F32 | Scalar::F64);
+            }
+            Role::Indices | Role::Unused => {}
         }
-        self.float_colour |= matches!(ty, Scalar::F32 | Scalar::F64)
-            && matches!(name, b"red" | b"green" | b"blue" | b"r" | b"g" | b"b");
     }
 }
 
@@ -386,7 +448,10 @@ struct Builder {
     /// Faces with fewer than 3 vertices, left out.
     skipped: usize,
     poly: Vec<u32>,
+    /// The strip being read, and the first bad index of the record (reported once the
+    /// record is read whole, so that a read error in it comes first, as for faces).
     strip: Vec<u32>,
+    strip_error: Option<String>,
 }
 
 impl Builder {
@@ -425,29 +490,54 @@ impl Builder {
         Ok(())
     }
 
-    /// Triangle strips: v0 v1 v2 v3 … make (v0 v1 v2), (v2 v1 v3), …, alternating to keep
-    /// the winding; −1 restarts.
-    fn tristrips(&mut self, r: &Record) -> Result<(), String> {
-        self.strip.clear();
-        for &i in r.list.iter().chain(std::iter::once(&-1.0)) {
-            if i >= 0.0 {
-                self.strip.push(index(i, &self.mesh)?);
-                continue;
-            }
-            let s = &self.strip;
-            for t in 2..s.len() {
-                let (a, b, c) = if t % 2 == 0 {
-                    (s[t - 2], s[t - 1], s[t])
-                } else {
-                    (s[t - 1], s[t - 2], s[t])
-                };
-                if a != b && b != c && a != c {
-                    let _ = self.mesh.add_face(&[a, b, c]);
-                }
-            }
-            self.strip.clear();
+    /// Makes room for the triangles of a strip list of `items` indices: at most one
+    /// an index, so the buffers grow once a list (once a file, for a scan).
+    fn strip_room(&mut self, items: u64) {
+        let items = items.min(u32::MAX as u64) as usize;
+        self.mesh.reserve_faces(items, 3 * items);
+    }
+
+    /// The next index of a record's triangle strips: v0 v1 v2 v3 … make (v0 v1 v2),
+    /// (v2 v1 v3), …, alternating to keep the winding; −1 restarts.
+    #[inline]
+    fn strip_item(&mut self, i: f64) {
+        if self.strip_error.is_some() {
+            return;
         }
-        Ok(())
+        if i < 0.0 || i.is_nan() {
+            return self.end_strip();
+        }
+        match index(i, &self.mesh) {
+            Ok(v) => self.strip.push(v),
+            Err(m) => self.strip_error = Some(m),
+        }
+    }
+
+    /// The triangles of the strip read so far; a new strip starts.
+    fn end_strip(&mut self) {
+        let s = &self.strip;
+        for t in 2..s.len() {
+            let (a, b, c) = if t % 2 == 0 {
+                (s[t - 2], s[t - 1], s[t])
+            } else {
+                (s[t - 1], s[t - 2], s[t])
+            };
+            if a != b && b != c && a != c {
+                let _ = self.mesh.add_face(&[a, b, c]);
+            }
+        }
+        self.strip.clear();
+    }
+
+    /// The end of a strip record: its last strip, or the first bad index it held.
+    fn end_strips(&mut self) -> Result<(), String> {
+        match self.strip_error.take() {
+            Some(m) => Err(m),
+            None => {
+                self.end_strip();
+                Ok(())
+            }
+        }
     }
 
     /// The model, or why there is none.
@@ -515,6 +605,38 @@ fn decode(ty: Scalar, bytes: &[u8], big_endian: bool) -> f64 {
         Scalar::U32 => u32::from_le_bytes(le(b, big_endian)) as f64,
         Scalar::F32 => f32::from_le_bytes(le(b, big_endian)) as f64,
         Scalar::F64 => f64::from_le_bytes(le(b, big_endian)),
+    }
+}
+
+/// [`decode`] of each value of `ty` in `bytes` (a whole number of them), in order: the
+/// type is matched once, not once a value.
+fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(f64)) {
+    #[inline(always)]
+    fn each_of<const N: usize>(
+        bytes: &[u8],
+        big_endian: bool,
+        each: &mut impl FnMut(f64),
+        value: impl Fn([u8; N]) -> f64,
+    ) {
+        for b in bytes.chunks_exact(N) {
+            let mut le = [0u8; N];
+            le.copy_from_slice(b);
+            if big_endian {
+                le.reverse();
+            }
+            each(value(le));
+        }
+    }
+    let (b, e) = (bytes, big_endian);
+    match ty {
+        Scalar::I8 => each_of(b, e, each, |[v]: [u8; 1]| v as i8 as f64),
+        Scalar::U8 => each_of(b, e, each, |[v]: [u8; 1]| v as f64),
+        Scalar::I16 => each_of(b, e, each, |v| i16::from_le_bytes(v) as f64),
+        Scalar::U16 => each_of(b, e, each, |v| u16::from_le_bytes(v) as f64),
+        Scalar::I32 => each_of(b, e, each, |v| i32::from_le_bytes(v) as f64),
+        Scalar::U32 => each_of(b, e, each, |v| u32::from_le_bytes(v) as f64),
+        Scalar::F32 => each_of(b, e, each, |v| f32::from_le_bytes(v) as f64),
+        Scalar::F64 => each_of(b, e, each, f64::from_le_bytes),
     }
 }
 
@@ -607,9 +729,7 @@ impl<R: BufRead> Body<R> {
                 let n = ty.size();
                 let whole = (buf.len() / n).min(left.min(usize::MAX as u64) as usize);
                 if whole > 0 {
-                    for b in buf[..whole * n].chunks_exact(n) {
-                        each(decode(ty, b, *big_endian));
-                    }
+                    decode_all(ty, &buf[..whole * n], *big_endian, &mut each);
                     reader.consume(whole * n);
                     *offset += (whole * n) as u64;
                     left -= whole as u64;

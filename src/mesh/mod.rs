@@ -430,11 +430,19 @@ impl Mesh {
         Rgb::new(avg(sum[0]), avg(sum[1]), avg(sum[2]))
     }
 
+    /// Makes room for `vertices` more vertices, so that a loader that knows its size
+    /// grows the buffer once (as [`Vec::reserve`]: asked again and again, it still grows
+    /// geometrically).
+    pub fn reserve_vertices(&mut self, vertices: usize) {
+        self.positions.reserve(vertices);
+    }
+
     /// Makes room for `faces` more faces with `corners` vertex indices in all, so that a
-    /// loader that knows its size (binary STL) grows the buffers once.
+    /// loader that knows its size (binary STL) grows the buffers once (as
+    /// [`Vec::reserve`]).
     pub fn reserve_faces(&mut self, faces: usize, corners: usize) {
-        self.face_starts.reserve_exact(faces);
-        self.indices.reserve_exact(corners);
+        self.face_starts.reserve(faces);
+        self.indices.reserve(corners);
     }
 
     /// Gives back the spare capacity of every buffer, once a model is complete.
