@@ -371,9 +371,12 @@ impl<'a> ObjParser<'a> {
         if self.face.len() < 3 {
             return None;
         }
-        let added = self
-            .mesh
-            .add_face_with_material(&self.face, self.current_material);
+        let added = match *self.face {
+            [a, b, c] => self.mesh.add_triangle([a, b, c], self.current_material),
+            _ => self
+                .mesh
+                .add_face_with_material(&self.face, self.current_material),
+        };
         Some(added.map_err(|e| e.to_string()))
     }
 

@@ -523,7 +523,7 @@ impl Builder {
                 (s[t - 1], s[t - 2], s[t])
             };
             if a != b && b != c && a != c {
-                let _ = self.mesh.add_face(&[a, b, c]);
+                let _ = self.mesh.add_triangle([a, b, c], 0);
             }
         }
         self.strip.clear();

@@ -203,7 +203,7 @@ pub(super) fn read_binary(
         for c in corners[..3 * k].chunks_exact(3) {
             match [c[0], c[1], c[2]].map(|p| w.vertex(p)) {
                 [Some(a), Some(b), Some(c)] => {
-                    let _ = w.mesh.add_face(&[a, b, c]);
+                    let _ = w.mesh.add_triangle([a, b, c], 0);
                 }
                 _ => skipped += 1,
             }

@@ -476,6 +476,23 @@ impl Mesh {
         vertices: &[u32],
         material: u32,
     ) -> Result<(), MeshError> {
+        self.push_face(vertices, material)
+    }
+
+    /// [`Mesh::add_face_with_material`] of a triangle passed by value, inlined into the
+    /// loaders' per-face loops (a slice of three just stored would be read back whole,
+    /// across the stores, which stalls).
+    #[inline]
+    pub(crate) fn add_triangle(
+        &mut self,
+        vertices: [u32; 3],
+        material: u32,
+    ) -> Result<(), MeshError> {
+        self.push_face(&vertices, material)
+    }
+
+    #[inline(always)]
+    fn push_face(&mut self, vertices: &[u32], material: u32) -> Result<(), MeshError> {
         if vertices.len() < 3 {
             return Err(MeshError::TooFewVertices(vertices.len()));
         }
