@@ -202,6 +202,7 @@ impl Mesh {
     }
 
     /// Adds a vertex and returns its index; refuses NaN and infinite coordinates.
+    #[inline]
     pub fn add_vertex(&mut self, p: Vec3) -> Result<u32, MeshError> {
         self.closed.take();
         if !p.is_finite() {
@@ -606,12 +607,14 @@ impl Mesh {
     /// found in one pass over the indices.
     fn used(&self) -> Option<Vec<bool>> {
         let mut used = vec![false; self.positions.len()];
-        let mut count = 0;
-        for &i in self.indices.iter().chain(self.segments.iter().flatten()) {
-            let seen = &mut used[i as usize];
-            count += !*seen as usize;
-            *seen = true;
+        // Stores only (a count kept alongside would read each mark back first).
+        for &i in &self.indices {
+            used[i as usize] = true;
         }
+        for &i in self.segments.iter().flatten() {
+            used[i as usize] = true;
+        }
+        let count = used.iter().filter(|&&u| u).count();
         (count < self.positions.len()).then_some(used)
     }
 
@@ -622,16 +625,18 @@ impl Mesh {
         &'a self,
         used: &'a Option<Vec<bool>>,
     ) -> impl Iterator<Item = Vec3> + 'a {
-        let marks = used
-            .iter()
+        // All of them, or those marked: one of the two is empty. (Folded, each is its own
+        // loop; all of them, the common case, is a plain walk over the positions.)
+        let (all, marked) = match used {
+            None => (Some(self.positions.iter().copied()), None),
+            Some(marks) => {
+                let marked = self.positions.iter().zip(marks);
+                (None, Some(marked.filter(|&(_, &u)| u).map(|(&p, _)| p)))
+            }
+        };
+        all.into_iter()
             .flatten()
-            .copied()
-            .chain(std::iter::repeat(true));
-        self.positions
-            .iter()
-            .zip(marks)
-            .filter(|&(_, u)| u)
-            .map(|(&p, _)| p)
+            .chain(marked.into_iter().flatten())
     }
 
     /// The radius of the smallest sphere about `centre` holding every used vertex.
