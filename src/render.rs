@@ -713,11 +713,19 @@ impl Pass<'_> {
         // The corners' first pixel centres: the box test without the corners themselves.
         let (mut lo, mut hi) = ([i32::MAX; 2], [i32::MIN; 2]);
         let mut all_simple = true;
-        for &v in f {
-            let c = vertices.centres[v as usize];
+        let mut corner = |c: [i32; 2]| {
             all_simple &= c != NOT_SIMPLE;
             lo = [lo[0].min(c[0]), lo[1].min(c[1])];
             hi = [hi[0].max(c[0]), hi[1].max(c[1])];
+        };
+        match *f {
+            // Most faces: straight-line code, no loop.
+            [a, b, c] => {
+                corner(vertices.centres[a as usize]);
+                corner(vertices.centres[b as usize]);
+                corner(vertices.centres[c as usize]);
+            }
+            _ => f.iter().for_each(|&v| corner(vertices.centres[v as usize])),
         }
         if all_simple {
             if !PolygonFiller::may_cover_centres(lo, hi, fb.width(), 0..fb.height()) {
