@@ -664,6 +664,23 @@ impl Settings {
 
     /// The render options the settings ask for.
     pub fn render_options(&self) -> RenderOptions {
+        let threads = self.args.threads.and_then(tty3d::Threads::new);
+        self.options_but_threads()
+            .with_threads(threads.unwrap_or_else(tty3d::Threads::available))
+    }
+
+    /// [`Settings::render_options`] for a single frame: one thread unless `--threads`
+    /// asks for more (a frame is mostly its model's loading, and a preview pays for the
+    /// CPU time of every file it shows). The machine's threads are not even asked for:
+    /// on Linux that reads the process's cgroup files.
+    pub fn one_frame_options(&self) -> RenderOptions {
+        let threads = self.args.threads.and_then(tty3d::Threads::new);
+        self.options_but_threads()
+            .with_threads(threads.unwrap_or_default())
+    }
+
+    /// The render options but for their threads.
+    fn options_but_threads(&self) -> RenderOptions {
         let a = &self.args;
         let shading = match self.shading {
             ShadingArg::Flat => Shading::Flat,
@@ -686,22 +703,6 @@ impl Settings {
             } else {
                 Textures::On
             })
-            .with_threads(
-                a.threads
-                    .and_then(tty3d::Threads::new)
-                    .unwrap_or_else(tty3d::Threads::available),
-            )
-    }
-
-    /// [`Settings::render_options`] for a single frame: one thread unless `--threads`
-    /// asks for more (a frame is mostly its model's loading, and a preview pays for the
-    /// CPU time of every file it shows).
-    pub fn one_frame_options(&self) -> RenderOptions {
-        let options = self.render_options();
-        match self.args.threads {
-            Some(_) => options,
-            None => options.with_threads(tty3d::Threads::default()),
-        }
     }
 
     /// The camera for `mesh` (already fitted unless `--no-fit`) on an image of `pixels`
