@@ -346,28 +346,31 @@ impl<'a> ObjParser<'a> {
     fn plain_face(&mut self, corners: &[u8]) -> Option<Result<(), String>> {
         self.face.clear();
         let vertices = self.mesh.positions().len() as u64;
-        let mut rest = corners;
-        loop {
-            let start = rest.iter().position(|b| !b.is_ascii_whitespace());
-            let Some(start) = start else { break };
-            rest = &rest[start..];
-            let digits = rest
-                .iter()
-                .position(|b| !b.is_ascii_digit())
-                .unwrap_or(rest.len());
-            let after = rest.get(digits).copied();
-            if digits == 0 || digits > 10 || after.is_some_and(|b| !b.is_ascii_whitespace()) {
-                return None; // `/`, `-`, `#`, a long or a bad number
+        // One pass over the bytes: a number grows by its digits and ends at whitespace.
+        let (mut n, mut digits) = (0u64, 0u32);
+        let mut end_number = |n: u64, digits: u32| -> Option<()> {
+            if digits > 0 {
+                if n == 0 || n > vertices {
+                    return None;
+                }
+                self.face.push((n - 1) as u32);
             }
-            let v = rest[..digits]
-                .iter()
-                .fold(0u64, |n, &d| n * 10 + (d - b'0') as u64);
-            if v == 0 || v > vertices {
-                return None;
+            Some(())
+        };
+        for &b in corners {
+            if b.is_ascii_digit() {
+                if digits == 10 {
+                    return None; // a long number
+                }
+                (n, digits) = (n * 10 + (b - b'0') as u64, digits + 1);
+            } else if b.is_ascii_whitespace() {
+                end_number(n, digits)?;
+                (n, digits) = (0, 0);
+            } else {
+                return None; // `/`, `-`, `#`, a bad number
             }
-            self.face.push((v - 1) as u32);
-            rest = &rest[digits..];
         }
+        end_number(n, digits)?;
         if self.face.len() < 3 {
             return None;
         }
