@@ -207,11 +207,16 @@ impl<'a> ObjParser<'a> {
 
     /// Handles one logical line; an `Err` is the message for a syntax error on it.
     fn statement(&mut self, line: &[u8], line_no: usize) -> Result<(), String> {
-        // Most lines of a big model: a face of plain vertex numbers.
+        // Most lines of a big model: a face of plain vertex numbers, or a vertex.
         if let [b'f', b' ' | b'\t', corners @ ..] = line
             && let Some(added) = self.plain_face(corners)
         {
             return added;
+        }
+        if let [b'v', b' ' | b'\t', coordinates @ ..] = line
+            && let Some((xyz, rest)) = plain_xyz(coordinates)
+        {
+            return self.vertex_at(xyz, Tokens(rest));
         }
         self.any_statement(line, line_no)
     }
@@ -269,6 +274,15 @@ impl<'a> ObjParser<'a> {
     #[inline]
     fn vertex<'t>(&mut self, mut tokens: impl Iterator<Item = &'t [u8]>) -> Result<(), String> {
         let xyz = parse_xyz(&mut tokens, "v")?;
+        self.vertex_at(xyz, tokens)
+    }
+
+    /// A `v` line's vertex at `xyz`, and what follows it on the line (`tokens`).
+    fn vertex_at<'t>(
+        &mut self,
+        xyz: [f32; 3],
+        tokens: impl Iterator<Item = &'t [u8]>,
+    ) -> Result<(), String> {
         let v = self
             .mesh
             .add_vertex(Vec3::from(xyz))
@@ -708,6 +722,31 @@ impl<'a> Iterator for Tokens<'a> {
     }
 }
 
+/// [`parse_xyz`] of `v` read straight off the line, the three coordinates and what follows
+/// them: each number is parsed where it starts (as [`super::parse_f64`] parses a whole
+/// word: that is its prefix parse and a check that it took the word) and must end a word
+/// ([`Tokens`]' words end at whitespace or `#`). `None` for anything else, which the
+/// general reader then reads, with its error.
+#[inline]
+fn plain_xyz(line: &[u8]) -> Option<([f32; 3], &[u8])> {
+    let mut rest = line;
+    let mut xyz = [0.0f32; 3];
+    for slot in &mut xyz {
+        let start = rest.iter().position(|b| !b.is_ascii_whitespace())?;
+        rest = &rest[start..];
+        let (v, len) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
+        if rest
+            .get(len)
+            .is_some_and(|&b| !b.is_ascii_whitespace() && b != b'#')
+        {
+            return None;
+        }
+        *slot = super::to_f32(v).ok()?;
+        rest = &rest[len..];
+    }
+    Some((xyz, rest))
+}
+
 /// The three finite coordinates after `keyword`, or a message naming the one missing or bad.
 fn parse_xyz<'t>(
     tokens: &mut impl Iterator<Item = &'t [u8]>,
@@ -799,6 +838,37 @@ mod tests {
             proptest::prop_assert_eq!(a, b, "{:?}", line);
             let faces = |p: &ObjParser| (0..p.mesh.face_count()).map(|i| p.mesh.face(i).to_vec()).collect::<Vec<_>>();
             proptest::prop_assert_eq!(faces(&fast), faces(&general));
+        }
+
+        /// Vertex lines read by the fast path give the positions, colours and errors of
+        /// the general reader: plain, signed and exponent numbers, infinities and NaN,
+        /// numbers beyond f32, numbers cut by a letter, a slash or a comment, a weight,
+        /// colours (bytes or fractions, some bad), missing coordinates, odd whitespace.
+        #[test]
+        fn plain_vertices_read_as_the_general_reader_reads_them(
+            words in proptest::collection::vec(
+                proptest::sample::select(vec![
+                    "1", "-2.5", "+0.125", "0.127940", "-0.037830", "1e3", "1E-3", "-0.0", ".5",
+                    "5.", "1e39", "-3.5e38", "1e-50", "inf", "-infinity", "NaN", "1e", "1x",
+                    "1/2", "2#", "#", "3 #c", "x", "255", "0.5", "", " ", "\t", "\x0c", "\r",
+                ]),
+                0..8,
+            ),
+            start in proptest::sample::select(vec!["v ", "v\t", "v", " v ", "v  "]),
+        ) {
+            let line = format!("{start}{}", words.join(" "));
+            let path = Path::new("t.obj");
+            let (mut fast, mut general) = (ObjParser::new(path), ObjParser::new(path));
+            let a = fast.statement(line.as_bytes(), 1);
+            let b = general.any_statement(line.as_bytes(), 1);
+            proptest::prop_assert_eq!(&a, &b, "{:?}", line);
+            let bits = |p: &ObjParser| {
+                let m = &p.mesh;
+                let xyz: Vec<[u32; 3]> =
+                    m.positions().iter().map(|p| p.to_array().map(f32::to_bits)).collect();
+                format!("{xyz:?} {:?}", m.vertex_colors())
+            };
+            proptest::prop_assert_eq!(bits(&fast), bits(&general), "{:?}", line);
         }
 
         /// The words of a line are those of cutting it at its first `#` and splitting at
