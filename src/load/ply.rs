@@ -573,7 +573,9 @@ impl Builder {
 fn index(i: f64, mesh: &Mesh) -> Result<u32, String> {
     let n = mesh.positions().len();
     // Whole (the truncation gives it back) and in range, without a call to libm's trunc.
-    if i >= 0.0 && i < n as f64 && (i as usize) as f64 == i {
+    // (Through i64, which converts to and from f64 in one instruction each; usize does
+    // not. In range, i < n ≤ 2³² and the two truncations agree.)
+    if i >= 0.0 && i < n as i64 as f64 && (i as i64) as f64 == i {
         Ok(i as u32)
     } else {
         Err(format!(
