@@ -238,13 +238,26 @@ pub struct Renderer {
     culled: usize,
 }
 
+/// A vertex's [`Fixed`] point in 32 bits, as the renderer keeps it.
+type Snapped = [i32; 2];
+
+/// The [`Fixed`] point of a [`Snapped`] one.
+#[inline]
+fn unsnap([x, y]: Snapped) -> Fixed {
+    Fixed {
+        x: x as i64,
+        y: y as i64,
+    }
+}
+
 /// The vertices of the mesh being drawn, transformed once a frame and read by every thread.
 #[derive(Clone, Debug, Default)]
 struct Vertices {
     /// Each vertex in camera space.
     camera_space: Vec<Vec3>,
-    /// Each vertex in fixed-point pixels, valid where it is simple (see `centres`).
-    fixed: Vec<Fixed>,
+    /// Each vertex in fixed-point pixels, valid where it is simple (see `centres`): in
+    /// 32 bits, as the guard band keeps them (half the memory of a [`Fixed`]).
+    fixed: Vec<Snapped>,
     /// Each simple vertex's [`Fixed::first_centres`], [`NOT_SIMPLE`] for the others: a
     /// vertex is simple when it is in front of the near plane and inside the guard band,
     /// so usable without clipping.
@@ -509,11 +522,11 @@ impl Vertices {
     ) {
         let n = mesh.positions().len();
         self.camera_space.resize(n, Vec3::ZERO);
-        self.fixed.resize(n, Fixed { x: 0, y: 0 });
+        self.fixed.resize(n, [0, 0]);
         self.centres.resize(n, NOT_SIMPLE);
         let one = |positions: &[Vec3],
                    camera: &mut [Vec3],
-                   fixed: &mut [Fixed],
+                   fixed: &mut [Snapped],
                    centres: &mut [[i32; 2]]| {
             let near = view.near();
             let guard = guard_band(proj);
@@ -525,16 +538,15 @@ impl Vertices {
                 } else {
                     Vec2::NAN
                 };
-                let simple = guard.contains(at); // false for NaN
-                *f = if simple {
-                    Fixed::from_pixels(at)
-                } else {
-                    Fixed { x: 0, y: 0 }
-                };
-                *centre = if simple {
-                    f.first_centres()
-                } else {
-                    NOT_SIMPLE
+                // Inside the guard band (false for NaN), and so in 32 bits (but for an
+                // image millions of pixels wide, whose vertices are then clipped instead).
+                let snapped = guard
+                    .contains(at)
+                    .then(|| Fixed::from_pixels(at))
+                    .and_then(|p| Some(([i32::try_from(p.x).ok()?, i32::try_from(p.y).ok()?], p)));
+                (*f, *centre) = match snapped {
+                    Some((small, p)) => (small, p.first_centres()),
+                    None => ([0, 0], NOT_SIMPLE),
                 };
             }
         };
@@ -638,7 +650,7 @@ fn mark_front(
     mesh: &Mesh,
     faces: std::ops::Range<usize>,
     facing: &[i8],
-    fixed: &[Fixed],
+    fixed: &[Snapped],
     poly: &mut Vec<Fixed>,
     marks: &mut [bool],
 ) {
@@ -650,7 +662,7 @@ fn mark_front(
             continue;
         }
         poly.clear();
-        poly.extend(f.iter().map(|&v| fixed[v as usize]));
+        poly.extend(f.iter().map(|&v| unsnap(fixed[v as usize])));
         if !turned_away(poly, facing) {
             for &v in f {
                 marks[v as usize] = true;
@@ -733,7 +745,7 @@ impl Pass<'_> {
             }
             // The common case: shared vertices snap to the same fixed point in every face.
             s.poly_fixed
-                .extend(f.iter().map(|&v| vertices.fixed[v as usize]));
+                .extend(f.iter().map(|&v| unsnap(vertices.fixed[v as usize])));
             // (Culling::Off leaves `facing` empty, and the closed parts are never asked for.)
             if !vertices.facing.is_empty()
                 && let facing = vertices.facing[mesh.closed_parts().part_of(f[0])]
@@ -1120,6 +1132,53 @@ mod tests {
             }
         }
         assert!(checked > 100);
+    }
+
+    /// The renderer keeps a vertex's fixed point in 32 bits, which the guard band allows
+    /// up to 8,388,608 pixels from the left edge: past that (an image millions of pixels
+    /// wide) its faces take the clipping path, and are drawn where they cover all the same.
+    #[test]
+    fn faces_past_32_bit_fixed_points_are_drawn_where_they_cover() {
+        let (w, h) = (8_500_000u32, 2u32);
+        let cam = Camera {
+            distance: 2.0,
+            yaw: 0.0,
+            pitch: 0.0,
+            ..Camera::default()
+        };
+        let proj = Projection::new(&cam, w, h);
+        // Corners at these pixels, one unit in front of the eye.
+        let at = |px: f32, py: f32| {
+            let f = proj.focal;
+            Vec3::new((px - w as f32 * 0.5) / f, (h as f32 * 0.5 - py) / f, -1.0)
+        };
+        let camera_space = [
+            at(8_450_000.0, -0.5),
+            at(8_450_100.0, -0.5),
+            at(8_450_000.0, 2.5),
+        ];
+        let mut m = Mesh::new();
+        for c in camera_space {
+            m.add_vertex(c + Vec3::new(0.0, 0.0, 2.0)).unwrap();
+        }
+        m.add_face(&[0, 1, 2]).unwrap();
+        let fb = render(&m, &cam, &RenderOptions::default(), w, h);
+        let fixed: Vec<Fixed> = camera_space
+            .iter()
+            .map(|&c| Fixed::from_pixels(proj.project(c)))
+            .collect();
+        assert!(fixed.iter().all(|p| i32::try_from(p.x).is_err()));
+        let mut covered = std::collections::HashSet::new();
+        PolygonFiller::default().fill(&fixed, w, 0..h, |y, x0, x1| {
+            covered.extend((x0..x1).map(|x| (x, y)));
+        });
+        assert!(covered.len() > 50, "{}", covered.len());
+        for y in 0..h {
+            for x in 8_449_990..8_450_110 {
+                let drawn = fb.pixel(x, y).is_some();
+                assert_eq!(drawn, covered.contains(&(x, y)), "({x}, {y})");
+            }
+        }
     }
 
     /// Regression: the plane fitted to this folded (non-planar) quad put one of its covered
