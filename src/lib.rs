@@ -52,6 +52,7 @@ mod frame;
 mod framebuffer;
 mod load;
 mod mesh;
+mod pool;
 mod present;
 mod raster;
 mod render;

@@ -14,6 +14,7 @@ use crate::clip::{
 };
 use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
+use crate::pool::Pool;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
 use crate::shade::{
     FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, UvPlane, face_colour,
@@ -236,6 +237,8 @@ pub struct Renderer {
     private: Vec<Framebuffer>,
     /// Faces skipped as turned away in the last frame.
     culled: usize,
+    /// The threads past the first that draw a frame split across them, kept between frames.
+    pool: Pool,
 }
 
 /// A vertex's [`Fixed`] point in 32 bits, as the renderer keeps it.
@@ -402,8 +405,9 @@ impl Renderer {
         let threads = thread_count(options.threads, scene_faces, fb.width(), fb.height());
         for &(mesh, transform) in scene {
             let placed = Placement::of(transform);
+            let pool = &mut self.pool;
             self.vertices
-                .transform(mesh, &placed, &view, &proj, threads);
+                .transform(mesh, &placed, &view, &proj, threads, pool);
             if self.scratch.len() < threads {
                 self.scratch.resize_with(threads, Scratch::default);
             }
@@ -415,8 +419,9 @@ impl Renderer {
                     > CULL_FACES_PER_PIXEL * fb.width() as u64 * fb.height() as u64;
                 let culling = if dense { Culling::Off } else { options.culling };
                 let scratch = &mut self.scratch;
+                let pool = &mut self.pool;
                 self.vertices
-                    .prepare_culling(mesh, &placed, culling, threads, scratch);
+                    .prepare_culling(mesh, &placed, culling, threads, scratch, pool);
             }
             let pass = Pass {
                 mesh,
@@ -448,7 +453,7 @@ impl Renderer {
                 }
             }
             let share = |k: usize, n: usize| k * n / threads..(k + 1) * n / threads;
-            std::thread::scope(|s| {
+            self.pool.scope(threads - 1, |s| {
                 let mut scratch = self.scratch.iter_mut();
                 let own = scratch.next();
                 for (k, (private, scratch)) in self.private.iter_mut().zip(scratch).enumerate() {
@@ -519,6 +524,7 @@ impl Vertices {
         view: &View,
         proj: &Projection,
         threads: usize,
+        pool: &mut Pool,
     ) {
         let n = mesh.positions().len();
         self.camera_space.resize(n, Vec3::ZERO);
@@ -559,7 +565,7 @@ impl Vertices {
             );
         }
         let chunk = n.div_ceil(threads).max(1);
-        std::thread::scope(|s| {
+        pool.scope(threads - 1, |s| {
             let mut runs = mesh
                 .positions()
                 .chunks(chunk)
@@ -592,6 +598,7 @@ impl Vertices {
         culling: Culling,
         threads: usize,
         scratch: &mut [Scratch],
+        pool: &mut Pool,
     ) {
         self.facing.clear();
         if culling == Culling::Off || mesh.face_count() == 0 {
@@ -624,7 +631,7 @@ impl Vertices {
         // Each thread marks from a share of the faces; the marks are then joined.
         let share = |k: usize| k * faces / threads..(k + 1) * faces / threads;
         let others = &mut scratch[1..threads];
-        std::thread::scope(|s| {
+        pool.scope(threads - 1, |s| {
             for (k, other) in others.iter_mut().enumerate() {
                 s.spawn(move || {
                     other.near_front.clear();

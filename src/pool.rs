@@ -1,0 +1,220 @@
+//! Worker threads kept from frame to frame, so that a frame split across threads does
+//! not start its threads anew: a scoped spawn and join costs 45–100 µs on a shared
+//! 2-core VM, and a frame splits three times (vertices, culling marks, faces).
+//!
+//! [`Pool::scope`] is [`std::thread::scope`] run on these workers: the tasks spawned in
+//! it may borrow what outlives the scope, and it returns (or unwinds) only once every
+//! task has ended; a task's panic is resumed by the caller.
+
+use std::cell::Cell;
+use std::marker::PhantomData;
+use std::panic::{self, AssertUnwindSafe};
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::thread::{self, JoinHandle};
+
+/// What a panicking task left.
+type Payload = Box<dyn std::any::Any + Send>;
+
+/// A task for a worker, and where it says it has ended.
+struct Job {
+    task: Box<dyn FnOnce() + Send + 'static>,
+    done: Sender<Result<(), Payload>>,
+}
+
+struct Worker {
+    jobs: Sender<Job>,
+    thread: JoinHandle<()>,
+}
+
+/// Worker threads, started when first needed and kept until dropped.
+#[derive(Default)]
+pub(crate) struct Pool {
+    workers: Vec<Worker>,
+}
+
+impl Clone for Pool {
+    /// A new, empty pool: threads are not shared between renderers.
+    fn clone(&self) -> Self {
+        Pool::default()
+    }
+}
+
+impl std::fmt::Debug for Pool {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Pool({} workers)", self.workers.len())
+    }
+}
+
+impl Drop for Pool {
+    fn drop(&mut self) {
+        for Worker { jobs, thread } in self.workers.drain(..) {
+            drop(jobs); // its loop ends
+            let _ = thread.join();
+        }
+    }
+}
+
+/// The tasks of one [`Pool::scope`]; `'scope` is the scope's own span, `'env` what the
+/// tasks may borrow (as in [`std::thread::Scope`]).
+pub(crate) struct Scope<'scope, 'env: 'scope> {
+    workers: &'scope [Worker],
+    /// Tasks spawned so far, and those handed to a worker (the others ran here).
+    spawned: Cell<usize>,
+    sent: Cell<usize>,
+    /// Where the workers say a task has ended (taken once the scope's tasks are spawned).
+    done: Cell<Option<Sender<Result<(), Payload>>>>,
+    finished: Receiver<Result<(), Payload>>,
+    scope: PhantomData<&'scope mut &'scope ()>,
+    env: PhantomData<&'env mut &'env ()>,
+}
+
+impl Pool {
+    /// Runs `f`, whose spawned tasks go to `workers` threads of the pool (started now if
+    /// there are fewer; a task runs on the calling thread when none can be started), and
+    /// returns once every task has ended.
+    pub(crate) fn scope<'env, T>(
+        &mut self,
+        workers: usize,
+        f: impl for<'scope> FnOnce(&'scope Scope<'scope, 'env>) -> T,
+    ) -> T {
+        self.grow(workers);
+        let (done, finished) = mpsc::channel();
+        let workers = &self.workers[..workers.min(self.workers.len())];
+        let scope = Scope {
+            workers,
+            spawned: Cell::new(0),
+            sent: Cell::new(0),
+            done: Cell::new(Some(done)),
+            finished,
+            scope: PhantomData,
+            env: PhantomData,
+        };
+        let result = panic::catch_unwind(AssertUnwindSafe(|| f(&scope)));
+        // Whatever `f` did, wait for every task sent: they may borrow what `f` was given.
+        // (With this scope's own sender gone, the receiver fails only once every job has
+        // been dropped, run or not.)
+        drop(scope.done.take());
+        let mut panicked = None;
+        for _ in 0..scope.sent.get() {
+            match scope.finished.recv() {
+                Ok(Ok(())) => {}
+                Ok(Err(payload)) => {
+                    panicked.get_or_insert(payload);
+                }
+                Err(_) => break,
+            }
+        }
+        match (result, panicked) {
+            (Err(payload), _) | (Ok(_), Some(payload)) => panic::resume_unwind(payload),
+            (Ok(value), None) => value,
+        }
+    }
+
+    /// Starts workers until there are `n` (fewer when the system will not start more).
+    fn grow(&mut self, n: usize) {
+        while self.workers.len() < n {
+            let (jobs, incoming) = mpsc::channel::<Job>();
+            let started = thread::Builder::new()
+                .name("tty3d-render".into())
+                .spawn(move || {
+                    for Job { task, done } in incoming {
+                        // The task and what it holds are dropped before it is said done.
+                        let ended = panic::catch_unwind(AssertUnwindSafe(task));
+                        let _ = done.send(ended);
+                    }
+                });
+            match started {
+                Ok(thread) => self.workers.push(Worker { jobs, thread }),
+                Err(_) => break,
+            }
+        }
+    }
+}
+
+impl<'scope> Scope<'scope, '_> {
+    /// Runs `task` on the next worker (on this thread when there is none).
+    pub(crate) fn spawn(&'scope self, task: impl FnOnce() + Send + 'scope) {
+        let k = self.spawned.get();
+        self.spawned.set(k + 1);
+        let Some(worker) = self.workers.get(k % self.workers.len().max(1)) else {
+            return task();
+        };
+        let task: Box<dyn FnOnce() + Send + 'scope> = Box::new(task);
+        // SAFETY: only the lifetime changes. `Pool::scope` neither returns nor unwinds
+        // before every task sent has ended and been dropped (each worker says so after
+        // dropping it), and 'scope lasts until then, so nothing the task borrows is gone
+        // while it runs.
+        let task: Box<dyn FnOnce() + Send + 'static> = unsafe { std::mem::transmute(task) };
+        let Some(done) = self.done.take() else {
+            return task(); // (not reached: the sender is taken only once `f` has returned)
+        };
+        let job = Job {
+            task,
+            done: done.clone(),
+        };
+        self.done.set(Some(done));
+        match worker.jobs.send(job) {
+            Ok(()) => self.sent.set(self.sent.get() + 1),
+            Err(mpsc::SendError(job)) => (job.task)(), // the worker is gone: run it here
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tasks_borrow_and_write_what_outlives_the_scope_and_end_before_it_returns() {
+        let mut pool = Pool::default();
+        for round in 0..50 {
+            let mut out = vec![0usize; 8];
+            let base = round * 100;
+            pool.scope(3, |s| {
+                for (k, slot) in out.iter_mut().enumerate() {
+                    s.spawn(move || {
+                        std::thread::sleep(std::time::Duration::from_micros(50));
+                        *slot = base + k;
+                    });
+                }
+            });
+            assert_eq!(out, (0..8).map(|k| base + k).collect::<Vec<_>>());
+        }
+        assert_eq!(pool.workers.len(), 3, "the workers are kept");
+    }
+
+    #[test]
+    fn a_task_that_panics_panics_the_caller_after_the_others_end_and_the_pool_goes_on() {
+        let mut pool = Pool::default();
+        let ended = std::sync::atomic::AtomicUsize::new(0);
+        let caught = panic::catch_unwind(AssertUnwindSafe(|| {
+            pool.scope(2, |s| {
+                s.spawn(|| panic!("task"));
+                s.spawn(|| {
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                    ended.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                });
+            })
+        }));
+        assert!(caught.is_err());
+        assert_eq!(ended.load(std::sync::atomic::Ordering::SeqCst), 1);
+        let mut x = 0;
+        pool.scope(2, |s| s.spawn(|| x = 7));
+        assert_eq!(x, 7);
+    }
+
+    #[test]
+    fn a_renderer_with_its_pool_may_go_to_and_be_shared_by_other_threads() {
+        fn send_and_sync<T: Send + Sync>() {}
+        send_and_sync::<Pool>();
+        send_and_sync::<crate::Renderer>();
+    }
+
+    #[test]
+    fn without_workers_tasks_run_on_the_caller() {
+        let mut pool = Pool::default();
+        let mut x = 0;
+        pool.scope(0, |s| s.spawn(|| x = 1));
+        assert_eq!(x, 1);
+    }
+}
