@@ -621,12 +621,14 @@ fn a_slow_load_shows_progress_on_a_terminal() {
         eprintln!("a_slow_load_shows_progress_on_a_terminal: needs a debug build, skipped");
         return;
     }
-    // A sphere of about 600,000 triangles as OBJ text: slow enough to load in a test build.
+    // A sphere of about 1,100,000 triangles as OBJ text: slow enough to load in a test
+    // build, with room to spare (600,000 took 0.87 s once the OBJ reader got faster, near
+    // the 0.7 s this test needs to be a test).
     let dir = std::env::temp_dir().join(format!("tty3d-progress-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("big.obj");
     let mut text = String::new();
-    let sphere = tty3d::uv_sphere(600, 501);
+    let sphere = tty3d::uv_sphere(800, 701);
     for p in sphere.positions() {
         text += &format!("v {} {} {}\n", p.x, p.y, p.z);
     }
