@@ -587,31 +587,15 @@ fn index(i: f64, mesh: &Mesh) -> Result<u32, String> {
 /// A binary value of `ty` from its `bytes` (as many as its size), in the file's byte order.
 #[inline]
 fn decode(ty: Scalar, bytes: &[u8], big_endian: bool) -> f64 {
-    // The value's bytes little-endian first, in an array of its size (a copy of known
-    // length, not a call to `memcpy`).
-    fn le<const N: usize>(bytes: &[u8], big_endian: bool) -> [u8; N] {
-        let mut b = [0u8; N];
-        b.copy_from_slice(&bytes[..N]);
-        if big_endian {
-            b.reverse();
-        }
-        b
-    }
-    let b = bytes;
-    match ty {
-        Scalar::I8 => b[0] as i8 as f64,
-        Scalar::U8 => b[0] as f64,
-        Scalar::I16 => i16::from_le_bytes(le(b, big_endian)) as f64,
-        Scalar::U16 => u16::from_le_bytes(le(b, big_endian)) as f64,
-        Scalar::I32 => i32::from_le_bytes(le(b, big_endian)) as f64,
-        Scalar::U32 => u32::from_le_bytes(le(b, big_endian)) as f64,
-        Scalar::F32 => f32::from_le_bytes(le(b, big_endian)) as f64,
-        Scalar::F64 => f64::from_le_bytes(le(b, big_endian)),
-    }
+    let mut value = 0.0;
+    decode_all(ty, &bytes[..ty.size()], big_endian, &mut |v| value = v);
+    value
 }
 
 /// [`decode`] of each value of `ty` in `bytes` (a whole number of them), in order: the
-/// type is matched once, not once a value.
+/// type is matched once, not once a value. (Each value's bytes go little-endian first
+/// into an array of its size: a copy of known length, not a call to `memcpy`.)
+#[inline]
 fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(f64)) {
     #[inline(always)]
     fn each_of<const N: usize>(
