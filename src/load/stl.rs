@@ -44,10 +44,18 @@ fn triangle_count(head: &[u8]) -> u32 {
 /// already holds: 4 bytes a slot, at most half full, linear probing. (A `HashMap` of
 /// positions to numbers took 40% of loading a 10-million-triangle STL and twice the
 /// memory: the key stored again, and SipHash on each.)
+///
+/// A table of 2^k slots holds at most 2^(k−1) vertices, so a vertex number needs only
+/// the low k bits of its slot; the high 32 − k bits hold a tag, bits of the position's
+/// hash that the slot's place does not give. A probe passes a slot whose tag differs
+/// without reading that vertex's position, which is a cache miss at a random place
+/// (half the loading time of a 1-million-triangle STL, before the tags).
 struct Welder {
     mesh: Mesh,
-    /// Vertex numbers, [`EMPTY`] for a free slot; the length a power of two.
+    /// Vertex numbers with their tags, [`EMPTY`] for a free slot; the length a power of two.
     slots: Vec<u32>,
+    /// k, the bits of a slot that are the vertex number: log2 of the slots' length.
+    bits: u32,
 }
 
 const EMPTY: u32 = u32::MAX;
@@ -55,10 +63,25 @@ const EMPTY: u32 = u32::MAX;
 impl Welder {
     /// A welder with room for about `expected` vertices before it grows.
     fn new(expected: usize) -> Self {
+        let len = (2 * expected).clamp(1024, 1 << 28).next_power_of_two();
         Welder {
             mesh: Mesh::new(),
-            slots: vec![EMPTY; (2 * expected).clamp(1024, 1 << 28).next_power_of_two()],
+            slots: vec![EMPTY; len],
+            bits: len.trailing_zeros(),
         }
+    }
+
+    /// The bits of a slot that are the vertex number.
+    #[inline]
+    fn vertex_mask(&self) -> u32 {
+        ((1u64 << self.bits) - 1) as u32
+    }
+
+    /// The tag of a hash, where a slot holds it: the hash's high word above the vertex
+    /// number's k bits (none when k = 32).
+    #[inline]
+    fn tag(&self, hash: usize) -> u32 {
+        (((hash as u64) >> 32) << self.bits) as u32
     }
 
     /// The vertex at `p`; `None` for a NaN or infinite coordinate.
@@ -69,17 +92,22 @@ impl Welder {
         // +0.0 and −0.0 are one position.
         let p = p + Vec3::ZERO;
         let key = key(p);
+        let h = hash(key);
+        let (tag, vertex) = (self.tag(h), self.vertex_mask());
         let mask = self.slots.len() - 1;
-        let mut i = hash(key) & mask;
+        let mut i = h & mask;
         loop {
             match self.slots[i] {
                 EMPTY => break,
-                v if key_of_vertex(&self.mesh, v) == key => return Some(v),
+                s if s & !vertex == tag && key_of_vertex(&self.mesh, s & vertex) == key => {
+                    return Some(s & vertex);
+                }
                 _ => i = (i + 1) & mask,
             }
         }
         let v = self.mesh.add_vertex(p).ok()?;
-        self.slots[i] = v;
+        // The number fits the low k bits: at most half the 2^k slots are used.
+        self.slots[i] = v | tag;
         if 2 * self.mesh.positions().len() > self.slots.len() {
             self.grow();
         }
@@ -104,13 +132,15 @@ impl Welder {
         let len = self.slots.len() * 4;
         self.slots.clear();
         self.slots.resize(len, EMPTY);
+        self.bits = len.trailing_zeros();
         let mask = len - 1;
         for (v, &p) in self.mesh.positions().iter().enumerate() {
-            let mut i = hash(key(p)) & mask;
+            let h = hash(key(p));
+            let mut i = h & mask;
             while self.slots[i] != EMPTY {
                 i = (i + 1) & mask;
             }
-            self.slots[i] = v as u32;
+            self.slots[i] = v as u32 | self.tag(h);
         }
     }
 }
