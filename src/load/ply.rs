@@ -101,6 +101,27 @@ struct Element {
 }
 
 impl Element {
+    /// Where `x`, `y` and `z` are in a binary record when it is scalars only, its axes
+    /// 32-bit floats (once each) and it has no colour: the layout most scans have, read
+    /// by [`Body::plain_vertices`] a buffer at a time.
+    fn float_axes(&self) -> Option<[usize; 3]> {
+        self.scalar_bytes?;
+        let (mut at, mut axes) = (0, [None; 3]);
+        for p in &self.properties {
+            let &Property::Scalar(_, ty, role) = p else {
+                return None;
+            };
+            match role {
+                Role::Axis(k) if ty == Scalar::F32 && axes[k].is_none() => axes[k] = Some(at),
+                Role::Axis(_) | Role::Colour(_) => return None,
+                Role::Indices | Role::Unused => {}
+            }
+            at += ty.size();
+        }
+        let [x, y, z] = axes;
+        Some([x?, y?, z?])
+    }
+
     /// Whether it has a scalar property called `name`.
     fn has(&self, name: &[u8]) -> bool {
         self.properties
@@ -157,9 +178,22 @@ pub(super) fn read_ply(
                 Kind::Strips | Kind::Other => {}
             }
         }
-        for k in 0..e.count {
+        let float_axes = (kind == Kind::Vertex).then(|| e.float_axes()).flatten();
+        let mut k = 0;
+        while k < e.count {
             if k % 65536 == 0 {
                 progress(body.position_bytes());
+            }
+            // Plain vertices as far as the buffer holds them whole and finite, up to the
+            // next progress report; the record that stops them is read below, with its
+            // error if it has one.
+            if let (Some(axes), Some(size)) = (float_axes, e.scalar_bytes) {
+                let most = (65536 - k % 65536).min(e.count - k);
+                let read = body.plain_vertices(axes, size, most, &mut built.mesh);
+                if read > 0 {
+                    k += read;
+                    continue;
+                }
             }
             let strips = (kind == Kind::Strips).then_some(&mut built);
             read_record(&mut body, e, k, size, path, &mut record, strips)?;
@@ -176,6 +210,7 @@ pub(super) fn read_ply(
                     .map_err(|m| at(format!("tristrips {k}: {m}")))?,
                 _ => {}
             }
+            k += 1;
         }
     }
     built.finish(path)
@@ -728,6 +763,44 @@ impl<R: BufRead> Body<R> {
         Ok(())
     }
 
+    /// Up to `most` binary vertex records of `size` bytes whose 32-bit float axes are at
+    /// byte offsets `axes`, added to `mesh` straight from the reader's buffer while they
+    /// are whole there and finite; how many were read.
+    fn plain_vertices(&mut self, axes: [usize; 3], size: usize, most: u64, mesh: &mut Mesh) -> u64 {
+        let Body::Binary {
+            reader,
+            big_endian,
+            offset,
+        } = self
+        else {
+            return 0;
+        };
+        let Ok(buf) = reader.fill_buf() else {
+            return 0;
+        };
+        let whole = (buf.len() / size).min(most.min(usize::MAX as u64) as usize);
+        let big_endian = *big_endian;
+        let mut read = 0;
+        for record in buf[..whole * size].chunks_exact(size) {
+            let [x, y, z] = axes.map(|at| {
+                let mut b = [0u8; 4];
+                b.copy_from_slice(&record[at..at + 4]);
+                if big_endian {
+                    f32::from_be_bytes(b)
+                } else {
+                    f32::from_le_bytes(b)
+                }
+            });
+            if mesh.add_vertex(Vec3::new(x, y, z)).is_err() {
+                break;
+            }
+            read += 1;
+        }
+        reader.consume(read * size);
+        *offset += (read * size) as u64;
+        read as u64
+    }
+
     /// The next `n` bytes of a binary body when the reader's buffer already holds them
     /// (filling it first if it is empty), without consuming them; `None` otherwise.
     fn buffered(&mut self, n: usize) -> Option<(&[u8], bool)> {
@@ -790,12 +863,13 @@ mod tests {
         Ok(format!("{bits:?} {faces:?} {:?}", m.vertex_colors()))
     }
 
-    /// A binary PLY of `vertices` (x, y, z as floats, a double, then a colour byte) and
-    /// of `lists` (as `face` or `tristrips`, length type uchar or int, items int or
-    /// ushort), in either byte order.
+    /// A binary PLY of `vertices` (x, a double, y and z as floats, then a colour's three
+    /// bytes if `coloured`) and of `lists` (as `face` or `tristrips`, length type uchar or
+    /// int, items int or ushort), in either byte order.
     fn binary(
         big_endian: bool,
         vertices: &[[f32; 3]],
+        coloured: bool,
         lists: &[Vec<i16>],
         strips: bool,
         wide: bool,
@@ -807,8 +881,13 @@ mod tests {
             if wide { "ushort" } else { "int" },
         );
         let mut b = format!(
-            "ply\nformat binary_{order}_endian 1.0\nelement vertex {}\nproperty float x\nproperty double w\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement {element} {}\nproperty list {len} {item} vertex_indices\nend_header\n",
+            "ply\nformat binary_{order}_endian 1.0\nelement vertex {}\nproperty float x\nproperty double w\nproperty float y\nproperty float z\n{}element {element} {}\nproperty list {len} {item} vertex_indices\nend_header\n",
             vertices.len(),
+            if coloured {
+                "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+            } else {
+                ""
+            },
             lists.len()
         )
         .into_bytes();
@@ -824,7 +903,9 @@ mod tests {
             put(&mut b, &(k as f64).to_le_bytes());
             put(&mut b, &v[1].to_le_bytes());
             put(&mut b, &v[2].to_le_bytes());
-            b.extend_from_slice(&[k as u8, 7, 200]);
+            if coloured {
+                b.extend_from_slice(&[k as u8, 7, 200]);
+            }
         }
         for list in lists {
             if wide {
@@ -847,18 +928,24 @@ mod tests {
         /// Records and lists decoded straight from the reader's buffer give what reading
         /// value by value gives (a reader with a one-byte buffer never holds a whole
         /// value): the same mesh, or the same error at the same byte, for files cut
-        /// anywhere, in both byte orders.
+        /// anywhere, in both byte orders, with NaN and infinite coordinates, and with
+        /// uncoloured vertices (read a buffer at a time) or coloured ones (a record at a time).
         #[test]
         fn buffered_binary_values_read_as_one_value_at_a_time(
             big_endian: bool,
-            vertices in prop::collection::vec(prop::array::uniform3(-1e3f32..1e3), 1..6),
+            vertices in prop::collection::vec(prop::array::uniform3(prop_oneof![
+                8 => -1e3f32..1e3,
+                1 => Just(f32::NAN),
+                1 => Just(f32::NEG_INFINITY),
+            ]), 1..6),
+            coloured: bool,
             lists in prop::collection::vec(prop::collection::vec(-1i16..8, 0..7), 1..5),
             strips: bool,
             wide: bool,
             cut in 0.0f64..1.2,
             capacity in 2usize..40,
         ) {
-            let bytes = binary(big_endian, &vertices, &lists, strips, wide);
+            let bytes = binary(big_endian, &vertices, coloured, &lists, strips, wide);
             let header = bytes.iter().position(|&b| b == b'\n').unwrap_or(0);
             let keep = ((bytes.len() as f64 * cut) as usize).clamp(header, bytes.len());
             let bytes = &bytes[..keep];
