@@ -44,6 +44,10 @@ impl Scalar {
         })
     }
 
+    fn is_integer(self) -> bool {
+        !matches!(self, Scalar::F32 | Scalar::F64)
+    }
+
     fn size(self) -> usize {
         match self {
             Scalar::I8 | Scalar::U8 => 1,
@@ -446,12 +450,17 @@ fn read_record<R: BufRead>(
                 }
                 let (n, list) = (len as u64, &mut r.list);
                 match (role, strips.as_deref_mut()) {
+                    // Integers are whole, so they are checked as integers.
+                    (Role::Indices, Some(built)) if item_ty.is_integer() => {
+                        built.strip_room(n);
+                        body.values(item_ty, n, |v: i64| built.strip_index(v))
+                    }
                     (Role::Indices, Some(built)) => {
                         built.strip_room(n);
-                        body.values(item_ty, n, |v| built.strip_item(v))
+                        body.values(item_ty, n, |v: f64| built.strip_item(v))
                     }
                     (Role::Indices, None) => body.values(item_ty, n, |v| list.push(v)),
-                    _ => body.values(item_ty, n, |_| {}),
+                    _ => body.values(item_ty, n, |_: f64| {}),
                 }
                 .map_err(|m| body.error(path, within(m)))?;
                 r.has_list |= role == Role::Indices;
@@ -483,9 +492,11 @@ struct Builder {
     /// Faces with fewer than 3 vertices, left out.
     skipped: usize,
     poly: Vec<u32>,
-    /// The strip being read, and the first bad index of the record (reported once the
-    /// record is read whole, so that a read error in it comes first, as for faces).
-    strip: Vec<u32>,
+    /// The strip being read: its last two vertices and its length so far; and the
+    /// first bad index of the record (reported once the record is read whole, so that a
+    /// read error in it comes first, as for faces).
+    strip: [u32; 2],
+    strip_len: usize,
     strip_error: Option<String>,
 }
 
@@ -543,25 +554,49 @@ impl Builder {
             return self.end_strip();
         }
         match index(i, &self.mesh) {
-            Ok(v) => self.strip.push(v),
+            Ok(v) => self.strip_vertex(v),
             Err(m) => self.strip_error = Some(m),
         }
     }
 
-    /// The triangles of the strip read so far; a new strip starts.
-    fn end_strip(&mut self) {
-        let s = &self.strip;
-        for t in 2..s.len() {
-            let (a, b, c) = if t % 2 == 0 {
-                (s[t - 2], s[t - 1], s[t])
+    /// [`Builder::strip_item`] of an integer.
+    #[inline]
+    fn strip_index(&mut self, i: i64) {
+        if self.strip_error.is_some() {
+            return;
+        }
+        if i < 0 {
+            return self.end_strip();
+        }
+        if (i as u64) < self.mesh.positions().len() as u64 {
+            self.strip_vertex(i as u32);
+        } else if let Err(m) = index(i as f64, &self.mesh) {
+            self.strip_error = Some(m);
+        }
+    }
+
+    /// Vertex `v` ends the strip: with the two before it, a triangle (unless two of its
+    /// corners are one vertex), wound as the strip's parity wants.
+    #[inline]
+    fn strip_vertex(&mut self, v: u32) {
+        let [p, q] = self.strip;
+        if self.strip_len >= 2 {
+            let (a, b) = if self.strip_len.is_multiple_of(2) {
+                (p, q)
             } else {
-                (s[t - 1], s[t - 2], s[t])
+                (q, p)
             };
-            if a != b && b != c && a != c {
-                let _ = self.mesh.add_triangle([a, b, c], 0);
+            if a != b && b != v && a != v {
+                let _ = self.mesh.add_triangle([a, b, v], 0);
             }
         }
-        self.strip.clear();
+        self.strip = [q, v];
+        self.strip_len += 1;
+    }
+
+    /// A new strip starts.
+    fn end_strip(&mut self) {
+        self.strip_len = 0;
     }
 
     /// The end of a strip record: its last strip, or the first bad index it held.
@@ -628,36 +663,91 @@ fn decode(ty: Scalar, bytes: &[u8], big_endian: bool) -> f64 {
 }
 
 /// [`decode`] of each value of `ty` in `bytes` (a whole number of them), in order: the
-/// type is matched once, not once a value. (Each value's bytes go little-endian first
-/// into an array of its size: a copy of known length, not a call to `memcpy`.)
+/// type is matched once, not once a value. (Each value's bytes go into an array of its
+/// size: a copy of known length, not a call to `memcpy`.)
 #[inline]
 fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(f64)) {
-    #[inline(always)]
-    fn each_of<const N: usize>(
-        bytes: &[u8],
-        big_endian: bool,
-        each: &mut impl FnMut(f64),
-        value: impl Fn([u8; N]) -> f64,
-    ) {
-        for b in bytes.chunks_exact(N) {
-            let mut le = [0u8; N];
-            le.copy_from_slice(b);
-            if big_endian {
-                le.reverse();
-            }
-            each(value(le));
-        }
-    }
     let (b, e) = (bytes, big_endian);
     match ty {
-        Scalar::I8 => each_of(b, e, each, |[v]: [u8; 1]| v as i8 as f64),
-        Scalar::U8 => each_of(b, e, each, |[v]: [u8; 1]| v as f64),
+        Scalar::I8 => each_of(b, e, each, |v: [u8; 1]| i8::from_le_bytes(v) as f64),
+        Scalar::U8 => each_of(b, e, each, |v: [u8; 1]| v[0] as f64),
         Scalar::I16 => each_of(b, e, each, |v| i16::from_le_bytes(v) as f64),
         Scalar::U16 => each_of(b, e, each, |v| u16::from_le_bytes(v) as f64),
         Scalar::I32 => each_of(b, e, each, |v| i32::from_le_bytes(v) as f64),
         Scalar::U32 => each_of(b, e, each, |v| u32::from_le_bytes(v) as f64),
         Scalar::F32 => each_of(b, e, each, |v| f32::from_le_bytes(v) as f64),
         Scalar::F64 => each_of(b, e, each, f64::from_le_bytes),
+    }
+}
+
+/// [`decode_all`] of an integer type, as integers (a float type is decoded as floats and
+/// truncated; it is not read this way).
+#[inline]
+fn decode_all_integers(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(i64)) {
+    let (b, e) = (bytes, big_endian);
+    match ty {
+        Scalar::I8 => each_of(b, e, each, |v: [u8; 1]| i8::from_le_bytes(v) as i64),
+        Scalar::U8 => each_of(b, e, each, |v: [u8; 1]| v[0] as i64),
+        Scalar::I16 => each_of(b, e, each, |v| i16::from_le_bytes(v) as i64),
+        Scalar::U16 => each_of(b, e, each, |v| u16::from_le_bytes(v) as i64),
+        Scalar::I32 => each_of(b, e, each, |v| i32::from_le_bytes(v) as i64),
+        Scalar::U32 => each_of(b, e, each, |v| u32::from_le_bytes(v) as i64),
+        Scalar::F32 | Scalar::F64 => decode_all(ty, b, e, &mut |v| each(v as i64)),
+    }
+}
+
+/// Each `N`-byte value of `bytes` through `value`, which reads little-endian bytes: big-endian
+/// ones are reversed first. (The byte order is tested once, outside the loop, so that
+/// each loop is a plain load, a byte swap at most, and the conversion.)
+#[inline(always)]
+fn each_of<const N: usize, T>(
+    bytes: &[u8],
+    big_endian: bool,
+    each: &mut impl FnMut(T),
+    value: impl Fn([u8; N]) -> T,
+) {
+    let le = |b: &[u8]| {
+        let mut le = [0u8; N];
+        le.copy_from_slice(b);
+        le
+    };
+    if big_endian {
+        for b in bytes.chunks_exact(N) {
+            let mut v = le(b);
+            v.reverse();
+            each(value(v));
+        }
+    } else {
+        for b in bytes.chunks_exact(N) {
+            each(value(le(b)));
+        }
+    }
+}
+
+/// How list items are handed on: as floats, whatever their type, or as integers (for an
+/// integer type, exact and cheaper to check as an index).
+trait Item: Copy {
+    fn from_value(v: f64) -> Self;
+    fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(Self));
+}
+
+impl Item for f64 {
+    fn from_value(v: f64) -> f64 {
+        v
+    }
+    #[inline]
+    fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(f64)) {
+        decode_all(ty, bytes, big_endian, each)
+    }
+}
+
+impl Item for i64 {
+    fn from_value(v: f64) -> i64 {
+        v as i64
+    }
+    #[inline]
+    fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(i64)) {
+        decode_all_integers(ty, bytes, big_endian, each)
     }
 }
 
@@ -736,7 +826,12 @@ impl<R: BufRead> Body<R> {
     /// straight from the reader's buffer as far as it holds whole values (a value cut
     /// by the buffer's end, or by the file's, is read as [`Body::value`] reads it, with
     /// its error).
-    fn values(&mut self, ty: Scalar, count: u64, mut each: impl FnMut(f64)) -> Result<(), String> {
+    fn values<T: Item>(
+        &mut self,
+        ty: Scalar,
+        count: u64,
+        mut each: impl FnMut(T),
+    ) -> Result<(), String> {
         let mut left = count;
         while left > 0 {
             // (A read error is left to `Body::value`, which reports it as it always has.)
@@ -750,14 +845,14 @@ impl<R: BufRead> Body<R> {
                 let n = ty.size();
                 let whole = (buf.len() / n).min(left.min(usize::MAX as u64) as usize);
                 if whole > 0 {
-                    decode_all(ty, &buf[..whole * n], *big_endian, &mut each);
+                    T::decode_all(ty, &buf[..whole * n], *big_endian, &mut each);
                     reader.consume(whole * n);
                     *offset += (whole * n) as u64;
                     left -= whole as u64;
                     continue;
                 }
             }
-            each(self.value(ty)?);
+            each(T::from_value(self.value(ty)?));
             left -= 1;
         }
         Ok(())
