@@ -96,7 +96,7 @@ impl Pool {
         drop(scope.done.take());
         let mut panicked = None;
         for _ in 0..scope.sent.get() {
-            match scope.finished.recv() {
+            match receive(&scope.finished) {
                 Ok(Ok(())) => {}
                 Ok(Err(payload)) => {
                     panicked.get_or_insert(payload);
@@ -117,7 +117,7 @@ impl Pool {
             let started = thread::Builder::new()
                 .name("tty3d-render".into())
                 .spawn(move || {
-                    for Job { task, done } in incoming {
+                    while let Ok(Job { task, done }) = receive(&incoming) {
                         // The task and what it holds are dropped before it is said done.
                         let ended = panic::catch_unwind(AssertUnwindSafe(task));
                         let _ = done.send(ended);
@@ -127,6 +127,26 @@ impl Pool {
                 Ok(thread) => self.workers.push(Worker { jobs, thread }),
                 Err(_) => break,
             }
+        }
+    }
+}
+
+/// How long a thread waiting on a channel polls it before it sleeps: longer than the
+/// serial work between the splits of a frame, far shorter than the time between frames.
+/// (A sleeping thread takes 80–120 µs to wake on a shared VM; a frame splits three times,
+/// and the caller waits for the workers three times too.)
+const POLL: std::time::Duration = std::time::Duration::from_micros(250);
+
+/// The next message of `channel`, polled for [`POLL`] before sleeping on it; `Err` once
+/// every sender is gone and it is empty.
+fn receive<T>(channel: &Receiver<T>) -> Result<T, mpsc::RecvError> {
+    let start = std::time::Instant::now();
+    loop {
+        match channel.try_recv() {
+            Ok(message) => return Ok(message),
+            Err(mpsc::TryRecvError::Disconnected) => return Err(mpsc::RecvError),
+            Err(mpsc::TryRecvError::Empty) if start.elapsed() < POLL => std::hint::spin_loop(),
+            Err(mpsc::TryRecvError::Empty) => return channel.recv(),
         }
     }
 }
