@@ -239,6 +239,8 @@ pub struct Renderer {
     culled: usize,
     /// The threads past the first that draw a frame split across them, kept between frames.
     pool: Pool,
+    /// Where each thread's share of the faces starts, and the last share ends.
+    bounds: Vec<usize>,
 }
 
 /// A vertex's [`Fixed`] point in 32 bits, as the renderer keeps it.
@@ -273,7 +275,19 @@ struct Vertices {
     near_front: Vec<bool>,
     /// A face's fixed-point corners while culling is prepared.
     poly_fixed: Vec<Fixed>,
+    /// Per run of [`FACE_BLOCK`] faces, how many are not turned away (so drawn, not
+    /// skipped): the weights by which the faces are shared among threads. Empty when
+    /// nothing is culled.
+    drawn: Vec<u32>,
 }
+
+/// Faces per weight in [`Vertices::drawn`].
+const FACE_BLOCK: usize = 256;
+/// What a face that is drawn costs, next to one skipped as turned away, when the faces
+/// are shared among threads. (The 100,000-triangle sphere at 200x60 with two threads, by
+/// weight: 1, as many faces a share, 1.50-1.63 ms a frame; 2, 1.37-1.45; 3, 1.43-1.55;
+/// 4, 1.43-1.51; 8, 1.59-1.66.)
+const DRAWN_COST: u64 = 2;
 
 /// The working buffers of one thread: what one face needs on its way to pixels. Aligned
 /// to two cache lines, so that threads writing their own never share a line.
@@ -299,6 +313,8 @@ struct Scratch {
     culled: usize,
     /// Its marks of the vertices of faces not turned away (see [`Vertices::near_front`]).
     near_front: Vec<bool>,
+    /// Its counts of faces not turned away (see [`Vertices::drawn`]).
+    drawn: Vec<u32>,
 }
 
 /// Everything a thread needs to draw one mesh of the frame: shared, read-only.
@@ -453,18 +469,20 @@ impl Renderer {
                 }
             }
             let share = |k: usize, n: usize| k * n / threads..(k + 1) * n / threads;
+            self.vertices.shares(faces, threads, &mut self.bounds);
+            let bounds = &self.bounds;
+            let faces = |k: usize| bounds[k]..bounds[k + 1];
             self.pool.scope(threads - 1, |s| {
                 let mut scratch = self.scratch.iter_mut();
                 let own = scratch.next();
                 for (k, (private, scratch)) in self.private.iter_mut().zip(scratch).enumerate() {
                     let pass = &pass;
                     s.spawn(move || {
-                        let (f, g) = (share(k + 1, faces), share(k + 1, segments));
-                        pass.draw(scratch, private, f, g)
+                        pass.draw(scratch, private, faces(k + 1), share(k + 1, segments))
                     });
                 }
                 if let Some(scratch) = own {
-                    pass.draw(scratch, fb, share(0, faces), share(0, segments));
+                    pass.draw(scratch, fb, faces(0), share(0, segments));
                 }
             });
             for private in &self.private {
@@ -601,6 +619,7 @@ impl Vertices {
         pool: &mut Pool,
     ) {
         self.facing.clear();
+        self.drawn.clear();
         if culling == Culling::Off || mesh.face_count() == 0 {
             return;
         }
@@ -623,10 +642,12 @@ impl Vertices {
         self.near_front.clear();
         self.near_front.resize(n, false);
         let faces = mesh.face_count();
+        let blocks = faces.div_ceil(FACE_BLOCK);
+        self.drawn.resize(blocks, 0);
         let (facing, fixed) = (&self.facing, &self.fixed);
         if threads <= 1 {
             let (poly, marks) = (&mut self.poly_fixed, &mut self.near_front);
-            return mark_front(mesh, 0..faces, facing, fixed, poly, marks);
+            return mark_front(mesh, 0..faces, facing, fixed, poly, marks, &mut self.drawn);
         }
         // Each thread marks from a share of the faces; the marks are then joined.
         let share = |k: usize| k * faces / threads..(k + 1) * faces / threads;
@@ -636,23 +657,70 @@ impl Vertices {
                 s.spawn(move || {
                     other.near_front.clear();
                     other.near_front.resize(n, false);
+                    other.drawn.clear();
+                    other.drawn.resize(blocks, 0);
                     let (poly, marks) = (&mut other.poly_fixed, &mut other.near_front);
-                    mark_front(mesh, share(k + 1), facing, fixed, poly, marks);
+                    mark_front(
+                        mesh,
+                        share(k + 1),
+                        facing,
+                        fixed,
+                        poly,
+                        marks,
+                        &mut other.drawn,
+                    );
                 });
             }
             let (poly, marks) = (&mut self.poly_fixed, &mut self.near_front);
-            mark_front(mesh, share(0), facing, fixed, poly, marks);
+            mark_front(mesh, share(0), facing, fixed, poly, marks, &mut self.drawn);
         });
         for other in others.iter() {
             for (mark, &theirs) in self.near_front.iter_mut().zip(&other.near_front) {
                 *mark |= theirs;
             }
+            for (count, &theirs) in self.drawn.iter_mut().zip(&other.drawn) {
+                *count += theirs;
+            }
         }
+    }
+
+    /// The first face of each of `threads` shares of the mesh's `faces`, and `faces` last:
+    /// shares of about equal cost by [`Vertices::drawn`] (a face skipped as turned away
+    /// costs little), or of equal counts when nothing is culled. Any split draws the same
+    /// frame: the shares are drawn in order and merged with the earlier one winning ties.
+    fn shares(&self, faces: usize, threads: usize, bounds: &mut Vec<usize>) {
+        bounds.clear();
+        if self.drawn.is_empty() {
+            bounds.extend((0..=threads).map(|k| k * faces / threads));
+            return;
+        }
+        let cost = |b: usize, drawn: u32| {
+            let len = FACE_BLOCK.min(faces - b * FACE_BLOCK) as u64;
+            len + (DRAWN_COST - 1) * drawn as u64
+        };
+        let total: u64 = self
+            .drawn
+            .iter()
+            .enumerate()
+            .map(|(b, &d)| cost(b, d))
+            .sum();
+        bounds.push(0);
+        let mut so_far = 0;
+        for (b, &d) in self.drawn.iter().enumerate() {
+            // Block b starts the next share once the blocks before it reach its part.
+            while bounds.len() < threads && so_far * threads as u64 >= total * bounds.len() as u64 {
+                bounds.push(b * FACE_BLOCK);
+            }
+            so_far += cost(b, d);
+        }
+        bounds.resize(threads, faces);
+        bounds.push(faces);
     }
 }
 
 /// Marks in `marks` the vertices of those faces `faces` of `mesh` that are on a part being
-/// culled (`facing`, per part) and not turned away, as their corners `fixed` say.
+/// culled (`facing`, per part) and not turned away, as their corners `fixed` say; counts
+/// in `drawn`, per [`FACE_BLOCK`] faces, those that are not turned away or not culled.
 fn mark_front(
     mesh: &Mesh,
     faces: std::ops::Range<usize>,
@@ -660,17 +728,20 @@ fn mark_front(
     fixed: &[Snapped],
     poly: &mut Vec<Fixed>,
     marks: &mut [bool],
+    drawn: &mut [u32],
 ) {
     let parts = mesh.closed_parts();
     for i in faces {
         let f = mesh.face(i);
         let facing = facing[parts.part_of(f[0])];
         if facing == 0 {
+            drawn[i / FACE_BLOCK] += 1;
             continue;
         }
         poly.clear();
         poly.extend(f.iter().map(|&v| unsnap(fixed[v as usize])));
         if !turned_away(poly, facing) {
+            drawn[i / FACE_BLOCK] += 1;
             for &v in f {
                 marks[v as usize] = true;
             }
@@ -1016,6 +1087,29 @@ pub fn render(
 mod tests {
     use super::*;
     use crate::shapes;
+
+    /// The shares of the faces are whole and in order, and weighed by what is drawn: a
+    /// drawn face counts twice one turned away.
+    #[test]
+    fn faces_are_shared_among_threads_in_order_by_their_cost() {
+        let mut v = Vertices::default();
+        let mut bounds = Vec::new();
+        // Nothing culled: as many faces a share.
+        v.shares(1000, 3, &mut bounds);
+        assert_eq!(bounds, [0, 333, 666, 1000]);
+        // The first half drawn, the second turned away: 3,840 in all, 1,920 a share,
+        // reached within the fourth block; a share starts at a block.
+        v.drawn = vec![256, 256, 256, 256, 256, 0, 0, 0, 0, 0];
+        v.shares(2560, 2, &mut bounds);
+        assert_eq!(bounds, [0, 1024, 2560]);
+        v.shares(2500, 3, &mut bounds);
+        assert!(bounds.windows(2).all(|w| w[0] <= w[1]), "{bounds:?}");
+        assert_eq!((bounds[0], bounds[3]), (0, 2500));
+        // More threads than blocks: the last shares are empty.
+        v.drawn = vec![3];
+        v.shares(3, 4, &mut bounds);
+        assert_eq!(bounds, [0, 3, 3, 3, 3]);
+    }
 
     #[test]
     fn threads_are_used_for_big_scenes_and_held_to_the_memory_of_their_frames() {
