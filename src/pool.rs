@@ -134,10 +134,13 @@ impl Pool {
 /// How long a thread waiting on a channel polls it before it sleeps: longer than the
 /// serial work between the splits of a frame, far shorter than the time between frames.
 /// (A sleeping thread takes 80–120 µs to wake on a shared VM; a frame splits three times,
-/// and the caller waits for the workers three times too.)
+/// and the caller waits for the workers three times too.) Between polls it yields, so
+/// that more threads than cores still share them: spinning instead, 3 threads on 2 cores
+/// took 2.9 ms a frame of the 100,000-triangle sphere, against 1.8 without polling and
+/// 1.7 with yields.
 const POLL: std::time::Duration = std::time::Duration::from_micros(250);
 
-/// The next message of `channel`, polled for [`POLL`] before sleeping on it; `Err` once
+/// The next message of `channel`, polled (yielding) for [`POLL`] before sleeping on it; `Err` once
 /// every sender is gone and it is empty.
 fn receive<T>(channel: &Receiver<T>) -> Result<T, mpsc::RecvError> {
     let start = std::time::Instant::now();
@@ -145,7 +148,7 @@ fn receive<T>(channel: &Receiver<T>) -> Result<T, mpsc::RecvError> {
         match channel.try_recv() {
             Ok(message) => return Ok(message),
             Err(mpsc::TryRecvError::Disconnected) => return Err(mpsc::RecvError),
-            Err(mpsc::TryRecvError::Empty) if start.elapsed() < POLL => std::hint::spin_loop(),
+            Err(mpsc::TryRecvError::Empty) if start.elapsed() < POLL => thread::yield_now(),
             Err(mpsc::TryRecvError::Empty) => return channel.recv(),
         }
     }
