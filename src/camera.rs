@@ -218,8 +218,16 @@ impl Camera {
         .view();
         let (a, b) = self.fill_slopes(width, height, aspect);
         let basis = [view.right, view.up, view.back].map(|v| v.as_dvec3());
+        // (The identity, as a one-frame run of a Y-up model has, is left out: x·1 + 0 is x,
+        // but that −0 becomes +0, which the sums and extremes below never tell apart.)
+        let identity = transform == glam::Mat4::IDENTITY;
         let place = |p: Vec3| {
-            let p = transform.transform_point3(p).as_dvec3();
+            let p = if identity {
+                p
+            } else {
+                transform.transform_point3(p)
+            }
+            .as_dvec3();
             [p.dot(basis[0]), p.dot(basis[1]), p.dot(basis[2])]
         };
         // One pass: each axis's bounds at its slope, and the depth range.
@@ -685,6 +693,39 @@ mod tests {
                 (got - eye).length() < 1e-4 * (eye - target).length(),
                 "{eye}: {got}"
             );
+        }
+    }
+
+    proptest::proptest! {
+        /// The identity placement is left out of the framing's passes, and that changes
+        /// nothing: the camera is the one framing the points as the identity places them
+        /// (−0 made +0), bit for bit, at any view.
+        #[test]
+        fn framing_without_a_placement_is_framing_with_the_identity(
+            points in proptest::collection::vec(
+                proptest::array::uniform3(proptest::prop_oneof![
+                    3 => -2.0f32..2.0,
+                    1 => proptest::strategy::Just(0.0f32),
+                    1 => proptest::strategy::Just(-0.0f32),
+                ]),
+                1..40,
+            ),
+            yaw in -180.0f32..180.0,
+            pitch in -89.0f32..89.0,
+            (width, height) in (1u32..300, 1u32..200),
+        ) {
+            let points: Vec<Vec3> = points.into_iter().map(Vec3::from).collect();
+            let placed: Vec<Vec3> = points
+                .iter()
+                .map(|&p| glam::Mat4::IDENTITY.transform_point3(p))
+                .collect();
+            let camera = Camera { yaw, pitch, ..Camera::default() };
+            let frame = |ps: &[Vec3]| {
+                camera
+                    .filling(ps, glam::Mat4::IDENTITY, (width, height), 1.0)
+                    .map(|c| (c.target.to_array().map(f32::to_bits), c.distance.to_bits()))
+            };
+            proptest::prop_assert_eq!(frame(&points), frame(&placed));
         }
     }
 }
