@@ -106,7 +106,8 @@ impl Welder {
             }
         }
         let v = self.mesh.add_vertex(p).ok()?;
-        // The number fits the low k bits: at most half the 2^k slots are used.
+        // The number fits the low k bits, and is not all ones there (so the slot is not
+        // EMPTY): at most half the 2^k slots are used, so v ≤ 2^(k−1).
         self.slots[i] = v | tag;
         if 2 * self.mesh.positions().len() > self.slots.len() {
             self.grow();
