@@ -658,41 +658,26 @@ fn index(i: f64, mesh: &Mesh) -> Result<u32, String> {
 #[inline]
 fn decode(ty: Scalar, bytes: &[u8], big_endian: bool) -> f64 {
     let mut value = 0.0;
-    decode_all(ty, &bytes[..ty.size()], big_endian, &mut |v| value = v);
+    decode_all(ty, &bytes[..ty.size()], big_endian, &mut |v: f64| value = v);
     value
 }
 
-/// [`decode`] of each value of `ty` in `bytes` (a whole number of them), in order: the
-/// type is matched once, not once a value. (Each value's bytes go into an array of its
-/// size: a copy of known length, not a call to `memcpy`.)
+/// [`decode`] of each value of `ty` in `bytes` (a whole number of them), in order, as
+/// `T`: the type is matched once, not once a value. (Each value's bytes go into an array
+/// of its size: a copy of known length, not a call to `memcpy`.)
 #[inline]
-fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(f64)) {
+fn decode_all<T: Item>(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(T)) {
     let (b, e) = (bytes, big_endian);
+    let int = T::from_integer;
     match ty {
-        Scalar::I8 => each_of(b, e, each, |v: [u8; 1]| i8::from_le_bytes(v) as f64),
-        Scalar::U8 => each_of(b, e, each, |v: [u8; 1]| v[0] as f64),
-        Scalar::I16 => each_of(b, e, each, |v| i16::from_le_bytes(v) as f64),
-        Scalar::U16 => each_of(b, e, each, |v| u16::from_le_bytes(v) as f64),
-        Scalar::I32 => each_of(b, e, each, |v| i32::from_le_bytes(v) as f64),
-        Scalar::U32 => each_of(b, e, each, |v| u32::from_le_bytes(v) as f64),
-        Scalar::F32 => each_of(b, e, each, |v| f32::from_le_bytes(v) as f64),
-        Scalar::F64 => each_of(b, e, each, f64::from_le_bytes),
-    }
-}
-
-/// [`decode_all`] of an integer type, as integers (a float type is decoded as floats and
-/// truncated; it is not read this way).
-#[inline]
-fn decode_all_integers(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(i64)) {
-    let (b, e) = (bytes, big_endian);
-    match ty {
-        Scalar::I8 => each_of(b, e, each, |v: [u8; 1]| i8::from_le_bytes(v) as i64),
-        Scalar::U8 => each_of(b, e, each, |v: [u8; 1]| v[0] as i64),
-        Scalar::I16 => each_of(b, e, each, |v| i16::from_le_bytes(v) as i64),
-        Scalar::U16 => each_of(b, e, each, |v| u16::from_le_bytes(v) as i64),
-        Scalar::I32 => each_of(b, e, each, |v| i32::from_le_bytes(v) as i64),
-        Scalar::U32 => each_of(b, e, each, |v| u32::from_le_bytes(v) as i64),
-        Scalar::F32 | Scalar::F64 => decode_all(ty, b, e, &mut |v| each(v as i64)),
+        Scalar::I8 => each_of(b, e, each, |v: [u8; 1]| int(i8::from_le_bytes(v) as i64)),
+        Scalar::U8 => each_of(b, e, each, |v: [u8; 1]| int(v[0] as i64)),
+        Scalar::I16 => each_of(b, e, each, |v| int(i16::from_le_bytes(v) as i64)),
+        Scalar::U16 => each_of(b, e, each, |v| int(u16::from_le_bytes(v) as i64)),
+        Scalar::I32 => each_of(b, e, each, |v| int(i32::from_le_bytes(v) as i64)),
+        Scalar::U32 => each_of(b, e, each, |v| int(u32::from_le_bytes(v) as i64)),
+        Scalar::F32 => each_of(b, e, each, |v| T::from_value(f32::from_le_bytes(v) as f64)),
+        Scalar::F64 => each_of(b, e, each, |v| T::from_value(f64::from_le_bytes(v))),
     }
 }
 
@@ -724,30 +709,33 @@ fn each_of<const N: usize, T>(
     }
 }
 
-/// How list items are handed on: as floats, whatever their type, or as integers (for an
-/// integer type, exact and cheaper to check as an index).
+/// How values are handed on: as floats, whatever their type, or as integers (for an
+/// integer type, exact and cheaper to check as an index; a float is truncated).
 trait Item: Copy {
     fn from_value(v: f64) -> Self;
-    fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(Self));
+    /// A value of an integer type (at most 32 bits, so exact as either).
+    fn from_integer(v: i64) -> Self;
 }
 
 impl Item for f64 {
+    #[inline]
     fn from_value(v: f64) -> f64 {
         v
     }
     #[inline]
-    fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(f64)) {
-        decode_all(ty, bytes, big_endian, each)
+    fn from_integer(v: i64) -> f64 {
+        v as f64
     }
 }
 
 impl Item for i64 {
+    #[inline]
     fn from_value(v: f64) -> i64 {
         v as i64
     }
     #[inline]
-    fn decode_all(ty: Scalar, bytes: &[u8], big_endian: bool, each: &mut impl FnMut(i64)) {
-        decode_all_integers(ty, bytes, big_endian, each)
+    fn from_integer(v: i64) -> i64 {
+        v
     }
 }
 
@@ -845,7 +833,7 @@ impl<R: BufRead> Body<R> {
                 let n = ty.size();
                 let whole = (buf.len() / n).min(left.min(usize::MAX as u64) as usize);
                 if whole > 0 {
-                    T::decode_all(ty, &buf[..whole * n], *big_endian, &mut each);
+                    decode_all(ty, &buf[..whole * n], *big_endian, &mut each);
                     reader.consume(whole * n);
                     *offset += (whole * n) as u64;
                     left -= whole as u64;
