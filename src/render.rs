@@ -471,18 +471,18 @@ impl Renderer {
             let share = |k: usize, n: usize| k * n / threads..(k + 1) * n / threads;
             self.vertices.shares(faces, threads, &mut self.bounds);
             let bounds = &self.bounds;
-            let faces = |k: usize| bounds[k]..bounds[k + 1];
+            let faces_of = |k: usize| bounds[k]..bounds[k + 1];
             self.pool.scope(threads - 1, |s| {
                 let mut scratch = self.scratch.iter_mut();
                 let own = scratch.next();
                 for (k, (private, scratch)) in self.private.iter_mut().zip(scratch).enumerate() {
                     let pass = &pass;
                     s.spawn(move || {
-                        pass.draw(scratch, private, faces(k + 1), share(k + 1, segments))
+                        pass.draw(scratch, private, faces_of(k + 1), share(k + 1, segments))
                     });
                 }
                 if let Some(scratch) = own {
-                    pass.draw(scratch, fb, faces(0), share(0, segments));
+                    pass.draw(scratch, fb, faces_of(0), share(0, segments));
                 }
             });
             for private in &self.private {
