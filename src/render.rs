@@ -461,13 +461,7 @@ impl Renderer {
             // Each thread draws its share of the faces into a frame of its own; the frames
             // are then merged pixel by pixel with the same depth test.
             self.private.resize_with(threads - 1, Framebuffer::default);
-            for p in &mut self.private {
-                if p.width() != fb.width() || p.height() != fb.height() {
-                    p.resize(fb.width(), fb.height());
-                } else {
-                    p.clear();
-                }
-            }
+            let size = (fb.width(), fb.height());
             let share = |k: usize, n: usize| k * n / threads..(k + 1) * n / threads;
             self.vertices.shares(faces, threads, &mut self.bounds);
             let bounds = &self.bounds;
@@ -478,6 +472,12 @@ impl Renderer {
                 for (k, (private, scratch)) in self.private.iter_mut().zip(scratch).enumerate() {
                     let pass = &pass;
                     s.spawn(move || {
+                        // Cleared by the thread that draws it, not one after another first.
+                        if (private.width(), private.height()) != size {
+                            private.resize(size.0, size.1);
+                        } else {
+                            private.clear();
+                        }
                         pass.draw(scratch, private, faces_of(k + 1), share(k + 1, segments))
                     });
                 }
