@@ -194,13 +194,14 @@ impl Texture {
         let y = uv.y * l.height as f32 - 0.5;
         let (x0, y0) = (floor_i64(x), floor_i64(y));
         let (fx, fy) = (frac(x, x0), frac(y, y0));
+        // The next texel saturates too: beyond i64 a float has no fraction left (fx = 0).
         let xs = [
             wrap_index(x0, l.width, wrap[0]),
-            wrap_index(x0 + 1, l.width, wrap[0]),
+            wrap_index(x0.saturating_add(1), l.width, wrap[0]),
         ];
         let ys = [
             wrap_index(y0, l.height, wrap[1]),
-            wrap_index(y0 + 1, l.height, wrap[1]),
+            wrap_index(y0.saturating_add(1), l.height, wrap[1]),
         ];
         let at = |x: usize, y: usize| self.texels[l.start + y * l.width as usize + x];
         let mut out = [0.0; 3];
@@ -230,7 +231,11 @@ fn log2_approx(x: f32) -> f32 {
 /// ⌊v⌋ as an integer (saturating; NaN gives 0), with no libm call.
 fn floor_i64(v: f32) -> i64 {
     let t = v as i64;
-    if (t as f32) > v { t - 1 } else { t }
+    if (t as f32) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
 }
 
 /// v − ⌊v⌋, in 0..1 (0 where v is beyond what an integer holds).
@@ -403,6 +408,21 @@ mod tests {
         // One pixel over half the image sees the mean, not one square.
         assert!((coarse[0] - srgb_to_linear(188)).abs() < 0.02, "{coarse:?}");
         assert_eq!(fine[0], 0.0);
+    }
+
+    #[test]
+    fn a_coordinate_beyond_what_an_integer_holds_samples_an_edge_texel() {
+        // A mutated model's texture coordinate of 1e30 once overflowed the neighbour's index.
+        let t = checker(4);
+        for u in [1e30, -1e30, f32::MAX, f32::MIN, f32::INFINITY, f32::NAN] {
+            for wrap in [Wrap::Repeat, Wrap::MirroredRepeat, Wrap::ClampToEdge] {
+                let c = t.sample(Vec2::new(u, u), Vec2::ZERO, Vec2::ZERO, [wrap; 2]);
+                assert!(
+                    c.iter().all(|v| (0.0..=1.0).contains(v)),
+                    "{u} {wrap:?}: {c:?}"
+                );
+            }
+        }
     }
 
     #[test]
