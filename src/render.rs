@@ -554,24 +554,27 @@ impl Vertices {
                    centres: &mut [[i32; 2]]| {
             let near = view.near();
             let guard = guard_band(proj);
-            let out = camera.iter_mut().zip(fixed).zip(centres);
-            for (&p, ((c, f), centre)) in positions.iter().zip(out) {
-                *c = view.to_camera(placed.point(p));
-                let at = if c.z <= -near {
-                    proj.project(*c)
-                } else {
-                    Vec2::NAN
-                };
-                // Inside the guard band (false for NaN), and so in 32 bits (but for an
-                // image millions of pixels wide, whose vertices are then clipped instead).
-                let snapped = guard
-                    .contains(at)
-                    .then(|| Fixed::from_pixels(at))
-                    .and_then(|p| Some(([i32::try_from(p.x).ok()?, i32::try_from(p.y).ok()?], p)));
-                (*f, *centre) = match snapped {
-                    Some((small, p)) => (small, p.first_centres()),
-                    None => ([0, 0], NOT_SIMPLE),
-                };
+            // A run at a time, so that the second loop reads what the first wrote from the cache.
+            let runs = positions.chunks(256).zip(camera.chunks_mut(256));
+            let runs = runs.zip(fixed.chunks_mut(256)).zip(centres.chunks_mut(256));
+            for (((positions, camera), fixed), centres) in runs {
+                for (c, &p) in camera.iter_mut().zip(positions) {
+                    *c = view.to_camera(placed.point(p));
+                }
+                for ((c, f), centre) in camera.iter().zip(fixed).zip(centres) {
+                    // Without a branch, so that the compiler may do several at once: projected
+                    // either way, kept only when in front of the near plane.
+                    let at = proj.project(*c);
+                    // Inside the guard band (false for NaN), and so in 32 bits (but for an
+                    // image millions of pixels wide, whose vertices are then clipped instead).
+                    let inside = c.z <= -near && guard.contains(at);
+                    let p = Fixed::from_pixels(at);
+                    let small = [i32::try_from(p.x), i32::try_from(p.y)];
+                    (*f, *centre) = match (inside, small) {
+                        (true, [Ok(x), Ok(y)]) => ([x, y], p.first_centres()),
+                        _ => ([0, 0], NOT_SIMPLE),
+                    };
+                }
             }
         };
         if threads <= 1 {
