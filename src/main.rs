@@ -206,7 +206,13 @@ fn render(
     let options = settings
         .one_frame_options()
         .with_culling(tty3d::Culling::Off);
-    tty3d::Renderer::new().render_scene(&[(&mesh, up)], &camera, &options, &mut fb);
+    let mut renderer = tty3d::Renderer::new();
+    renderer.render_scene(&[(&mesh, up)], &camera, &options, &mut fb);
+    // The process ends after this frame: the model and the renderer's per-vertex buffers
+    // are left for the system to take back at exit rather than freed one by one (for a
+    // scan of 134,000 vertices, a tenth of a millisecond or more of a preview).
+    std::mem::forget(renderer);
+    std::mem::forget(mesh);
     let mut out = Vec::new();
     if target.is_png() {
         let block = tty3d::png_block(PNG_BLOCK_WIDTH, settings.pixel_aspect());
