@@ -799,8 +799,7 @@ impl Pass<'_> {
     /// Fills face `i` with a perspective-correct depth test: coverage by the filler, then
     /// colour span by span from the flat or the lit [`SpanShader`].
     fn fill_face(&self, s: &mut Scratch, i: usize, fb: &mut Framebuffer) {
-        let (mesh, vertices, proj, view, light) =
-            (self.mesh, self.vertices, self.proj, self.view, self.light);
+        let (mesh, vertices, proj, light) = (self.mesh, self.vertices, self.proj, self.light);
         let f = mesh.face(i);
         s.poly_fixed.clear();
         // The corners' first pixel centres: the box test without the corners themselves.
@@ -839,24 +838,7 @@ impl Pass<'_> {
             }
         }
         if !all_simple {
-            self.gather(s, f);
-            clip_polygon_near(&s.poly, view.near(), &mut s.clipped);
-            s.screen.clear();
-            s.screen.extend(s.clipped.iter().map(|&c| proj.project(c)));
-            let guard = guard_band(proj);
-            let pts = if s.screen.iter().all(|&p| guard.contains(p)) {
-                &s.screen
-            } else {
-                clip_polygon_rect(
-                    &s.screen,
-                    guard,
-                    &mut s.screen_scratch,
-                    &mut s.screen_clipped,
-                );
-                &s.screen_clipped
-            };
-            s.poly_fixed
-                .extend(pts.iter().map(|&p| Fixed::from_pixels(p)));
+            self.clip(s, f);
         }
         // Coverage first: most faces of a detailed model cover no pixel centre at terminal
         // resolution, and those need no shading at all.
@@ -889,6 +871,49 @@ impl Pass<'_> {
         if light.classic && !(self.pixel_materials && needs_pixels(mesh, i, light.textures)) {
             return shade_spans(&s.spans, &plane, &FlatShader(colour), fb);
         }
+        self.shade_lit(s, i, normal, &plane, all_simple, fb);
+    }
+
+    /// The fixed-point polygon (into `s.poly_fixed`) of face `f`, some of whose vertices
+    /// are behind the near plane or outside the guard band: clipped to both. Out of
+    /// [`Pass::fill_face`], as few faces need it.
+    #[cold]
+    #[inline(never)]
+    fn clip(&self, s: &mut Scratch, f: &[u32]) {
+        let (proj, view) = (self.proj, self.view);
+        self.gather(s, f);
+        clip_polygon_near(&s.poly, view.near(), &mut s.clipped);
+        s.screen.clear();
+        s.screen.extend(s.clipped.iter().map(|&c| proj.project(c)));
+        let guard = guard_band(proj);
+        let pts = if s.screen.iter().all(|&p| guard.contains(p)) {
+            &s.screen
+        } else {
+            clip_polygon_rect(
+                &s.screen,
+                guard,
+                &mut s.screen_scratch,
+                &mut s.screen_clipped,
+            );
+            &s.screen_clipped
+        };
+        s.poly_fixed
+            .extend(pts.iter().map(|&p| Fixed::from_pixels(p)));
+    }
+
+    /// Shades the spans of face `i` (in `s`, with its normal and depth plane) by the lit
+    /// shader: out of [`Pass::fill_face`], so that the flat path stays small.
+    #[inline(never)]
+    fn shade_lit(
+        &self,
+        s: &mut Scratch,
+        i: usize,
+        normal: Vec3,
+        plane: &DepthPlane,
+        all_simple: bool,
+        fb: &mut Framebuffer,
+    ) {
+        let (mesh, proj, view, light) = (self.mesh, self.proj, self.view, self.light);
         let placed = self.placed;
         let face = FaceShading::new(
             mesh,
@@ -921,7 +946,7 @@ impl Pass<'_> {
             light,
             proj,
         };
-        shade_spans(&s.spans, &plane, &shader, fb);
+        shade_spans(&s.spans, plane, &shader, fb);
     }
 
     /// Draws the edge from vertex `a` to vertex `b`: near-clipped, depth-tested, exact
