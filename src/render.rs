@@ -554,7 +554,9 @@ impl Vertices {
                    centres: &mut [[i32; 2]]| {
             let near = view.near();
             let guard = guard_band(proj);
-            // A run at a time, so that the second loop reads what the first wrote from the cache.
+            // A run at a time: the first loop (camera space, which the compiler does four
+            // vertices at a time) and then the second, which reads what the first wrote
+            // while it is in the cache.
             let runs = positions.chunks(256).zip(camera.chunks_mut(256));
             let runs = runs.zip(fixed.chunks_mut(256)).zip(centres.chunks_mut(256));
             for (((positions, camera), fixed), centres) in runs {
@@ -562,8 +564,8 @@ impl Vertices {
                     *c = view.to_camera(placed.point(p));
                 }
                 for ((c, f), centre) in camera.iter().zip(fixed).zip(centres) {
-                    // Without a branch, so that the compiler may do several at once: projected
-                    // either way, kept only when in front of the near plane.
+                    // Projected either way, and kept only when in front of the near plane:
+                    // one way through for every vertex.
                     let at = proj.project(*c);
                     // Inside the guard band (false for NaN), and so in 32 bits (but for an
                     // image millions of pixels wide, whose vertices are then clipped instead).
