@@ -472,12 +472,9 @@ impl Renderer {
                 for (k, (private, scratch)) in self.private.iter_mut().zip(scratch).enumerate() {
                     let pass = &pass;
                     s.spawn(move || {
-                        // Cleared by the thread that draws it, not one after another first.
-                        if (private.width(), private.height()) != size {
-                            private.resize(size.0, size.1);
-                        } else {
-                            private.clear();
-                        }
+                        // Sized and cleared by the thread that draws it, not one after
+                        // another first (a resize to the same size only clears).
+                        private.resize(size.0, size.1);
                         pass.draw(scratch, private, faces_of(k + 1), share(k + 1, segments))
                     });
                 }
