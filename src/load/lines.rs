@@ -55,6 +55,19 @@ impl LineError {
     }
 }
 
+/// The offset of the first LF in `bytes`. On x86-64 by SSE2, which every such CPU has,
+/// rather than by `memchr::memchr`, which asks the CPU for its features the first time:
+/// a one-frame run does that once, and in a virtual machine each CPUID instruction can
+/// trap to the host (about 10 µs each on the benchmark machine).
+#[inline]
+fn find_newline(bytes: &[u8]) -> Option<usize> {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(finder) = memchr::arch::x86_64::sse2::memchr::One::new(b'\n') {
+        return finder.find(bytes);
+    }
+    memchr::memchr(b'\n', bytes)
+}
+
 /// The byte-order mark some editors put at the start of UTF-8 text.
 const BOM: &[u8] = b"\xef\xbb\xbf";
 
@@ -92,7 +105,7 @@ impl<R: BufRead> Lines<R> {
         // break), a continued line and a line across the buffer's end take the way below.
         if self.newline == Some(b'\n') {
             let avail = self.reader.fill_buf().map_err(LineError::Io)?;
-            if let Some(at) = memchr::memchr(b'\n', avail) {
+            if let Some(at) = find_newline(avail) {
                 let end = if at > 0 && avail[at - 1] == b'\r' {
                     at - 1
                 } else {
