@@ -260,13 +260,13 @@ fn unsnap([x, y]: Snapped) -> Fixed {
 struct Vertices {
     /// Each vertex in camera space.
     camera_space: Vec<Vec3>,
-    /// Each vertex in fixed-point pixels, valid where it is simple (see `centres`): in
-    /// 32 bits, as the guard band keeps them (half the memory of a [`Fixed`]).
+    /// Each vertex in fixed-point pixels where it is simple, [`NOT_SIMPLE`] for the
+    /// others: a vertex is simple when it is in front of the near plane and inside the
+    /// guard band, so usable without clipping. In 32 bits, as the guard band keeps them
+    /// (half the memory of a [`Fixed`]). The box test takes their first pixel centres
+    /// from these as it goes, rather than from a table of its own: one array read a
+    /// corner, and fewer pages for a big model's one frame.
     fixed: Vec<Snapped>,
-    /// Each simple vertex's [`Fixed::first_centres`], [`NOT_SIMPLE`] for the others: a
-    /// vertex is simple when it is in front of the near plane and inside the guard band,
-    /// so usable without clipping.
-    centres: Vec<[i32; 2]>,
     /// Per part of the mesh: ±1 when its faces turned away are skipped this frame (its
     /// winding, outward or inward, as placed), 0 when all are drawn; empty when nothing
     /// is culled.
@@ -333,8 +333,10 @@ struct Pass<'a> {
     size: (u32, u32),
 }
 
-/// The [`Vertices::centres`] of a vertex that needs clipping (no pixel is this far off).
-const NOT_SIMPLE: [i32; 2] = [i32::MIN, i32::MIN];
+/// The [`Vertices::fixed`] point of a vertex that needs clipping. No simple vertex is
+/// there: the guard band keeps them at most 16,384 pixels (2²² fixed-point units) left
+/// of and above the image, and this is −2³¹ units.
+const NOT_SIMPLE: Snapped = [i32::MIN, i32::MIN];
 
 /// Above this many faces a pixel, a mesh is drawn without culling, which would not pay.
 const CULL_FACES_PER_PIXEL: u64 = 8;
@@ -543,24 +545,20 @@ impl Vertices {
     ) {
         let n = mesh.positions().len();
         self.camera_space.resize(n, Vec3::ZERO);
-        self.fixed.resize(n, [0, 0]);
-        self.centres.resize(n, NOT_SIMPLE);
-        let one = |positions: &[Vec3],
-                   camera: &mut [Vec3],
-                   fixed: &mut [Snapped],
-                   centres: &mut [[i32; 2]]| {
+        self.fixed.resize(n, NOT_SIMPLE);
+        let one = |positions: &[Vec3], camera: &mut [Vec3], fixed: &mut [Snapped]| {
             let near = view.near();
             let guard = guard_band(proj);
             // A run at a time: the first loop (camera space, which the compiler does four
             // vertices at a time) and then the second, which reads what the first wrote
             // while it is in the cache.
             let runs = positions.chunks(256).zip(camera.chunks_mut(256));
-            let runs = runs.zip(fixed.chunks_mut(256)).zip(centres.chunks_mut(256));
-            for (((positions, camera), fixed), centres) in runs {
+            let runs = runs.zip(fixed.chunks_mut(256));
+            for ((positions, camera), fixed) in runs {
                 for (c, &p) in camera.iter_mut().zip(positions) {
                     *c = view.to_camera(placed.point(p));
                 }
-                for ((c, f), centre) in camera.iter().zip(fixed).zip(centres) {
+                for (c, f) in camera.iter().zip(fixed) {
                     // Projected either way, and kept only when in front of the near plane:
                     // one way through for every vertex.
                     let at = proj.project(*c);
@@ -569,20 +567,15 @@ impl Vertices {
                     let inside = c.z <= -near && guard.contains(at);
                     let p = Fixed::from_pixels(at);
                     let small = [i32::try_from(p.x), i32::try_from(p.y)];
-                    (*f, *centre) = match (inside, small) {
-                        (true, [Ok(x), Ok(y)]) => ([x, y], p.first_centres()),
-                        _ => ([0, 0], NOT_SIMPLE),
+                    *f = match (inside, small) {
+                        (true, [Ok(x), Ok(y)]) => [x, y],
+                        _ => NOT_SIMPLE,
                     };
                 }
             }
         };
         if threads <= 1 {
-            return one(
-                mesh.positions(),
-                &mut self.camera_space,
-                &mut self.fixed,
-                &mut self.centres,
-            );
+            return one(mesh.positions(), &mut self.camera_space, &mut self.fixed);
         }
         let chunk = n.div_ceil(threads).max(1);
         pool.scope(threads - 1, |s| {
@@ -590,15 +583,14 @@ impl Vertices {
                 .positions()
                 .chunks(chunk)
                 .zip(self.camera_space.chunks_mut(chunk))
-                .zip(self.fixed.chunks_mut(chunk))
-                .zip(self.centres.chunks_mut(chunk));
+                .zip(self.fixed.chunks_mut(chunk));
             let first = runs.next();
-            for (((p, c), f), e) in runs {
+            for ((p, c), f) in runs {
                 let one = &one;
-                s.spawn(move || one(p, c, f, e));
+                s.spawn(move || one(p, c, f));
             }
-            if let Some((((p, c), f), e)) = first {
-                one(p, c, f, e);
+            if let Some(((p, c), f)) = first {
+                one(p, c, f);
             }
         });
     }
@@ -635,8 +627,8 @@ impl Vertices {
         }
         self.facing
             .extend((0..parts.parts()).map(|p| parts.facing(p) * sign));
-        for (v, &centre) in self.centres.iter().enumerate() {
-            if centre == NOT_SIMPLE {
+        for (v, &p) in self.fixed.iter().enumerate() {
+            if p == NOT_SIMPLE {
                 self.facing[parts.part_of(v as u32)] = 0;
             }
         }
@@ -801,24 +793,28 @@ impl Pass<'_> {
         let (mesh, vertices, proj, light) = (self.mesh, self.vertices, self.proj, self.light);
         let f = mesh.face(i);
         s.poly_fixed.clear();
-        // The corners' first pixel centres: the box test without the corners themselves.
+        // The corners' bounding box, for the box test.
         let (mut lo, mut hi) = ([i32::MAX; 2], [i32::MIN; 2]);
         let mut all_simple = true;
-        let mut corner = |c: [i32; 2]| {
-            all_simple &= c != NOT_SIMPLE;
-            lo = [lo[0].min(c[0]), lo[1].min(c[1])];
-            hi = [hi[0].max(c[0]), hi[1].max(c[1])];
+        let mut corner = |v: u32| {
+            let p = vertices.fixed[v as usize];
+            all_simple &= p != NOT_SIMPLE;
+            lo = [lo[0].min(p[0]), lo[1].min(p[1])];
+            hi = [hi[0].max(p[0]), hi[1].max(p[1])];
         };
         match *f {
             // Most faces: straight-line code, no loop.
             [a, b, c] => {
-                corner(vertices.centres[a as usize]);
-                corner(vertices.centres[b as usize]);
-                corner(vertices.centres[c as usize]);
+                corner(a);
+                corner(b);
+                corner(c);
             }
-            _ => f.iter().for_each(|&v| corner(vertices.centres[v as usize])),
+            _ => f.iter().for_each(|&v| corner(v)),
         }
         if all_simple {
+            // First pixel centres grow with the point (a ceiling), so the least and the
+            // greatest corner give the least and the greatest corner's centres.
+            let (lo, hi) = (unsnap(lo).first_centres(), unsnap(hi).first_centres());
             if !PolygonFiller::may_cover_centres(lo, hi, fb.width(), 0..fb.height()) {
                 return; // between pixel centres or off the image
             }

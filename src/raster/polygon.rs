@@ -50,11 +50,11 @@ impl Fixed {
     /// and alike for rows: [`PolygonFiller::may_cover`] from numbers made once a vertex.
     #[inline]
     pub fn first_centres(self) -> [i32; 2] {
-        // |x|, |y| < 2³² (the renderer's guard band), so the pixel numbers fit an i32.
-        [
-            ceil_div(self.x - HALF, SUBPIXEL) as i32,
-            ceil_div(self.y - HALF, SUBPIXEL) as i32,
-        ]
+        // ⌈(v − S/2)/S⌉ = ⌊(v − S/2 + S − 1)/S⌋ = (v + S/2 − 1) >> log₂S: the shift floors
+        // negative numbers too. |x|, |y| < 2³² (the renderer's guard band), so the sum
+        // cannot overflow and the pixel numbers fit an i32.
+        let first = |v: i64| ((v + (HALF - 1)) >> SUBPIXEL_BITS) as i32;
+        [first(self.x), first(self.y)]
     }
 }
 
@@ -368,6 +368,22 @@ mod tests {
                     + "\n"
             })
             .collect()
+    }
+
+    #[test]
+    fn first_centres_by_shift_is_the_ceiling_of_the_definition() {
+        let edges = [
+            i32::MIN as i64,
+            -(1 << 31) + 1,
+            (1 << 31) - 1,
+            i32::MAX as i64,
+        ];
+        let around = (-3 * SUBPIXEL..3 * SUBPIXEL).chain(edges);
+        for v in around.chain((-1000..1000).map(|k| k * 4099 + 17)) {
+            let want = ceil_div(v - HALF, SUBPIXEL) as i32;
+            assert_eq!(Fixed { x: v, y: -v }.first_centres()[0], want, "x = {v}");
+            assert_eq!(Fixed { x: -v, y: v }.first_centres()[1], want, "y = {v}");
+        }
     }
 
     #[test]
