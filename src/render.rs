@@ -755,11 +755,20 @@ impl Pass<'_> {
     ) {
         let mesh = self.mesh;
         match self.mode {
-            Mode::Solid => {
-                for i in faces {
-                    self.fill_face(scratch, i, fb);
+            // A mesh of triangles alone (most models) is drawn by a copy of the face
+            // filler that knows every face has three corners.
+            Mode::Solid => match mesh.triangles() {
+                Some(triangles) => {
+                    for (i, f) in faces.clone().zip(&triangles[faces]) {
+                        self.fill_face(scratch, i, f, fb);
+                    }
                 }
-            }
+                None => {
+                    for i in faces {
+                        self.fill_face(scratch, i, mesh.face(i), fb);
+                    }
+                }
+            },
             Mode::Wireframe => {
                 for i in faces {
                     let f = mesh.face(i);
@@ -787,11 +796,11 @@ impl Pass<'_> {
             .extend(f.iter().map(|&i| self.vertices.camera_space[i as usize]));
     }
 
-    /// Fills face `i` with a perspective-correct depth test: coverage by the filler, then
+    /// Fills face `i` (its vertices `f`) with a perspective-correct depth test: coverage by the filler, then
     /// colour span by span from the flat or the lit [`SpanShader`].
-    fn fill_face(&self, s: &mut Scratch, i: usize, fb: &mut Framebuffer) {
+    #[inline(always)]
+    fn fill_face(&self, s: &mut Scratch, i: usize, f: &[u32], fb: &mut Framebuffer) {
         let (mesh, vertices, proj, light) = (self.mesh, self.vertices, self.proj, self.light);
-        let f = mesh.face(i);
         s.poly_fixed.clear();
         // The corners' bounding box, for the box test.
         let (mut lo, mut hi) = ([i32::MAX; 2], [i32::MIN; 2]);

@@ -97,8 +97,9 @@ pub enum MeshError {
 /// A polygon mesh in world space.
 ///
 /// Faces are stored flat: face `i` is the vertex list
-/// `indices[face_starts[i]..face_starts[i + 1]]`, so a million triangles cost three
-/// allocations, not a million. Material 0 always exists and is the default colour.
+/// `indices[face_starts[i]..face_starts[i + 1]]`, so a million triangles cost a few
+/// allocations, not a million; while every face is a triangle, face `i` is
+/// `indices[3i..3i + 3]` and no starts are kept at all. Material 0 always exists and is the default colour.
 ///
 /// Guarantees: every index names a vertex, every face has at least three vertices,
 /// every coordinate is finite, every face's material exists.
@@ -108,6 +109,9 @@ pub struct Mesh {
     /// Per-vertex colours (OBJ `v x y z r g b`, PLY `red green blue`): empty, or one per vertex.
     colours: Vec<Rgb>,
     indices: Vec<u32>,
+    /// Where each face's vertices start in `indices`, and after the last face where it
+    /// ends: empty while every face is a triangle, so that a triangle mesh (most big
+    /// models) keeps no table of them and a one-frame run touches 4 bytes a face less.
     face_starts: Vec<u32>,
     /// Runs of faces with one material: (first face, material), by first face. A model
     /// changes material rarely, so this costs a few entries, not one per face.
@@ -163,7 +167,7 @@ impl Mesh {
             positions: Vec::new(),
             colours: Vec::new(),
             indices: Vec::new(),
-            face_starts: vec![0],
+            face_starts: Vec::new(),
             material_runs: Vec::new(),
             normals: Vec::new(),
             normal_indices: Vec::new(),
@@ -258,11 +262,7 @@ impl Mesh {
         if list.is_empty() {
             return None;
         }
-        let (a, b) = (
-            self.face_starts[i] as usize,
-            self.face_starts[i + 1] as usize,
-        );
-        Some(&list[a..b])
+        Some(&list[self.corners(i)])
     }
 
     /// Adds a polygon whose corners have the given normals (one per vertex, [`Mesh::NO_NORMAL`] for none).
@@ -353,13 +353,11 @@ impl Mesh {
         let mut corner_angle = vec![0.0f32; self.indices.len()];
         let mut pts: Vec<Vec3> = Vec::new();
         for i in 0..faces {
-            let (a, b) = (
-                self.face_starts[i] as usize,
-                self.face_starts[i + 1] as usize,
-            );
+            let corners = self.corners(i);
+            let a = corners.start;
             pts.clear();
             pts.extend(
-                self.indices[a..b]
+                self.indices[corners]
                     .iter()
                     .map(|&v| self.positions[v as usize]),
             );
@@ -384,9 +382,9 @@ impl Mesh {
         let mut fill = start.clone();
         let mut around = vec![(0u32, 0u32); self.indices.len()];
         for i in 0..faces {
-            for c in self.face_starts[i]..self.face_starts[i + 1] {
-                let v = self.indices[c as usize] as usize;
-                around[fill[v] as usize] = (i as u32, c);
+            for c in self.corners(i) {
+                let v = self.indices[c] as usize;
+                around[fill[v] as usize] = (i as u32, c as u32);
                 fill[v] += 1;
             }
         }
@@ -396,11 +394,11 @@ impl Mesh {
         }
         for i in 0..faces {
             let own = face_normal[i].normalize_or_zero();
-            for c in self.face_starts[i]..self.face_starts[i + 1] {
-                if self.normal_indices[c as usize] != NO_NORMAL {
+            for c in self.corners(i) {
+                if self.normal_indices[c] != NO_NORMAL {
                     continue;
                 }
-                let v = self.indices[c as usize] as usize;
+                let v = self.indices[c] as usize;
                 let mut sum = Vec3::ZERO;
                 for &(g, gc) in &around[start[v] as usize..start[v + 1] as usize] {
                     let ng = face_normal[g as usize].normalize_or_zero();
@@ -410,7 +408,7 @@ impl Mesh {
                 }
                 let n = if sum.length_squared() > 0.0 { sum } else { own };
                 self.normals.push(n.normalize_or_zero());
-                self.normal_indices[c as usize] = (self.normals.len() - 1) as u32;
+                self.normal_indices[c] = (self.normals.len() - 1) as u32;
             }
         }
     }
@@ -442,7 +440,10 @@ impl Mesh {
     /// loader that knows its size (binary STL) grows the buffers once (as
     /// [`Vec::reserve`]).
     pub fn reserve_faces(&mut self, faces: usize, corners: usize) {
-        self.face_starts.reserve(faces);
+        // Triangles alone keep no starts (see `face_starts`).
+        if !self.face_starts.is_empty() || corners != 3 * faces {
+            self.face_starts.reserve(faces + 1);
+        }
         self.indices.reserve(corners);
     }
 
@@ -502,6 +503,12 @@ impl Mesh {
         }
         self.check_indices(vertices)?;
         self.closed.take();
+        if vertices.len() != 3 && self.face_starts.is_empty() {
+            // The first face that is not a triangle: from now on every start is kept, the
+            // triangles' before it too.
+            let triangles = self.indices.len() as u32 / 3;
+            self.face_starts.extend((0..=triangles).map(|k| 3 * k));
+        }
         match *vertices {
             // Most faces: three copies rather than a call to `memcpy` for 12 bytes.
             [a, b, c] => self.indices.extend([a, b, c]),
@@ -515,14 +522,16 @@ impl Mesh {
             self.texcoord_indices
                 .extend(std::iter::repeat_n(NO_NORMAL, vertices.len()));
         }
-        self.face_starts.push(self.indices.len() as u32);
+        if !self.face_starts.is_empty() {
+            self.face_starts.push(self.indices.len() as u32);
+        }
         if self
             .material_runs
             .last()
             .is_none_or(|&(_, m)| m != material)
         {
             self.material_runs
-                .push((self.face_starts.len() as u32 - 2, material));
+                .push((self.face_count() as u32 - 1, material));
         }
         Ok(())
     }
@@ -549,7 +558,20 @@ impl Mesh {
 
     /// The number of faces (polygons).
     pub fn face_count(&self) -> usize {
-        self.face_starts.len() - 1
+        match self.face_starts.len() {
+            0 => self.indices.len() / 3,
+            n => n - 1,
+        }
+    }
+
+    /// Where face `i`'s vertices are in `indices` (see `face_starts`).
+    #[inline]
+    fn corners(&self, i: usize) -> std::ops::Range<usize> {
+        if self.face_starts.is_empty() {
+            3 * i..3 * i + 3
+        } else {
+            self.face_starts[i] as usize..self.face_starts[i + 1] as usize
+        }
     }
 
     /// The number of triangles the faces amount to: a face of n vertices counts n − 2.
@@ -557,16 +579,19 @@ impl Mesh {
         self.indices.len() - 2 * self.face_count()
     }
 
+    /// Every face's three vertex indices when every face is a triangle, `None` otherwise:
+    /// for loops over the faces that can then take each as three numbers.
+    pub(crate) fn triangles(&self) -> Option<&[[u32; 3]]> {
+        let (triangles, rest) = self.indices.as_chunks::<3>();
+        (self.face_starts.is_empty() && rest.is_empty()).then_some(triangles)
+    }
+
     /// The vertex indices of face `i`.
     ///
     /// # Panics
     /// When `i >= face_count()`.
     pub fn face(&self, i: usize) -> &[u32] {
-        let (a, b) = (
-            self.face_starts[i] as usize,
-            self.face_starts[i + 1] as usize,
-        );
-        &self.indices[a..b]
+        &self.indices[self.corners(i)]
     }
 
     /// The material index of face `i`.
@@ -582,9 +607,7 @@ impl Mesh {
 
     /// Every face's vertex indices, in order.
     pub fn faces(&self) -> impl ExactSizeIterator<Item = &[u32]> + '_ {
-        self.face_starts
-            .windows(2)
-            .map(|w| &self.indices[w[0] as usize..w[1] as usize])
+        (0..self.face_count()).map(|i| self.face(i))
     }
 
     /// The line segments.
@@ -709,6 +732,47 @@ mod tests {
         assert_eq!(m.triangle_count(), 3);
         assert_eq!(m.face(0), &[0, 1, 2, 3]);
         assert_eq!(m.faces().nth(1).unwrap(), &[0, 1, 2]);
+    }
+
+    #[test]
+    fn triangles_then_other_polygons_keep_every_face_and_its_corners() {
+        // Triangles alone keep no starts; the first quad makes them, for the triangles
+        // before it too. Each face, its material and its corners' normals must survive.
+        let mut m = Mesh::new();
+        for k in 0..6 {
+            m.add_vertex(Vec3::new(k as f32, (k * k) as f32, 0.0))
+                .unwrap();
+        }
+        let red = m.add_material(Material::new("red", Rgb::new(200, 0, 0)));
+        let faces: [&[u32]; 6] = [
+            &[0, 1, 2],
+            &[1, 2, 3],
+            &[0, 1, 2, 3],
+            &[2, 3, 4],
+            &[0, 1, 2, 3, 4, 5],
+            &[3, 4, 5],
+        ];
+        let materials = [0, red, red, 0, 0, red];
+        for (k, (f, &mat)) in faces.iter().zip(&materials).enumerate() {
+            if k == 1 {
+                let normal = m.add_normal(Vec3::Z).unwrap();
+                m.add_face_with_normals(f, &[normal, Mesh::NO_NORMAL, normal], mat)
+                    .unwrap();
+            } else {
+                m.add_face_with_material(f, mat).unwrap();
+            }
+            assert_eq!(m.face_count(), k + 1);
+        }
+        assert_eq!(m.triangle_count(), 1 + 1 + 2 + 1 + 4 + 1);
+        let stored: Vec<&[u32]> = m.faces().collect();
+        assert_eq!(stored, faces);
+        for (i, f) in faces.iter().enumerate() {
+            assert_eq!(m.face(i), *f);
+            assert_eq!(m.face_material(i), materials[i]);
+            let normals = m.face_normals(i).unwrap();
+            assert_eq!(normals.len(), f.len());
+            assert_eq!(normals[0] == Mesh::NO_NORMAL, i != 1, "face {i}");
+        }
     }
 
     #[test]
