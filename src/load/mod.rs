@@ -188,7 +188,7 @@ fn read(
         Some(Format::Ply) => ply::read_ply(reader, size, path, progress),
         Some(Format::StlBinary) => stl::read_binary(reader, size, path, progress),
         Some(Format::StlAscii) => stl::read_ascii(reader, path, progress),
-        Some(Format::Obj) => obj::read_obj(reader, path, progress),
+        Some(Format::Obj) => obj::read_obj(reader, size, path, progress),
         Some(Format::Gltf) => read_gltf(reader, size, path, progress),
         None => Err(LoadError::UnknownFormat {
             path: path.to_path_buf(),

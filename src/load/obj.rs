@@ -59,17 +59,35 @@ const IGNORED: &[&[u8]] = &[
 /// Parses OBJ text; `path` names the file in errors and locates its `mtllib` files.
 #[cfg(test)]
 fn parse_obj(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
-    read_obj(bytes, path, &mut |_| {})
+    read_obj(bytes, Some(bytes.len() as u64), path, &mut |_| {})
 }
 
-/// Reads OBJ text from `reader` in one pass, one line at a time; `progress` hears the
-/// bytes read so far, now and then.
+/// Bytes of OBJ text per vertex and per face corner, at least, in the models we have
+/// seen (57-112 and 9-24): a file's size gives a guess at its counts.
+const OBJ_BYTES_PER_VERTEX: u64 = 64;
+const OBJ_BYTES_PER_CORNER: u64 = 10;
+/// The most entries a guess from the size reserves (a file of comments is big too).
+const MAX_GUESSED: u64 = 1 << 26;
+
+/// Reads OBJ text from `reader` (of `size` bytes, when known) in one pass, one line at a
+/// time; `progress` hears the bytes read so far, now and then.
 pub(super) fn read_obj(
     reader: impl BufRead,
+    size: Option<u64>,
     path: &Path,
     progress: &mut dyn FnMut(u64),
 ) -> Result<Loaded, LoadError> {
     let mut p = ObjParser::new(path);
+    if let Some(size) = size {
+        // Room for about as many vertices and faces as the size says, reserved (not
+        // touched) at once: growing from nothing would copy each buffer through the
+        // heap's small sizes first, and each page a copy lands on is one more page fault
+        // (a tenth of the bunny's in one frame). The spare room is given back at the end.
+        let guess = |per: u64| (size / per).min(MAX_GUESSED) as usize;
+        let corners = guess(OBJ_BYTES_PER_CORNER);
+        p.mesh.reserve_vertices(guess(OBJ_BYTES_PER_VERTEX));
+        p.mesh.reserve_faces(corners / 3, corners);
+    }
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;
     while let Some((line_no, line)) = lines.next_line().map_err(|e| e.into_load_error(path))? {
