@@ -62,12 +62,14 @@ fn parse_obj(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
     read_obj(bytes, Some(bytes.len() as u64), path, &mut |_| {})
 }
 
-/// Bytes of OBJ text per vertex and per face corner, at least, in the models we have
-/// seen (57-112 and 9-24): a file's size gives a guess at its counts.
+/// Bytes of OBJ text per vertex and per face corner, about, in the models we have seen
+/// (57-112 and 9-24): a file's size gives a guess at its counts.
 const OBJ_BYTES_PER_VERTEX: u64 = 64;
 const OBJ_BYTES_PER_CORNER: u64 = 10;
-/// The most entries a guess from the size reserves (a file of comments is big too).
-const MAX_GUESSED: u64 = 1 << 26;
+/// The most entries a guess from the size reserves (a big file may be all comments):
+/// 48 MiB of vertices. Past it the buffers grow as they must, which is cheap at that
+/// size (the system moves their pages rather than copying them).
+const MAX_GUESSED: u64 = 1 << 22;
 
 /// Reads OBJ text from `reader` (of `size` bytes, when known) in one pass, one line at a
 /// time; `progress` hears the bytes read so far, now and then.
