@@ -558,19 +558,29 @@ impl Vertices {
                 for (c, &p) in camera.iter_mut().zip(positions) {
                     *c = view.to_camera(placed.point(p));
                 }
-                for (c, f) in camera.iter().zip(fixed) {
-                    // Projected either way, and kept only when in front of the near plane:
-                    // one way through for every vertex.
+                // Projected either way, and kept only when in front of the near plane: one
+                // way through for every vertex, with no branch, so that the compiler does
+                // this loop several vertices at a time too.
+                for (c, f) in camera.iter().zip(fixed.iter_mut()) {
                     let at = proj.project(*c);
-                    // Inside the guard band (false for NaN), and so in 32 bits (but for an
-                    // image millions of pixels wide, whose vertices are then clipped instead).
-                    let inside = c.z <= -near && guard.contains(at);
-                    let p = Fixed::from_pixels(at);
-                    let small = [i32::try_from(p.x), i32::try_from(p.y)];
-                    *f = match (inside, small) {
-                        (true, [Ok(x), Ok(y)]) => [x, y],
-                        _ => NOT_SIMPLE,
+                    // Inside the guard band (false for NaN).
+                    let inside = (c.z <= -near) & guard.contains(at);
+                    // Strictly between the ends of an i32, the saturating snap is the point.
+                    let [x, y] = Fixed::from_pixels_saturating(at);
+                    let exact = |v: i32| v != i32::MIN && v != i32::MAX;
+                    *f = if inside & exact(x) & exact(y) {
+                        [x, y]
+                    } else {
+                        NOT_SIMPLE
                     };
+                }
+                // Those left out that may be simple after all (at an end of an i32: only in
+                // an image millions of pixels wide), by the exact test: in front, inside
+                // the guard band, and in 32 bits.
+                for (c, f) in camera.iter().zip(fixed.iter_mut()) {
+                    if *f == NOT_SIMPLE {
+                        *f = snapped(*c, proj, near, guard);
+                    }
                 }
             }
         };
@@ -709,6 +719,23 @@ impl Vertices {
         }
         bounds.resize(threads, faces);
         bounds.push(faces);
+    }
+}
+
+/// The [`Vertices::fixed`] point of a vertex at `c` in camera space, by the rule itself:
+/// its pixel in fixed point when it is in front of the near plane, inside the guard band
+/// (false for NaN) and in 32 bits (which it is but in an image millions of pixels wide),
+/// else [`NOT_SIMPLE`]. [`Vertices::transform`] does the common case faster and this for
+/// the rest.
+fn snapped(c: Vec3, proj: &Projection, near: f32, guard: Rect) -> Snapped {
+    let at = proj.project(c);
+    let p = Fixed::from_pixels(at);
+    match (
+        c.z <= -near && guard.contains(at),
+        [p.x, p.y].map(i32::try_from),
+    ) {
+        (true, [Ok(x), Ok(y)]) => [x, y],
+        _ => NOT_SIMPLE,
     }
 }
 
@@ -1173,6 +1200,44 @@ mod tests {
         assert!(!cube.closed_parts_found());
         Renderer::new().render(&cube, &camera, &RenderOptions::default(), &mut fb);
         assert!(cube.closed_parts_found());
+    }
+
+    proptest::proptest! {
+        /// The vertex stage's fast snap (saturating, several vertices at a time) and its
+        /// fix-up give every vertex the point the rule itself gives: in images up to
+        /// 2²⁵ pixels wide, where many vertices inside the guard band do not fit 32 bits.
+        #[test]
+        fn the_vertex_stage_snaps_every_vertex_as_the_rule_says(
+            points in proptest::collection::vec(
+                (-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0, -4i32..5),
+                1..700,
+            ),
+            width in proptest::prop_oneof![1u32..300, (1u32 << 22)..(1 << 25)],
+            height in 1u32..200,
+            (yaw, pitch, distance) in (-180.0f32..180.0, -89.0f32..89.0, 0.01f32..4.0),
+        ) {
+            let mut mesh = Mesh::new();
+            for &(x, y, z, e) in &points {
+                // Scaled by powers of ten: some far off, some at the eye.
+                let k = 10f32.powi(e);
+                mesh.add_vertex(Vec3::new(x, y, z) * k).unwrap();
+            }
+            let camera = Camera { yaw, pitch, distance, ..Camera::default() };
+            let (view, proj) = (camera.view(), Projection::new(&camera, width, height));
+            let placed = Placement::of(Mat4::IDENTITY);
+            let mut vertices = Vertices::default();
+            vertices.transform(&mesh, &placed, &view, &proj, 1, &mut Pool::default());
+            let guard = guard_band(&proj);
+            for (i, &p) in mesh.positions().iter().enumerate() {
+                let c = view.to_camera(p);
+                proptest::prop_assert_eq!(vertices.camera_space[i], c);
+                proptest::prop_assert_eq!(
+                    vertices.fixed[i],
+                    snapped(c, &proj, view.near(), guard),
+                    "vertex {} at {:?}, pixel {:?}", i, p, proj.project(c)
+                );
+            }
+        }
     }
 
     fn square_at(z: f32, half: f32) -> Mesh {

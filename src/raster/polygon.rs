@@ -44,6 +44,19 @@ impl Fixed {
 }
 
 impl Fixed {
+    /// [`Fixed::from_pixels`] in 32 bits, saturating: the same point wherever it is
+    /// strictly between `i32::MIN` and `i32::MAX` (then `as i32` of the rounded value is
+    /// its truncation, as `as i64` is), an end of that range beyond it, 0 for NaN. With no
+    /// branch, so that a loop over many points is done several at a time.
+    #[inline]
+    pub fn from_pixels_saturating(p: Vec2) -> [i32; 2] {
+        let snap = |v: f32| {
+            let s = v as f64 * SUBPIXEL as f64;
+            (s + 0.5f64.copysign(s)) as i32
+        };
+        [snap(p.x), snap(p.y)]
+    }
+
     /// The first pixel column and row whose centres lie at or right of and at or below
     /// this point: ⌈(x − S/2)/S⌉ and ⌈(y − S/2)/S⌉. A polygon's bounding box holds a
     /// centre of column i when min ≤ i < max of its corners' columns (⌈·⌉ is monotonic),
@@ -368,6 +381,43 @@ mod tests {
                     + "\n"
             })
             .collect()
+    }
+
+    #[test]
+    fn the_saturating_snap_is_the_snap_inside_32_bits_and_an_end_beyond() {
+        let s = SUBPIXEL as f32;
+        let ends = [i32::MIN as f32 / s, i32::MAX as f32 / s];
+        let near_ends = ends.iter().flat_map(|&e| {
+            let (down, up) = (e.next_down(), e.next_up());
+            [e, down, up, down.next_down(), up.next_up()]
+        });
+        let inside = (-2000..2000).map(|k| k as f32 * 0.37 + 0.001953125 * (k % 7) as f32);
+        let odd = [
+            0.0,
+            -0.0,
+            0.5 / s,
+            -0.5 / s,
+            1.5 / s,
+            -2.5 / s,
+            f32::MAX,
+            f32::MIN,
+        ];
+        let all = near_ends
+            .chain(inside)
+            .chain(odd)
+            .chain([f32::INFINITY, f32::NEG_INFINITY]);
+        for v in all {
+            let exact = Fixed::from_pixels(Vec2::new(v, -v));
+            let [x, y] = Fixed::from_pixels_saturating(Vec2::new(v, -v));
+            for (got, want) in [(x, exact.x), (y, exact.y)] {
+                if want > i32::MIN as i64 && want < i32::MAX as i64 {
+                    assert_eq!(got as i64, want, "{v}");
+                } else {
+                    assert!(got == i32::MIN || got == i32::MAX, "{v}: {got}");
+                }
+            }
+        }
+        assert_eq!(Fixed::from_pixels_saturating(Vec2::NAN), [0, 0]);
     }
 
     #[test]
