@@ -258,7 +258,8 @@ fn unsnap([x, y]: Snapped) -> Fixed {
 /// The vertices of the mesh being drawn, transformed once a frame and read by every thread.
 #[derive(Clone, Debug, Default)]
 struct Vertices {
-    /// Each vertex in camera space.
+    /// Each vertex in camera space; empty for a dense mesh (see [`Vertices::transform`]),
+    /// whose faces that cover a pixel take their corners' from the positions again.
     camera_space: Vec<Vec3>,
     /// Each vertex in fixed-point pixels where it is simple, [`NOT_SIMPLE`] for the
     /// others: a vertex is simple when it is in front of the near plane and inside the
@@ -423,18 +424,21 @@ impl Renderer {
         let threads = thread_count(options.threads, scene_faces, fb.width(), fb.height());
         for &(mesh, transform) in scene {
             let placed = Placement::of(transform);
+            // With many faces a pixel, most cover no pixel centre and are skipped before
+            // culling would look at them: then its pass over the faces costs more than it
+            // saves (the 1M-triangle sphere at 200x60: 17.7 → 24.9 ms). Nor is camera
+            // space kept for every vertex (see `Vertices::transform`).
+            let dense = mesh.face_count() as u64
+                > CULL_FACES_PER_PIXEL * fb.width() as u64 * fb.height() as u64;
             let pool = &mut self.pool;
+            // (Edges are drawn for every face: their corners are kept.)
+            let solid_dense = dense && options.mode == Mode::Solid;
             self.vertices
-                .transform(mesh, &placed, &view, &proj, threads, pool);
+                .transform(mesh, &placed, &view, &proj, threads, solid_dense, pool);
             if self.scratch.len() < threads {
                 self.scratch.resize_with(threads, Scratch::default);
             }
             if options.mode == Mode::Solid {
-                // With many faces a pixel, most cover no pixel centre and are skipped
-                // before culling would look at them: then its pass over the faces costs
-                // more than it saves (the 1M-triangle sphere at 200x60: 17.7 → 24.9 ms).
-                let dense = mesh.face_count() as u64
-                    > CULL_FACES_PER_PIXEL * fb.width() as u64 * fb.height() as u64;
                 let culling = if dense { Culling::Off } else { options.culling };
                 let scratch = &mut self.scratch;
                 let pool = &mut self.pool;
@@ -532,8 +536,12 @@ impl Renderer {
 }
 
 impl Vertices {
-    /// Camera space for every vertex, and fixed-point pixels for those that need no
-    /// clipping; in `threads` runs of vertices at once when more than one.
+    /// Fixed-point pixels for every vertex that needs no clipping, and camera space for
+    /// every vertex unless `dense`; in `threads` runs of vertices at once when more than
+    /// one. A dense mesh (many faces a pixel) has few faces that cover a pixel, so their
+    /// corners are taken to camera space again rather than kept for all: the pages of a
+    /// big model's one frame that are not written (igea, 134,345 vertices: 1.6 MB).
+    #[allow(clippy::too_many_arguments)]
     fn transform(
         &mut self,
         mesh: &Mesh,
@@ -541,20 +549,31 @@ impl Vertices {
         view: &View,
         proj: &Projection,
         threads: usize,
+        dense: bool,
         pool: &mut Pool,
     ) {
         let n = mesh.positions().len();
-        self.camera_space.resize(n, Vec3::ZERO);
+        if dense {
+            self.camera_space.clear();
+        } else {
+            self.camera_space.resize(n, Vec3::ZERO);
+        }
         self.fixed.resize(n, NOT_SIMPLE);
+        // `camera` is empty, or as long as `positions`.
         let one = |positions: &[Vec3], camera: &mut [Vec3], fixed: &mut [Snapped]| {
             let near = view.near();
             let guard = guard_band(proj);
+            let mut run = [Vec3::ZERO; 256];
             // A run at a time: the first loop (camera space, which the compiler does four
             // vertices at a time) and then the second, which reads what the first wrote
             // while it is in the cache.
-            let runs = positions.chunks(256).zip(camera.chunks_mut(256));
-            let runs = runs.zip(fixed.chunks_mut(256));
-            for ((positions, camera), fixed) in runs {
+            for (k, (positions, fixed)) in
+                positions.chunks(256).zip(fixed.chunks_mut(256)).enumerate()
+            {
+                let camera = match camera.get_mut(256 * k..256 * k + positions.len()) {
+                    Some(kept) => kept,
+                    None => &mut run[..positions.len()],
+                };
                 for (c, &p) in camera.iter_mut().zip(positions) {
                     *c = view.to_camera(placed.point(p));
                 }
@@ -588,11 +607,15 @@ impl Vertices {
             return one(mesh.positions(), &mut self.camera_space, &mut self.fixed);
         }
         let chunk = n.div_ceil(threads).max(1);
+        let kept = !self.camera_space.is_empty();
         pool.scope(threads - 1, |s| {
+            // Empty slices of camera space for a dense mesh.
+            let camera = self.camera_space.chunks_mut(if kept { chunk } else { 1 });
+            let camera = camera.chain(std::iter::repeat_with(|| &mut [][..]));
             let mut runs = mesh
                 .positions()
                 .chunks(chunk)
-                .zip(self.camera_space.chunks_mut(chunk))
+                .zip(camera)
                 .zip(self.fixed.chunks_mut(chunk));
             let first = runs.next();
             for ((p, c), f) in runs {
@@ -818,9 +841,19 @@ impl Pass<'_> {
     /// Copies face `f`'s camera-space vertices into `scratch.poly`.
     fn gather(&self, scratch: &mut Scratch, f: &[u32]) {
         scratch.poly.clear();
-        scratch
-            .poly
-            .extend(f.iter().map(|&i| self.vertices.camera_space[i as usize]));
+        scratch.poly.extend(f.iter().map(|&i| self.camera_point(i)));
+    }
+
+    /// Vertex `v` in camera space: kept by the vertex stage, or for a dense mesh made
+    /// again the same way (so the same, bit for bit).
+    #[inline]
+    fn camera_point(&self, v: u32) -> Vec3 {
+        match self.vertices.camera_space.get(v as usize) {
+            Some(&c) => c,
+            None => self
+                .view
+                .to_camera(self.placed.point(self.mesh.positions()[v as usize])),
+        }
     }
 
     /// Fills face `i` (its vertices `f`) with a perspective-correct depth test: coverage by the filler, then
@@ -984,8 +1017,7 @@ impl Pass<'_> {
     /// endpoints.
     fn segment(&self, a: u32, b: u32, colour: Rgb, fb: &mut Framebuffer) {
         let (view, proj) = (self.view, self.proj);
-        let camera_space = &self.vertices.camera_space;
-        let (ca, cb) = (camera_space[a as usize], camera_space[b as usize]);
+        let (ca, cb) = (self.camera_point(a), self.camera_point(b));
         let Some((ca, cb)) = clip_segment_near(ca, cb, view.near()) else {
             return;
         };
@@ -1205,7 +1237,8 @@ mod tests {
     proptest::proptest! {
         /// The vertex stage's fast snap (saturating, several vertices at a time) and its
         /// fix-up give every vertex the point the rule itself gives: in images up to
-        /// 2²⁵ pixels wide, where many vertices inside the guard band do not fit 32 bits.
+        /// 2²⁵ pixels wide, where many vertices inside the guard band do not fit 32 bits;
+        /// with camera space kept or not (a dense mesh), by one thread or several.
         #[test]
         fn the_vertex_stage_snaps_every_vertex_as_the_rule_says(
             points in proptest::collection::vec(
@@ -1215,6 +1248,7 @@ mod tests {
             width in proptest::prop_oneof![1u32..300, (1u32 << 22)..(1 << 25)],
             height in 1u32..200,
             (yaw, pitch, distance) in (-180.0f32..180.0, -89.0f32..89.0, 0.01f32..4.0),
+            (dense, threads) in (proptest::bool::ANY, 1usize..4),
         ) {
             let mut mesh = Mesh::new();
             for &(x, y, z, e) in &points {
@@ -1226,11 +1260,16 @@ mod tests {
             let (view, proj) = (camera.view(), Projection::new(&camera, width, height));
             let placed = Placement::of(Mat4::IDENTITY);
             let mut vertices = Vertices::default();
-            vertices.transform(&mesh, &placed, &view, &proj, 1, &mut Pool::default());
+            let mut pool = Pool::default();
+            vertices.transform(&mesh, &placed, &view, &proj, threads, dense, &mut pool);
             let guard = guard_band(&proj);
+            let kept = if dense { 0 } else { mesh.positions().len() };
+            proptest::prop_assert_eq!(vertices.camera_space.len(), kept);
             for (i, &p) in mesh.positions().iter().enumerate() {
                 let c = view.to_camera(p);
-                proptest::prop_assert_eq!(vertices.camera_space[i], c);
+                if !dense {
+                    proptest::prop_assert_eq!(vertices.camera_space[i], c);
+                }
                 proptest::prop_assert_eq!(
                     vertices.fixed[i],
                     snapped(c, &proj, view.near(), guard),
