@@ -607,10 +607,9 @@ impl Vertices {
             return one(mesh.positions(), &mut self.camera_space, &mut self.fixed);
         }
         let chunk = n.div_ceil(threads).max(1);
-        let kept = !self.camera_space.is_empty();
         pool.scope(threads - 1, |s| {
-            // Empty slices of camera space for a dense mesh.
-            let camera = self.camera_space.chunks_mut(if kept { chunk } else { 1 });
+            // Empty slices of camera space for a dense mesh, which keeps none.
+            let camera = self.camera_space.chunks_mut(chunk);
             let camera = camera.chain(std::iter::repeat_with(|| &mut [][..]));
             let mut runs = mesh
                 .positions()
@@ -856,8 +855,8 @@ impl Pass<'_> {
         }
     }
 
-    /// Fills face `i` (its vertices `f`) with a perspective-correct depth test: coverage by the filler, then
-    /// colour span by span from the flat or the lit [`SpanShader`].
+    /// Fills face `i` (its vertices `f`) with a perspective-correct depth test: coverage by
+    /// the filler, then colour span by span from the flat or the lit [`SpanShader`].
     #[inline(always)]
     fn fill_face(&self, s: &mut Scratch, i: usize, f: &[u32], fb: &mut Framebuffer) {
         let (mesh, vertices, proj, light) = (self.mesh, self.vertices, self.proj, self.light);

@@ -86,9 +86,10 @@ pub(super) fn read_obj(
         // heap's small sizes first, and each page a copy lands on is one more page fault
         // (a tenth of the bunny's in one frame). The spare room is given back at the end.
         let guess = |per: u64| (size / per).min(MAX_GUESSED) as usize;
-        let corners = guess(OBJ_BYTES_PER_CORNER);
+        // Triangles' worth of corners, so that no table of face starts is reserved.
+        let triangles = guess(OBJ_BYTES_PER_CORNER) / 3;
         p.mesh.reserve_vertices(guess(OBJ_BYTES_PER_VERTEX));
-        p.mesh.reserve_faces(corners / 3, corners);
+        p.mesh.reserve_faces(triangles, 3 * triangles);
     }
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;

@@ -99,7 +99,8 @@ pub enum MeshError {
 /// Faces are stored flat: face `i` is the vertex list
 /// `indices[face_starts[i]..face_starts[i + 1]]`, so a million triangles cost a few
 /// allocations, not a million; while every face is a triangle, face `i` is
-/// `indices[3i..3i + 3]` and no starts are kept at all. Material 0 always exists and is the default colour.
+/// `indices[3i..3i + 3]` and no starts are kept at all. Material 0 always exists and is
+/// the default colour.
 ///
 /// Guarantees: every index names a vertex, every face has at least three vertices,
 /// every coordinate is finite, every face's material exists.
