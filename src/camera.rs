@@ -230,17 +230,19 @@ impl Camera {
             .as_dvec3();
             [p.dot(basis[0]), p.dot(basis[1]), p.dot(basis[2])]
         };
-        // One pass: each axis's bounds at its slope, and the depth range.
+        // One pass: each axis's bounds at its slope, and the depth range. (Kept by a
+        // comparison, which skips a NaN as `f64::max` does and is one instruction, two
+        // points at a time; `max` spends three or four on NaN.)
         let (mut hi_r, mut lo_r, mut hi_u, mut lo_u) = (f64::MIN, f64::MAX, f64::MIN, f64::MAX);
         let (mut max_b, mut min_b) = (f64::MIN, f64::MAX);
         for &p in points {
             let [r, u, back] = place(p);
-            hi_r = hi_r.max(r + a * back);
-            lo_r = lo_r.min(r - a * back);
-            hi_u = hi_u.max(u + b * back);
-            lo_u = lo_u.min(u - b * back);
-            max_b = max_b.max(back);
-            min_b = min_b.min(back);
+            hi_r = greater(hi_r, r + a * back);
+            lo_r = lesser(lo_r, r - a * back);
+            hi_u = greater(hi_u, u + b * back);
+            lo_u = lesser(lo_u, u - b * back);
+            max_b = greater(max_b, back);
+            min_b = lesser(min_b, back);
         }
         if points.is_empty() || !(hi_r.is_finite() && lo_r.is_finite()) {
             return None;
@@ -263,7 +265,9 @@ impl Camera {
         let thickness = (max_b - min_b) / SLICES as f64;
         let slice = |back: f64| {
             if thickness > 0.0 {
-                (((back - min_b) / thickness) as usize).min(SLICES - 1)
+                // (Through i64, which converts in one instruction: the same slice as
+                // through usize for every quotient, NaN and out of range included.)
+                (((back - min_b) / thickness) as i64).clamp(0, SLICES as i64 - 1) as usize
             } else {
                 0
             }
@@ -281,19 +285,13 @@ impl Camera {
         // that is one of the two, and a model that fills both needs no second pass.
         let fills = |k: f64, (hi, lo): (f64, f64)| (hi - lo) / (2.0 * k) >= depth;
         let need = [!fills(a, (hi_r, lo_r)), !fills(b, (hi_u, lo_u))];
-        if need[0] || need[1] {
-            for &p in points {
-                let [r, u, back] = place(p);
-                let e = &mut extremes[slice(back)];
-                for (k, (v, high)) in [(r, true), (r, false), (u, true), (u, false)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    if need[k / 2] && ((high && v > e[k][0]) || (!high && v < e[k][0])) {
-                        e[k] = [v, back];
-                    }
-                }
-            }
+        // A loop for each axis that needs them, so that each point is compared only
+        // where it counts.
+        match need {
+            [true, true] => slice_extremes::<true, true>(points, place, slice, &mut extremes),
+            [true, false] => slice_extremes::<true, false>(points, place, slice, &mut extremes),
+            [false, true] => slice_extremes::<false, true>(points, place, slice, &mut extremes),
+            [false, false] => {}
         }
         // Per axis: (coordinate along it, depth) of each slice's highest and lowest point.
         let candidates: [Vec<[f64; 2]>; 2] = [0, 2].map(|k| {
@@ -561,6 +559,46 @@ impl Projection {
     }
 }
 
+/// For each point (as `place` puts it, in `slice` of depth), keeps in `extremes[slice]`
+/// the (coordinate, depth) of the highest and lowest point along R (entries 0 and 1,
+/// when `R`) and along U (entries 2 and 3, when `U`). The first of equals is kept.
+#[inline(always)]
+fn slice_extremes<const R: bool, const U: bool>(
+    points: &[Vec3],
+    place: impl Fn(Vec3) -> [f64; 3],
+    slice: impl Fn(f64) -> usize,
+    extremes: &mut [[[f64; 2]; 4]],
+) {
+    for &p in points {
+        let [r, u, back] = place(p);
+        let Some(e) = extremes.get_mut(slice(back)) else {
+            continue;
+        };
+        for (k, v, high, wanted) in [
+            (0, r, true, R),
+            (1, r, false, R),
+            (2, u, true, U),
+            (3, u, false, U),
+        ] {
+            if wanted && ((high && v > e[k][0]) || (!high && v < e[k][0])) {
+                e[k] = [v, back];
+            }
+        }
+    }
+}
+
+/// `v` if it is greater than `acc`, else `acc`: one `maxsd`.
+#[inline(always)]
+fn greater(acc: f64, v: f64) -> f64 {
+    if v > acc { v } else { acc }
+}
+
+/// `v` if it is less than `acc`, else `acc`: one `minsd`.
+#[inline(always)]
+fn lesser(acc: f64, v: f64) -> f64 {
+    if v < acc { v } else { acc }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -726,6 +764,50 @@ mod tests {
                     .map(|c| (c.target.to_array().map(f32::to_bits), c.distance.to_bits()))
             };
             proptest::prop_assert_eq!(frame(&points), frame(&placed));
+        }
+
+        /// Each axis's own loop of the framing's second pass keeps what one loop for
+        /// both kept, comparing only the axes asked for: the first of equal points too.
+        #[test]
+        fn a_loop_per_axis_keeps_the_extremes_one_loop_kept(
+            points in proptest::collection::vec(
+                proptest::array::uniform3(proptest::prop_oneof![
+                    3 => -2.0f32..2.0,
+                    1 => proptest::strategy::Just(0.5f32),
+                    1 => proptest::strategy::Just(-0.0f32),
+                ]),
+                0..60,
+            ),
+            need in proptest::array::uniform2(proptest::bool::ANY),
+        ) {
+            let points: Vec<Vec3> = points.into_iter().map(Vec3::from).collect();
+            let place = |p: Vec3| [p.x as f64, p.y as f64, p.z as f64 * 0.3];
+            let slice = |back: f64| ((back + 1.0) * 3.0).clamp(0.0, 7.0) as usize;
+            let empty = [[f64::MIN, 0.0], [f64::MAX, 0.0], [f64::MIN, 0.0], [f64::MAX, 0.0]];
+            let mut expected = vec![empty; 8];
+            for &p in &points {
+                let [r, u, back] = place(p);
+                let e = &mut expected[slice(back)];
+                for (k, (v, high)) in [(r, true), (r, false), (u, true), (u, false)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if need[k / 2] && ((high && v > e[k][0]) || (!high && v < e[k][0])) {
+                        e[k] = [v, back];
+                    }
+                }
+            }
+            let mut got = vec![empty; 8];
+            match need {
+                [true, true] => slice_extremes::<true, true>(&points, place, slice, &mut got),
+                [true, false] => slice_extremes::<true, false>(&points, place, slice, &mut got),
+                [false, true] => slice_extremes::<false, true>(&points, place, slice, &mut got),
+                [false, false] => {}
+            }
+            let bits = |e: &[[[f64; 2]; 4]]| -> Vec<u64> {
+                e.iter().flatten().flatten().map(|v| v.to_bits()).collect()
+            };
+            proptest::prop_assert_eq!(bits(&got), bits(&expected));
         }
     }
 }
