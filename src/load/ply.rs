@@ -453,7 +453,7 @@ fn read_record<R: BufRead>(
                     // Integers are whole, so they are checked as integers.
                     (Role::Indices, Some(built)) if item_ty.is_integer() => {
                         built.strip_room(n);
-                        body.values(item_ty, n, |v: i64| built.strip_index(v))
+                        built.strip_indices(body, item_ty, n)
                     }
                     (Role::Indices, Some(built)) => {
                         built.strip_room(n);
@@ -492,12 +492,39 @@ struct Builder {
     /// Faces with fewer than 3 vertices, left out.
     skipped: usize,
     poly: Vec<u32>,
-    /// The strip being read: its last two vertices and its length so far; and the
-    /// first bad index of the record (reported once the record is read whole, so that a
-    /// read error in it comes first, as for faces).
-    strip: [u32; 2],
-    strip_len: usize,
+    /// The strip being read; and the first bad index of the record (reported once the
+    /// record is read whole, so that a read error in it comes first, as for faces).
+    strip: Strip,
     strip_error: Option<String>,
+}
+
+/// A triangle strip as it is read: its last two vertices and its length so far.
+#[derive(Clone, Copy, Debug, Default)]
+struct Strip {
+    last: [u32; 2],
+    len: usize,
+}
+
+impl Strip {
+    /// Vertex `v` ends the strip: with the two before it, the triangle it makes (wound as
+    /// the strip's parity wants), unless two of its corners are one vertex.
+    #[inline(always)]
+    fn then(&mut self, v: u32) -> Option<[u32; 3]> {
+        let [p, q] = self.last;
+        let triangle = match self.len {
+            0 | 1 => None,
+            len if len.is_multiple_of(2) => Some([p, q, v]),
+            _ => Some([q, p, v]),
+        };
+        self.last = [q, v];
+        self.len += 1;
+        triangle.filter(|&[a, b, v]| a != b && b != v && a != v)
+    }
+
+    /// A new strip starts.
+    fn end(&mut self) {
+        self.len = 0;
+    }
 }
 
 impl Builder {
@@ -526,7 +553,7 @@ impl Builder {
     fn face(&mut self, r: &Record) -> Result<(), String> {
         self.poly.clear();
         for &i in &r.list {
-            self.poly.push(index(i, &self.mesh)?);
+            self.poly.push(index(i, self.mesh.positions().len())?);
         }
         if self.poly.len() >= 3 {
             let _ = self.mesh.add_face(&self.poly);
@@ -553,50 +580,56 @@ impl Builder {
         if i < 0.0 || i.is_nan() {
             return self.end_strip();
         }
-        match index(i, &self.mesh) {
-            Ok(v) => self.strip_vertex(v),
+        match index(i, self.mesh.positions().len()) {
+            Ok(v) => {
+                if let Some(t) = self.strip.then(v) {
+                    let _ = self.mesh.add_triangle(t, 0);
+                }
+            }
             Err(m) => self.strip_error = Some(m),
         }
     }
 
-    /// [`Builder::strip_item`] of an integer.
-    #[inline]
-    fn strip_index(&mut self, i: i64) {
-        if self.strip_error.is_some() {
-            return;
-        }
-        if i < 0 {
-            return self.end_strip();
-        }
-        if (i as u64) < self.mesh.positions().len() as u64 {
-            self.strip_vertex(i as u32);
-        } else if let Err(m) = index(i as f64, &self.mesh) {
-            self.strip_error = Some(m);
-        }
-    }
-
-    /// Vertex `v` ends the strip: with the two before it, a triangle (unless two of its
-    /// corners are one vertex), wound as the strip's parity wants.
-    #[inline]
-    fn strip_vertex(&mut self, v: u32) {
-        let [p, q] = self.strip;
-        if self.strip_len >= 2 {
-            let (a, b) = if self.strip_len.is_multiple_of(2) {
-                (p, q)
-            } else {
-                (q, p)
-            };
-            if a != b && b != v && a != v {
-                let _ = self.mesh.add_triangle([a, b, v], 0);
-            }
-        }
-        self.strip = [q, v];
-        self.strip_len += 1;
+    /// [`Builder::strip_item`] of each of the `n` integer items of type `ty` that `body`
+    /// holds next, in one loop: its triangles are added to the mesh together, so that
+    /// each index costs a few instructions (a scan's strips hold its whole mesh).
+    fn strip_indices<R: BufRead>(
+        &mut self,
+        body: &mut Body<R>,
+        ty: Scalar,
+        n: u64,
+    ) -> Result<(), String> {
+        let count = self.mesh.positions().len();
+        let (mut strip, mut error) = (self.strip, self.strip_error.take());
+        let read = self.mesh.add_triangles(0, |triangles| {
+            body.integer_batches(ty, n, |batch| {
+                if error.is_some() {
+                    return; // the rest of the record is read past
+                }
+                // The strip in a local for the batch, so that it stays in registers.
+                let mut s = strip;
+                for &i in batch {
+                    if i < 0 {
+                        s.end();
+                    } else if (i as u64) < count as u64 {
+                        if let Some(t) = s.then(i as u32) {
+                            let _ = triangles.push(t);
+                        }
+                    } else if let Err(m) = index(i as f64, count) {
+                        error = Some(m);
+                        break;
+                    }
+                }
+                strip = s;
+            })
+        });
+        (self.strip, self.strip_error) = (strip, error);
+        read.map_err(|e| e.to_string())?
     }
 
     /// A new strip starts.
     fn end_strip(&mut self) {
-        self.strip_len = 0;
+        self.strip.end();
     }
 
     /// The end of a strip record: its last strip, or the first bad index it held.
@@ -640,8 +673,7 @@ impl Builder {
     }
 }
 
-fn index(i: f64, mesh: &Mesh) -> Result<u32, String> {
-    let n = mesh.positions().len();
+fn index(i: f64, n: usize) -> Result<u32, String> {
     // Whole (the truncation gives it back) and in range, without a call to libm's trunc.
     // (Through i64, which converts to and from f64 in one instruction each; usize does
     // not. In range, i < n ≤ 2³² and the two truncations agree.)
@@ -652,6 +684,12 @@ fn index(i: f64, mesh: &Mesh) -> Result<u32, String> {
             "vertex index {i} is out of range: {n} vertices come before it"
         ))
     }
+}
+
+/// `each(batch)`, out of line: so that the loop that fills the batches stays small.
+#[inline(never)]
+fn hand_on(each: &mut impl FnMut(&[i64]), batch: &[i64]) {
+    each(batch)
 }
 
 /// A binary value of `ty` from its `bytes` (as many as its size), in the file's byte order.
@@ -846,6 +884,29 @@ impl<R: BufRead> Body<R> {
         Ok(())
     }
 
+    /// [`Body::values`] of integers, handed to `each` a batch at a time: so that the
+    /// loop over them is the caller's own, rather than a call a value.
+    fn integer_batches(
+        &mut self,
+        ty: Scalar,
+        count: u64,
+        mut each: impl FnMut(&[i64]),
+    ) -> Result<(), String> {
+        const BATCH: usize = 256;
+        let mut batch = [0i64; BATCH];
+        let mut k = 0;
+        let read = self.values(ty, count, |v: i64| {
+            batch[k] = v;
+            k += 1;
+            if k == BATCH {
+                hand_on(&mut each, &batch);
+                k = 0;
+            }
+        });
+        each(&batch[..k]);
+        read
+    }
+
     /// Up to `most` binary vertex records of `size` bytes whose 32-bit float axes are at
     /// byte offsets `axes`, added to `mesh` straight from the reader's buffer while they
     /// are whole there and finite; how many were read.
@@ -1007,7 +1068,96 @@ mod tests {
         b
     }
 
+    /// The triangles that strips `lists` of a mesh of `n` vertices make by the format's
+    /// definition (v0 v1 v2, then v2 v1 v3, …; −1 restarts; two corners alike make
+    /// none), or the first index out of range.
+    fn strip_triangles(lists: &[Vec<i32>], n: usize) -> Result<Vec<[u32; 3]>, i32> {
+        let mut triangles = Vec::new();
+        for list in lists {
+            let mut strip: Vec<u32> = Vec::new();
+            for &i in list {
+                if i < 0 {
+                    strip.clear();
+                    continue;
+                }
+                if i as usize >= n {
+                    return Err(i);
+                }
+                strip.push(i as u32);
+                if let [.., a, b, c] = strip[..] {
+                    let t = if strip.len() % 2 == 1 {
+                        [a, b, c]
+                    } else {
+                        [b, a, c]
+                    };
+                    if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+                        triangles.push(t);
+                    }
+                }
+            }
+        }
+        Ok(triangles)
+    }
+
     proptest! {
+        /// Strips of any length (across the batches the reader hands them on in), with
+        /// restarts, repeated corners and bad indices, after a quad or not: the mesh has
+        /// the quad and then the triangles the definition makes, or the error names the
+        /// first bad index.
+        #[test]
+        fn strips_make_the_triangles_of_their_definition(
+            (n, lists) in (1usize..9).prop_flat_map(|n| {
+                // Mostly vertices, some restarts, now and then one past the last vertex.
+                let item = prop_oneof![2000 => 0..n as i32, 40 => Just(-1), 1 => Just(n as i32)];
+                (Just(n), prop::collection::vec(prop::collection::vec(item, 0..700), 1..4))
+            }),
+            quad: bool,
+        ) {
+            let quad = quad && n >= 4;
+            let mut b = format!(
+                "ply\nformat binary_little_endian 1.0\nelement vertex {n}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nelement tristrips {}\nproperty list int int vertex_indices\nend_header\n",
+                quad as u32,
+                lists.len()
+            )
+            .into_bytes();
+            for k in 0..n {
+                for c in [k as f32, (k * k) as f32, 1.0] {
+                    b.extend_from_slice(&c.to_le_bytes());
+                }
+            }
+            if quad {
+                b.push(4);
+                for i in [0i32, 1, 2, 3] {
+                    b.extend_from_slice(&i.to_le_bytes());
+                }
+            }
+            for list in &lists {
+                b.extend_from_slice(&(list.len() as i32).to_le_bytes());
+                for &i in list {
+                    b.extend_from_slice(&i.to_le_bytes());
+                }
+            }
+            let size = Some(b.len() as u64);
+            let read = read_ply(&b[..], size, Path::new("s.ply"), &mut |_| {});
+            let mut expected: Vec<Vec<u32>> = if quad { vec![vec![0, 1, 2, 3]] } else { Vec::new() };
+            match (strip_triangles(&lists, n), read) {
+                (Ok(triangles), Ok(loaded)) => {
+                    expected.extend(triangles.iter().map(|t| t.to_vec()));
+                    let faces: Vec<Vec<u32>> = loaded.mesh.faces().map(|f| f.to_vec()).collect();
+                    prop_assert_eq!(faces, expected);
+                }
+                (Ok(triangles), Err(e)) => {
+                    // No face at all is an error of its own.
+                    prop_assert!(triangles.is_empty() && !quad, "{}", e);
+                }
+                (Err(bad), read) => {
+                    let e = read.err().map(|e| e.to_string()).unwrap_or_default();
+                    let named = format!("vertex index {bad} is out of range");
+                    prop_assert!(e.contains(&named), "{}", e);
+                }
+            }
+        }
+
         /// Records and lists decoded straight from the reader's buffer give what reading
         /// value by value gives (a reader with a one-byte buffer never holds a whole
         /// value): the same mesh, or the same error at the same byte, for files cut

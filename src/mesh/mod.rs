@@ -151,6 +151,30 @@ fn farthest(points: impl Iterator<Item = Vec3>, centre: glam::DVec3) -> f64 {
 /// A face corner without a normal, in [`Mesh::face_normals`].
 pub(crate) const NO_NORMAL: u32 = u32::MAX;
 
+/// Where [`Mesh::add_triangles`]' caller puts its triangles.
+pub(crate) struct Triangles<'a> {
+    indices: &'a mut Vec<u32>,
+    /// The mesh's vertices: every corner must be one of them.
+    count: usize,
+}
+
+impl Triangles<'_> {
+    /// Adds the triangle `[a, b, c]`, unless a corner is not a vertex of the mesh (the
+    /// error names the greatest corner).
+    #[inline(always)]
+    pub(crate) fn push(&mut self, [a, b, c]: [u32; 3]) -> Result<(), MeshError> {
+        let most = a.max(b).max(c);
+        if most as usize >= self.count {
+            return Err(MeshError::IndexOutOfRange {
+                index: most,
+                count: self.count,
+            });
+        }
+        self.indices.extend([a, b, c]);
+        Ok(())
+    }
+}
+
 impl Default for Mesh {
     fn default() -> Self {
         Self::new()
@@ -492,6 +516,47 @@ impl Mesh {
         material: u32,
     ) -> Result<(), MeshError> {
         self.push_face(&vertices, material)
+    }
+
+    /// Adds the triangles that `fill` pushes to its [`Triangles`], all of `material`: the
+    /// checks and tables that [`Mesh::add_triangle`] keeps a face are done once for them
+    /// all, so a loader's loop over many triangles (a scan's strips) pushes only their
+    /// corners. `fill`'s result is given back.
+    pub(crate) fn add_triangles<T>(
+        &mut self,
+        material: u32,
+        fill: impl FnOnce(&mut Triangles<'_>) -> T,
+    ) -> Result<T, MeshError> {
+        if material as usize >= self.materials.len() {
+            return Err(MeshError::MaterialOutOfRange(material));
+        }
+        let (faces, corners) = (self.face_count(), self.indices.len());
+        let result = fill(&mut Triangles {
+            indices: &mut self.indices,
+            count: self.positions.len(),
+        });
+        let added = self.indices.len() - corners;
+        if added == 0 {
+            return Ok(result);
+        }
+        self.closed.take();
+        if !self.face_starts.is_empty() {
+            self.face_starts
+                .extend((1..=added / 3).map(|k| (corners + 3 * k) as u32));
+        }
+        for table in [&mut self.normal_indices, &mut self.texcoord_indices] {
+            if !table.is_empty() {
+                table.extend(std::iter::repeat_n(NO_NORMAL, added));
+            }
+        }
+        if self
+            .material_runs
+            .last()
+            .is_none_or(|&(_, m)| m != material)
+        {
+            self.material_runs.push((faces as u32, material));
+        }
+        Ok(result)
     }
 
     #[inline(always)]
