@@ -161,7 +161,7 @@ impl PolygonFiller {
         polygon: &[Fixed],
         width: u32,
         rows: std::ops::Range<u32>,
-        span: impl FnMut(u32, u32, u32),
+        mut span: impl FnMut(u32, u32, u32),
     ) {
         let rows = (rows.start as i64, rows.end as i64);
         if let &[a, b, c] = polygon {
@@ -173,6 +173,13 @@ impl PolygonFiller {
             let (y0, y1) = (lo(1).max(rows.0), hi(1).min(rows.1));
             if x0 >= x1 || y0 >= y1 {
                 return; // no centre inside the box, so none inside the triangle
+            }
+            if x1 - x0 == 1 && y1 - y0 == 1 {
+                // One centre in the box (most faces of a scan that reach here).
+                if covers_centre([a, b, c], x0, y0) {
+                    span(y0 as u32, x0 as u32, x0 as u32 + 1);
+                }
+                return;
             }
             if x1 - x0 <= SMALL_TRIANGLE && y1 - y0 <= SMALL_TRIANGLE {
                 return small_triangle([a, b, c], (x0, x1), (y0, y1), span);
@@ -336,6 +343,29 @@ fn small_triangle(
     }
 }
 
+/// Whether the triangle `poly` covers the centre of pixel (x, y): [`small_triangle`]'s
+/// test for a box of one centre. An edge (oriented down) crosses the centre's row when
+/// top.y ≤ cy < bottom.y (the row is in [first, end)), and the centre is inside when an
+/// odd number of the edges that cross it have E(c) ≥ 0.
+#[inline]
+fn covers_centre(poly: [Fixed; 3], x: i64, y: i64) -> bool {
+    let (cx, cy) = (x * SUBPIXEL + HALF, y * SUBPIXEL + HALF);
+    let mut inside = false;
+    let mut prev = poly[2];
+    for cur in poly {
+        let (top, bottom) = if prev.y < cur.y {
+            (prev, cur)
+        } else {
+            (cur, prev)
+        };
+        prev = cur;
+        let crosses = top.y <= cy && cy < bottom.y;
+        let e = (cx - top.x) * (bottom.y - top.y) - (cy - top.y) * (bottom.x - top.x);
+        inside ^= crosses & (e >= 0);
+    }
+    inside
+}
+
 /// Rounds half away from zero, as `f64::round` does, without a call into libm.
 #[inline]
 fn round_to_i64(v: f64) -> i64 {
@@ -433,6 +463,33 @@ mod tests {
             let want = ceil_div(v - HALF, SUBPIXEL) as i32;
             assert_eq!(Fixed { x: v, y: -v }.first_centres()[0], want, "x = {v}");
             assert_eq!(Fixed { x: -v, y: v }.first_centres()[1], want, "y = {v}");
+        }
+    }
+
+    #[test]
+    fn every_triangle_on_half_pixels_gets_the_spans_of_the_edge_stepper() {
+        // Corners on centres and edges of a 2 × 2 block: every tie of the top-left rule,
+        // in boxes of one centre and more, both windings.
+        let grid: Vec<Fixed> = (0..25)
+            .map(|k| Fixed {
+                x: SUBPIXEL + (k % 5) * HALF,
+                y: SUBPIXEL + (k / 5) * HALF,
+            })
+            .collect();
+        let mut filler = PolygonFiller::default();
+        let (mut fast, mut stepped) = (Vec::new(), Vec::new());
+        for &a in &grid {
+            for &b in &grid {
+                for &c in &grid {
+                    fast.clear();
+                    stepped.clear();
+                    filler.fill(&[a, b, c], 8, 0..8, |y, x0, x1| fast.push((y, x0, x1)));
+                    filler.fill_by_edges(&[a, b, c], 8, (0, 8), |y, x0, x1| {
+                        stepped.push((y, x0, x1))
+                    });
+                    assert_eq!(fast, stepped, "{a:?} {b:?} {c:?}");
+                }
+            }
         }
     }
 
@@ -583,7 +640,11 @@ mod tests {
         #[test]
         fn small_triangles_get_the_spans_of_the_edge_stepper(
             origin in (-4i64..24, -4i64..24),
-            offsets in prop::collection::vec((-1300i64..1300, -1300i64..1300), 3),
+            offsets in prop_oneof![
+                prop::collection::vec((-1300i64..1300, -1300i64..1300), 3),
+                // Within about a pixel: mostly boxes of one centre, or none.
+                prop::collection::vec((-300i64..300, -300i64..300), 3),
+            ],
             snap in 0usize..3,
             rows in (0u32..22, 0u32..22),
         ) {
