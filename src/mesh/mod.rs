@@ -148,6 +148,80 @@ fn farthest(points: impl Iterator<Item = Vec3>, centre: glam::DVec3) -> f64 {
         .sqrt()
 }
 
+/// [`bounds_of`] of the points of `points` that `used` marks (all of them without marks),
+/// four at a time in four sets of extremes, so that each step does not wait on the one
+/// before. A point not used stands in as the first used one, which changes no extreme.
+/// The least and greatest of finite numbers are the same whatever the order; only which
+/// of +0 and −0 is kept can differ, which [`Mesh::fit_to_unit_sphere`] looks after.
+fn bounds_of_used(points: &[Vec3], used: Option<&[bool]>) -> Option<(Vec3, Vec3)> {
+    let seed = match used {
+        None => *points.first()?,
+        Some(marks) => points[marks.iter().position(|&u| u)?],
+    };
+    let less = |a: Vec3, b: Vec3| {
+        let pick = |a: f32, b: f32| if b < a { b } else { a };
+        Vec3::new(pick(a.x, b.x), pick(a.y, b.y), pick(a.z, b.z))
+    };
+    let more = |a: Vec3, b: Vec3| {
+        let pick = |a: f32, b: f32| if b > a { b } else { a };
+        Vec3::new(pick(a.x, b.x), pick(a.y, b.y), pick(a.z, b.z))
+    };
+    let (mut lo, mut hi) = ([seed; 4], [seed; 4]);
+    each_used(points, used, |k, p, used| {
+        let p = if used { p } else { seed };
+        lo[k] = less(lo[k], p);
+        hi[k] = more(hi[k], p);
+    });
+    Some((lo.into_iter().reduce(less)?, hi.into_iter().reduce(more)?))
+}
+
+/// [`farthest`] of the points of `points` that `used` marks, in four sets at a time (the
+/// greatest of squared distances, which are never NaN or −0, is the same bits in any
+/// order). A point not used counts as at distance 0.
+fn farthest_of_used(points: &[Vec3], used: Option<&[bool]>, centre: glam::DVec3) -> f64 {
+    let more = |a: f64, b: f64| if b > a { b } else { a };
+    let mut far = [0.0f64; 4];
+    each_used(points, used, |k, p, used| {
+        let d = if used {
+            p.as_dvec3().distance_squared(centre)
+        } else {
+            0.0
+        };
+        far[k] = more(far[k], d);
+    });
+    far.into_iter().fold(0.0, more).sqrt()
+}
+
+/// `each(k, p, used)` for every point `p` of `points`, `k` cycling through 0..4, and
+/// whether `used` marks it (every point without marks).
+#[inline(always)]
+fn each_used(points: &[Vec3], used: Option<&[bool]>, mut each: impl FnMut(usize, Vec3, bool)) {
+    let mut fours = points.chunks_exact(4);
+    match used {
+        None => {
+            for four in &mut fours {
+                for (k, &p) in four.iter().enumerate() {
+                    each(k, p, true);
+                }
+            }
+            for &p in fours.remainder() {
+                each(0, p, true);
+            }
+        }
+        Some(marks) => {
+            let mut marked = marks.chunks_exact(4);
+            for (four, marks) in (&mut fours).zip(&mut marked) {
+                for (k, (&p, &u)) in four.iter().zip(marks).enumerate() {
+                    each(k, p, u);
+                }
+            }
+            for (&p, &u) in fours.remainder().iter().zip(marked.remainder()) {
+                each(0, p, u);
+            }
+        }
+    }
+}
+
 /// A face corner without a normal, in [`Mesh::face_normals`].
 pub(crate) const NO_NORMAL: u32 = u32::MAX;
 
@@ -743,11 +817,16 @@ impl Mesh {
     /// only moved; a flat one is scaled like any other.
     pub fn fit_to_unit_sphere(&mut self) {
         let used = self.used();
-        let Some((lo, hi)) = bounds_of(self.used_positions(&used)) else {
+        let Some((mut lo, mut hi)) = bounds_of_used(&self.positions, used.as_deref()) else {
             return;
         };
+        // Where both ends of an axis are zero, the centre's zero keeps the sign that one
+        // pass in order gives it (elsewhere a zero end is added to a number that is not).
+        if (lo.cmpeq(Vec3::ZERO) & hi.cmpeq(Vec3::ZERO)).any() {
+            (lo, hi) = bounds_of(self.used_positions(&used)).unwrap_or((lo, hi));
+        }
         let centre = (lo.as_dvec3() + hi.as_dvec3()) * 0.5;
-        let r = farthest(self.used_positions(&used), centre);
+        let r = farthest_of_used(&self.positions, used.as_deref(), centre);
         let scale = if r > 0.0 && r.is_finite() {
             1.0 / r
         } else {
@@ -1007,5 +1086,52 @@ mod tests {
                 .is_err()
         );
         assert!(m.add_texcoord(Vec2::NAN).is_err());
+    }
+
+    proptest::proptest! {
+        /// Fitting by four sets of extremes at a time moves every vertex to the bits that
+        /// one pass in order over the used vertices gives: with unused vertices, zeros of
+        /// both signs, axes flat at zero, and a single point.
+        #[test]
+        fn fitting_four_at_a_time_is_fitting_in_order(
+            points in proptest::collection::vec(
+                proptest::array::uniform3(proptest::prop_oneof![
+                    4 => -3.0f32..3.0,
+                    1 => proptest::strategy::Just(0.0f32),
+                    1 => proptest::strategy::Just(-0.0f32),
+                    1 => proptest::strategy::Just(2.5f32),
+                ]),
+                1..30,
+            ),
+            faces in proptest::collection::vec(proptest::array::uniform3(0usize..30), 1..12),
+            flat: proptest::sample::Index,
+        ) {
+            let mut points: Vec<Vec3> = points.into_iter().map(Vec3::from).collect();
+            // Now and then an axis all zeros of either sign.
+            if flat.index(4) < 3 {
+                let axis = flat.index(4);
+                for (k, p) in points.iter_mut().enumerate() {
+                    p[axis] = if k % 3 == 0 { -0.0 } else { 0.0 };
+                }
+            }
+            let n = points.len();
+            let faces: Vec<[u32; 3]> = faces.iter().map(|f| f.map(|v| (v % n) as u32)).collect();
+            let mesh = Mesh::from_faces(points.clone(), faces.iter()).unwrap();
+            let mut fitted = mesh.clone();
+            fitted.fit_to_unit_sphere();
+            // The fit as one pass in order.
+            let used = mesh.used();
+            let (lo, hi) = bounds_of(mesh.used_positions(&used)).unwrap();
+            let centre = (lo.as_dvec3() + hi.as_dvec3()) * 0.5;
+            let r = farthest(mesh.used_positions(&used), centre);
+            let scale = if r > 0.0 && r.is_finite() { 1.0 / r } else { 1.0 };
+            let expected: Vec<[u32; 3]> = points
+                .iter()
+                .map(|p| ((p.as_dvec3() - centre) * scale).as_vec3().to_array().map(f32::to_bits))
+                .collect();
+            let got: Vec<[u32; 3]> =
+                fitted.positions().iter().map(|p| p.to_array().map(f32::to_bits)).collect();
+            proptest::prop_assert_eq!(got, expected);
+        }
     }
 }
