@@ -15,7 +15,7 @@ use crate::clip::{
 use crate::framebuffer::{Framebuffer, Rgb};
 use crate::mesh::Mesh;
 use crate::pool::Pool;
-use crate::raster::{DepthPlane, Fixed, PolygonFiller, line_pixels};
+use crate::raster::{DepthPlane, Fixed, PolygonFiller, covers_centre, line_pixels};
 use crate::shade::{
     FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, UvPlane, face_colour,
     flat_color, needs_pixels, newell_normal,
@@ -879,12 +879,22 @@ impl Pass<'_> {
             }
             _ => f.iter().for_each(|&v| corner(v)),
         }
+        // The pixel centre of a triangle whose box holds that one alone (most faces of a
+        // scan that pass the box test).
+        let mut one_centre = None;
         if all_simple {
             // First pixel centres grow with the point (a ceiling), so the least and the
             // greatest corner give the least and the greatest corner's centres.
             let (lo, hi) = (unsnap(lo).first_centres(), unsnap(hi).first_centres());
             if !PolygonFiller::may_cover_centres(lo, hi, fb.width(), 0..fb.height()) {
                 return; // between pixel centres or off the image
+            }
+            // The box's centres within the image, as the filler takes them.
+            let (x0, y0) = ((lo[0] as i64).max(0), (lo[1] as i64).max(0));
+            let x1 = (hi[0] as i64).min(fb.width() as i64);
+            let y1 = (hi[1] as i64).min(fb.height() as i64);
+            if f.len() == 3 && x1 - x0 == 1 && y1 - y0 == 1 {
+                one_centre = Some((x0, y0));
             }
             // The common case: shared vertices snap to the same fixed point in every face.
             s.poly_fixed
@@ -906,11 +916,21 @@ impl Pass<'_> {
         // Coverage first: most faces of a detailed model cover no pixel centre at terminal
         // resolution, and those need no shading at all.
         s.spans.clear();
-        let spans = &mut s.spans;
-        s.filler
-            .fill(&s.poly_fixed, fb.width(), 0..fb.height(), |y, x0, x1| {
-                spans.push((y, x0, x1))
-            });
+        match (one_centre, &s.poly_fixed[..]) {
+            // The filler's one span or none, from that centre alone.
+            (Some((x, y)), &[a, b, c]) => {
+                if covers_centre([a, b, c], x, y) {
+                    s.spans.push((y as u32, x as u32, x as u32 + 1));
+                }
+            }
+            _ => {
+                let spans = &mut s.spans;
+                s.filler
+                    .fill(&s.poly_fixed, fb.width(), 0..fb.height(), |y, x0, x1| {
+                        spans.push((y, x0, x1))
+                    });
+            }
+        }
         if s.spans.is_empty() {
             return;
         }

@@ -161,7 +161,7 @@ impl PolygonFiller {
         polygon: &[Fixed],
         width: u32,
         rows: std::ops::Range<u32>,
-        mut span: impl FnMut(u32, u32, u32),
+        span: impl FnMut(u32, u32, u32),
     ) {
         let rows = (rows.start as i64, rows.end as i64);
         if let &[a, b, c] = polygon {
@@ -173,13 +173,6 @@ impl PolygonFiller {
             let (y0, y1) = (lo(1).max(rows.0), hi(1).min(rows.1));
             if x0 >= x1 || y0 >= y1 {
                 return; // no centre inside the box, so none inside the triangle
-            }
-            if x1 - x0 == 1 && y1 - y0 == 1 {
-                // One centre in the box (most faces of a scan that reach here).
-                if covers_centre([a, b, c], x0, y0) {
-                    span(y0 as u32, x0 as u32, x0 as u32 + 1);
-                }
-                return;
             }
             if x1 - x0 <= SMALL_TRIANGLE && y1 - y0 <= SMALL_TRIANGLE {
                 return small_triangle([a, b, c], (x0, x1), (y0, y1), span);
@@ -344,11 +337,12 @@ fn small_triangle(
 }
 
 /// Whether the triangle `poly` covers the centre of pixel (x, y): [`small_triangle`]'s
-/// test for a box of one centre. An edge (oriented down) crosses the centre's row when
+/// test for a box of one centre, which most faces of a scan that pass the box test have
+/// (the renderer asks it directly, for [`PolygonFiller::fill`]'s one span or none). An edge (oriented down) crosses the centre's row when
 /// top.y ≤ cy < bottom.y (the row is in [first, end)), and the centre is inside when an
 /// odd number of the edges that cross it have E(c) ≥ 0.
 #[inline]
-fn covers_centre(poly: [Fixed; 3], x: i64, y: i64) -> bool {
+pub(crate) fn covers_centre(poly: [Fixed; 3], x: i64, y: i64) -> bool {
     let (cx, cy) = (x * SUBPIXEL + HALF, y * SUBPIXEL + HALF);
     let mut inside = false;
     let mut prev = poly[2];
@@ -466,6 +460,26 @@ mod tests {
         }
     }
 
+    /// The centre of the box of `t`'s pixel centres within `width` × `rows`, when it holds
+    /// one alone (where the renderer asks [`covers_centre`] rather than the filler).
+    fn one_centre(t: [Fixed; 3], width: u32, rows: (u32, u32)) -> Option<(i64, i64)> {
+        let c = t.map(Fixed::first_centres);
+        let lo = |k: usize| c.iter().map(|c| c[k] as i64).min().unwrap_or(0);
+        let hi = |k: usize| c.iter().map(|c| c[k] as i64).max().unwrap_or(0);
+        let (x0, x1) = (lo(0).max(0), hi(0).min(width as i64));
+        let (y0, y1) = (lo(1).max(rows.0 as i64), hi(1).min(rows.1 as i64));
+        (x1 - x0 == 1 && y1 - y0 == 1).then_some((x0, y0))
+    }
+
+    /// Whether [`covers_centre`] agrees with the edge stepper's `spans` about the one
+    /// centre of `t`'s box, when it has one.
+    fn agrees(t: [Fixed; 3], width: u32, rows: (u32, u32), spans: &[(u32, u32, u32)]) -> bool {
+        one_centre(t, width, rows).is_none_or(|(x, y)| {
+            let span = [(y as u32, x as u32, x as u32 + 1)];
+            covers_centre(t, x, y) == (spans == span) && (spans.is_empty() || spans == span)
+        })
+    }
+
     #[test]
     fn every_triangle_on_half_pixels_gets_the_spans_of_the_edge_stepper() {
         // Corners on centres and edges of a 2 × 2 block: every tie of the top-left rule,
@@ -488,6 +502,7 @@ mod tests {
                         stepped.push((y, x0, x1))
                     });
                     assert_eq!(fast, stepped, "{a:?} {b:?} {c:?}");
+                    assert!(agrees([a, b, c], 8, (0, 8), &stepped), "{a:?} {b:?} {c:?}");
                 }
             }
         }
@@ -634,9 +649,10 @@ mod tests {
             );
         }
 
-        /// Small triangles, filled centre by centre, get the spans of the edge stepper:
-        /// slivers, zero-area and axis-aligned ones, corners on pixel centres and edges,
-        /// boxes cut by the image's sides and by row ranges.
+        /// Small triangles, filled centre by centre (or, in a box of one centre, tested at
+        /// it alone), get the spans of the edge stepper: slivers, zero-area and
+        /// axis-aligned ones, corners on pixel centres and edges, boxes cut by the image's
+        /// sides and by row ranges.
         #[test]
         fn small_triangles_get_the_spans_of_the_edge_stepper(
             origin in (-4i64..24, -4i64..24),
@@ -664,6 +680,8 @@ mod tests {
             let mut stepped = Vec::new();
             let range = (rows.start as i64, rows.end as i64);
             filler.fill_by_edges(&poly, 20, range, |y, x0, x1| stepped.push((y, x0, x1)));
+            let t = [poly[0], poly[1], poly[2]];
+            prop_assert!(agrees(t, 20, (rows.start, rows.end), &stepped));
             prop_assert_eq!(fast, stepped);
         }
 
