@@ -338,10 +338,12 @@ fn small_triangle(
 
 /// Whether the triangle `poly` covers the centre of pixel (x, y): [`small_triangle`]'s
 /// test for a box of one centre, which most faces of a scan that pass the box test have
-/// (the renderer asks it directly, for [`PolygonFiller::fill`]'s one span or none). An edge (oriented down) crosses the centre's row when
-/// top.y ≤ cy < bottom.y (the row is in [first, end)), and the centre is inside when an
-/// odd number of the edges that cross it have E(c) ≥ 0.
-#[inline]
+/// (the renderer asks it directly, for [`PolygonFiller::fill`]'s one span or none). An
+/// edge (oriented down) crosses the centre's row when top.y ≤ cy < bottom.y (the row is
+/// in [first, end)), and the centre is inside when an odd number of the edges that cross
+/// it have E(c) ≥ 0. Out of line: inlined into the face loop, it made the loop's code
+/// for large faces slower (the cube at 200x60, 6-8%).
+#[inline(never)]
 pub(crate) fn covers_centre(poly: [Fixed; 3], x: i64, y: i64) -> bool {
     let (cx, cy) = (x * SUBPIXEL + HALF, y * SUBPIXEL + HALF);
     let mut inside = false;
