@@ -197,11 +197,7 @@ impl PolygonFiller {
         let mut prev = last;
         for &cur in polygon {
             // Orient every edge downwards; a horizontal edge crosses no row centre.
-            let (top, bottom) = if prev.y < cur.y {
-                (prev, cur)
-            } else {
-                (cur, prev)
-            };
+            let (top, bottom) = downward(prev, cur);
             prev = cur;
             if top.y == bottom.y {
                 continue;
@@ -300,11 +296,7 @@ fn small_triangle(
     let mut inside = [0u8; N as usize];
     let mut prev = poly[2];
     for cur in poly {
-        let (top, bottom) = if prev.y < cur.y {
-            (prev, cur)
-        } else {
-            (cur, prev)
-        };
+        let (top, bottom) = downward(prev, cur);
         prev = cur;
         // A horizontal edge has first = end: it crosses no row centre.
         let first = ceil_div(top.y - HALF, SUBPIXEL);
@@ -349,17 +341,19 @@ pub(crate) fn covers_centre(poly: [Fixed; 3], x: i64, y: i64) -> bool {
     let mut inside = false;
     let mut prev = poly[2];
     for cur in poly {
-        let (top, bottom) = if prev.y < cur.y {
-            (prev, cur)
-        } else {
-            (cur, prev)
-        };
+        let (top, bottom) = downward(prev, cur);
         prev = cur;
         let crosses = top.y <= cy && cy < bottom.y;
         let e = (cx - top.x) * (bottom.y - top.y) - (cy - top.y) * (bottom.x - top.x);
         inside ^= crosses & (e >= 0);
     }
     inside
+}
+
+/// The edge from `a` to `b` oriented downwards: its top end (the lesser y) first.
+#[inline(always)]
+fn downward(a: Fixed, b: Fixed) -> (Fixed, Fixed) {
+    if a.y < b.y { (a, b) } else { (b, a) }
 }
 
 /// Rounds half away from zero, as `f64::round` does, without a call into libm.
