@@ -17,7 +17,7 @@
 
 use glam::{DVec3, Vec2, Vec3};
 
-use crate::fmath::sin_cos_deg;
+use crate::fmath::{greater, lesser, sin_cos_deg};
 
 /// Which of a model's axes points up: the world is +Y up, and a Z-up model (most STL
 /// and CAD files) lies on its side until it is turned.
@@ -585,18 +585,6 @@ fn slice_extremes<const R: bool, const U: bool>(
             }
         }
     }
-}
-
-/// `v` if it is greater than `acc`, else `acc`: one `maxsd`.
-#[inline(always)]
-fn greater(acc: f64, v: f64) -> f64 {
-    if v > acc { v } else { acc }
-}
-
-/// `v` if it is less than `acc`, else `acc`: one `minsd`.
-#[inline(always)]
-fn lesser(acc: f64, v: f64) -> f64 {
-    if v < acc { v } else { acc }
 }
 
 #[cfg(test)]

@@ -4,6 +4,20 @@
 //! bit can move a vertex across a pixel's sampling point or decide a rounded colour
 //! byte, and so change the bytes of a frame.
 
+/// `v` if it is greater than `acc`, else `acc` (the first of equals, and `acc` when `v`
+/// is NaN): for floats one `maxss`/`maxsd`, where `f32::max` and `f64::max` spend three
+/// or four instructions on NaN.
+#[inline(always)]
+pub(crate) fn greater<T: PartialOrd>(acc: T, v: T) -> T {
+    if v > acc { v } else { acc }
+}
+
+/// `v` if it is less than `acc`, else `acc`: [`greater`]'s twin.
+#[inline(always)]
+pub(crate) fn lesser<T: PartialOrd>(acc: T, v: T) -> T {
+    if v < acc { v } else { acc }
+}
+
 /// The `n`th root of `x ≥ 0` (`n ≥ 1`) by Newton's method, y ← ((n − 1)·y + x / yⁿ⁻¹) / n.
 /// It starts from the exponent divided by n (read from the bits: within a few percent),
 /// after whose first step every iterate is at or above the root (the arithmetic mean of

@@ -2,6 +2,7 @@
 
 use glam::{Vec2, Vec3};
 
+use crate::fmath::{greater, lesser};
 use crate::framebuffer::Rgb;
 use crate::texture::TextureMap;
 
@@ -158,14 +159,9 @@ fn bounds_of_used(points: &[Vec3], used: Option<&[bool]>) -> Option<(Vec3, Vec3)
         None => *points.first()?,
         Some(marks) => points[marks.iter().position(|&u| u)?],
     };
-    let less = |a: Vec3, b: Vec3| {
-        let pick = |a: f32, b: f32| if b < a { b } else { a };
-        Vec3::new(pick(a.x, b.x), pick(a.y, b.y), pick(a.z, b.z))
-    };
-    let more = |a: Vec3, b: Vec3| {
-        let pick = |a: f32, b: f32| if b > a { b } else { a };
-        Vec3::new(pick(a.x, b.x), pick(a.y, b.y), pick(a.z, b.z))
-    };
+    let less = |a: Vec3, b: Vec3| Vec3::new(lesser(a.x, b.x), lesser(a.y, b.y), lesser(a.z, b.z));
+    let more =
+        |a: Vec3, b: Vec3| Vec3::new(greater(a.x, b.x), greater(a.y, b.y), greater(a.z, b.z));
     let (mut lo, mut hi) = ([seed; 4], [seed; 4]);
     each_used(points, used, |k, p, used| {
         let p = if used { p } else { seed };
@@ -179,7 +175,6 @@ fn bounds_of_used(points: &[Vec3], used: Option<&[bool]>) -> Option<(Vec3, Vec3)
 /// greatest of squared distances, which are never NaN or −0, is the same bits in any
 /// order). A point not used counts as at distance 0.
 fn farthest_of_used(points: &[Vec3], used: Option<&[bool]>, centre: glam::DVec3) -> f64 {
-    let more = |a: f64, b: f64| if b > a { b } else { a };
     let mut far = [0.0f64; 4];
     each_used(points, used, |k, p, used| {
         let d = if used {
@@ -187,9 +182,9 @@ fn farthest_of_used(points: &[Vec3], used: Option<&[bool]>, centre: glam::DVec3)
         } else {
             0.0
         };
-        far[k] = more(far[k], d);
+        far[k] = greater(far[k], d);
     });
-    far.into_iter().fold(0.0, more).sqrt()
+    far.into_iter().fold(0.0, greater).sqrt()
 }
 
 /// `each(k, p, used)` for every point `p` of `points`, `k` cycling through 0..4, and
