@@ -185,6 +185,33 @@ impl<R: BufRead> Lines<R> {
         Ok(true)
     }
 
+    /// The reader's buffered bytes from the start of the next line, for a caller that
+    /// reads whole lines where they lie and then takes them ([`Lines::take_lines`]); empty
+    /// until the first line has been read, and in a file of CR line ends. The lines in it
+    /// end in LF (a CR before it is the caller's to drop) and a line ending in `\` goes on
+    /// past its LF, as [`Lines::next_line`] reads them; its last line may be cut off by the
+    /// buffer's end.
+    pub(super) fn buffered(&mut self) -> Result<&[u8], LineError> {
+        self.reader.consume(std::mem::take(&mut self.pending));
+        if self.newline != Some(b'\n') {
+            return Ok(&[]);
+        }
+        self.reader.fill_buf().map_err(LineError::Io)
+    }
+
+    /// Takes the first `bytes` of [`Lines::buffered`], which the caller has read as
+    /// `lines` whole lines, each ended by its LF.
+    pub(super) fn take_lines(&mut self, bytes: usize, lines: usize) {
+        self.reader.consume(bytes);
+        self.consumed += bytes as u64;
+        self.next_line += lines;
+    }
+
+    /// The number (from 1) of the next line.
+    pub(super) fn line_number(&self) -> usize {
+        self.next_line
+    }
+
     /// Bytes read so far.
     pub(super) fn consumed(&self) -> u64 {
         self.consumed

@@ -93,7 +93,29 @@ pub(super) fn read_obj(
     }
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;
-    while let Some((line_no, line)) = lines.next_line().map_err(|e| e.into_load_error(path))? {
+    loop {
+        // The lines of the common forms (most of a big model), read where they lie in the
+        // reader's buffer; then one line the general way, and again.
+        let first = lines.line_number();
+        let block = lines.buffered().map_err(|e| e.into_load_error(path))?;
+        let (mut at, mut count) = (0, 0);
+        let mut failed = Ok(());
+        while let Some((len, added)) = p.in_place(&block[at..]) {
+            if added.is_err() {
+                failed = added;
+                break;
+            }
+            (at, count) = (at + len, count + 1);
+        }
+        lines.take_lines(at, count);
+        failed.map_err(|message| LoadError::Syntax {
+            path: path.to_path_buf(),
+            line: first + count,
+            message,
+        })?;
+        let Some((line_no, line)) = lines.next_line().map_err(|e| e.into_load_error(path))? else {
+            break;
+        };
         p.statement(line, line_no)
             .map_err(|message| LoadError::Syntax {
                 path: path.to_path_buf(),
@@ -230,16 +252,45 @@ impl<'a> ObjParser<'a> {
     fn statement(&mut self, line: &[u8], line_no: usize) -> Result<(), String> {
         // Most lines of a big model: a face of plain vertex numbers, or a vertex.
         if let [b'f', b' ' | b'\t', corners @ ..] = line
-            && let Some(added) = self.plain_face(corners)
+            && let Some((_, added)) = self.plain_face::<false>(corners)
         {
             return added;
         }
         if let [b'v', b' ' | b'\t', coordinates @ ..] = line
-            && let Some((xyz, rest)) = plain_xyz(coordinates)
+            && let Some((xyz, rest)) = plain_xyz::<false>(coordinates)
         {
             return self.vertex_at(xyz, Tokens(rest));
         }
         self.any_statement(line, line_no)
+    }
+
+    /// The line at the start of `block` (see [`Lines::buffered`]) read where it lies, when
+    /// it is a plain face or a plain vertex ([`ObjParser::statement`]'s fast paths) whose
+    /// LF is in `block`: its length with the LF, and what [`ObjParser::statement`] gives
+    /// for it. `None`, having added nothing, for any other line, which is then read by
+    /// [`Lines::next_line`]: a face or a vertex of another form, one cut off by the
+    /// block's end, one that goes on past its LF (ending in `\`), any other statement.
+    #[inline]
+    fn in_place(&mut self, block: &[u8]) -> Option<(usize, Result<(), String>)> {
+        match block {
+            [b'f', b' ' | b'\t', corners @ ..] => {
+                let (len, added) = self.plain_face::<true>(corners)?;
+                Some((2 + len + 1, added))
+            }
+            [b'v', b' ' | b'\t', coordinates @ ..] => {
+                let (xyz, rest) = plain_xyz::<true>(coordinates)?;
+                let lf = rest.iter().position(|&b| b == b'\n')?;
+                // The rest of the line as `Lines` hands it out: without the CR of a CRLF.
+                let tail = &rest[..lf];
+                let tail = tail.strip_suffix(b"\r").unwrap_or(tail);
+                if tail.last() == Some(&b'\\') {
+                    return None; // continued on the next line
+                }
+                let len = block.len() - rest.len() + lf + 1;
+                Some((len, self.vertex_at(xyz, Tokens(tail))))
+            }
+            _ => None,
+        }
     }
 
     /// [`ObjParser::statement`] without the fast path for plain faces.
@@ -299,6 +350,7 @@ impl<'a> ObjParser<'a> {
     }
 
     /// A `v` line's vertex at `xyz`, and what follows it on the line (`tokens`).
+    #[inline]
     fn vertex_at<'t>(
         &mut self,
         xyz: [f32; 3],
@@ -376,9 +428,14 @@ impl<'a> ObjParser<'a> {
     /// The face `f` whose `corners` are three or more plain vertex numbers (1 to the
     /// vertices so far, at most 10 digits, between ASCII whitespace), added in one pass
     /// over the bytes; `None`, having added nothing, for any other line, which the
-    /// general reader then reads (and gives its error).
+    /// general reader then reads (and gives its error). `IN_PLACE`: `corners` go on past
+    /// the line, which ends at the first LF (`None` if there is none); with it, the
+    /// length of the corners before it.
     #[inline]
-    fn plain_face(&mut self, corners: &[u8]) -> Option<Result<(), String>> {
+    fn plain_face<const IN_PLACE: bool>(
+        &mut self,
+        corners: &[u8],
+    ) -> Option<(usize, Result<(), String>)> {
         self.face.clear();
         let vertices = self.mesh.positions().len() as u64;
         // One pass over the bytes: a number grows by its digits and ends at whitespace.
@@ -392,18 +449,25 @@ impl<'a> ObjParser<'a> {
             }
             Some(())
         };
-        for &b in corners {
+        let mut len = corners.len();
+        for (k, &b) in corners.iter().enumerate() {
             if b.is_ascii_digit() {
                 if digits == 10 {
                     return None; // a long number
                 }
                 (n, digits) = (n * 10 + (b - b'0') as u64, digits + 1);
+            } else if IN_PLACE && b == b'\n' {
+                len = k;
+                break;
             } else if b.is_ascii_whitespace() {
                 end_number(n, digits)?;
                 (n, digits) = (0, 0);
             } else {
-                return None; // `/`, `-`, `#`, a bad number
+                return None; // `/`, `-`, `#`, `\`, a bad number
             }
+        }
+        if IN_PLACE && len == corners.len() {
+            return None; // no LF: the line goes on past the block
         }
         end_number(n, digits)?;
         if self.face.len() < 3 {
@@ -415,7 +479,7 @@ impl<'a> ObjParser<'a> {
                 .mesh
                 .add_face_with_material(&self.face, self.current_material),
         };
-        Some(added.map_err(|e| e.to_string()))
+        Some((len, added.map_err(|e| e.to_string())))
     }
 
     /// `l` with two or more vertices: a segment between each pair in turn.
@@ -747,14 +811,20 @@ impl<'a> Iterator for Tokens<'a> {
 /// them: each number is parsed where it starts (as [`super::parse_f64`] parses a whole
 /// word: that is its prefix parse and a check that it took the word) and must end a word
 /// ([`Tokens`]' words end at whitespace or `#`). `None` for anything else, which the
-/// general reader then reads, with its error.
+/// general reader then reads, with its error. `IN_PLACE`: `line` goes on past the line,
+/// whose LF no coordinate is looked for beyond.
 #[inline]
-fn plain_xyz(line: &[u8]) -> Option<([f32; 3], &[u8])> {
+fn plain_xyz<const IN_PLACE: bool>(line: &[u8]) -> Option<([f32; 3], &[u8])> {
     let mut rest = line;
     let mut xyz = [0.0f32; 3];
     for slot in &mut xyz {
-        let start = rest.iter().position(|b| !b.is_ascii_whitespace())?;
+        let start = rest
+            .iter()
+            .position(|&b| !b.is_ascii_whitespace() || (IN_PLACE && b == b'\n'))?;
         rest = &rest[start..];
+        if IN_PLACE && rest[0] == b'\n' {
+            return None; // a coordinate missing
+        }
         let (v, len) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
         if rest
             .get(len)
@@ -892,6 +962,71 @@ mod tests {
             proptest::prop_assert_eq!(bits(&fast), bits(&general), "{:?}", line);
         }
 
+        /// Lines read where they lie in the reader's buffer give the meshes, and the
+        /// errors with their line numbers, of reading every line by `Lines::next_line`
+        /// (the reader before): whatever the buffer's size, wherever lines cross its end,
+        /// with CRLF, continued lines, comments, bad and odd forms among them.
+        #[test]
+        fn lines_read_in_place_read_as_each_line_is_read(
+            lines in proptest::collection::vec(
+                (
+                    proptest::sample::select(vec![
+                        "v 1 2 3", "v -0.5 2.25 1e3", "v\t0.127940 -0.037830 0", "v 1 2",
+                        "v 1 2 3 0.5 0.25 1", "v 1 2 3 255 0 0", "v 1 2 3 # c", "v 1 2 3 \\",
+                        "v 1 2 3\\", "v 1 2 3#\\", "v 1 2 x", "v 1e39 0 0", "v 1 2 3 ",
+                        "v 1 2\r3", "v 1 2 3 0 x 1", "f 1 2 3", "f 3 2 1 4", "f 1 2", "f 1/1 2/2 3/3",
+                        "f 1 2 9", "f 1 2 3 \\", "f 1 2 3\\", "f 1 2 3#", "f -1 -2 -3",
+                        "f 1 2 3 ", "f\t1\t2\t3", "f 01 2 0000000003", "f 1 2 12345678901",
+                        "", "# comment", "vn 0 0 1", "bogus", "   ", "3", "f", "v",
+                    ]),
+                    proptest::sample::select(vec!["\n", "\r\n"]),
+                ),
+                0..40,
+            ),
+            last_end in proptest::bool::ANY,
+            capacity in 4usize..48,
+        ) {
+            // An LF in the first block, whatever its size: the kind of line break is the
+            // same for every buffer.
+            let mut text = b"#\n".to_vec();
+            for (k, (line, end)) in lines.iter().enumerate() {
+                text.extend_from_slice(line.as_bytes());
+                if k + 1 < lines.len() || last_end {
+                    text.extend_from_slice(end.as_bytes());
+                }
+            }
+            let path = Path::new("t.obj");
+            let summary = |m: &Mesh| {
+                let xyz: Vec<[u32; 3]> =
+                    m.positions().iter().map(|p| p.to_array().map(f32::to_bits)).collect();
+                let faces: Vec<Vec<u32>> = (0..m.face_count()).map(|i| m.face(i).to_vec()).collect();
+                format!("{xyz:?} {faces:?} {:?} {:?}", m.vertex_colors(), m.normals())
+            };
+            let by_lines = {
+                let mut p = ObjParser::new(path);
+                let mut lines = Lines::new(&text[..]);
+                let mut read = Ok(());
+                while let Some((n, line)) = lines.next_line().unwrap() {
+                    if let Err(message) = p.statement(line, n) {
+                        read = Err(format!("line {n}: {message}"));
+                        break;
+                    }
+                }
+                read.map(|()| summary(&p.mesh))
+            };
+            for capacity in [capacity, 1 << 16] {
+                let reader = std::io::BufReader::with_capacity(capacity, &text[..]);
+                let in_place = match read_obj(reader, Some(text.len() as u64), path, &mut |_| {}) {
+                    Ok(loaded) => Ok(summary(&loaded.mesh)),
+                    Err(LoadError::Syntax { line, message, .. }) => Err(format!("line {line}: {message}")),
+                    // No faces: compared as the mesh read so far.
+                    Err(LoadError::Invalid { .. }) => by_lines.clone(),
+                    Err(e) => Err(e.to_string()),
+                };
+                proptest::prop_assert_eq!(&in_place, &by_lines, "{:?}", String::from_utf8_lossy(&text));
+            }
+        }
+
         /// The words of a line are those of cutting it at its first `#` and splitting at
         /// whitespace.
         #[test]
@@ -906,6 +1041,27 @@ mod tests {
                 cut.split(|b| b.is_ascii_whitespace()).filter(|t| !t.is_empty()).collect();
             proptest::prop_assert_eq!(Tokens(&line).collect::<Vec<_>>(), words);
         }
+    }
+
+    /// The common lines are taken where they lie, LF and all; a line they cannot tell
+    /// is whole (no LF, or continued) is left to the general reader.
+    #[test]
+    fn plain_lines_are_read_in_place_up_to_their_lf() {
+        let mut p = ObjParser::new(Path::new("t.obj"));
+        let text = b"v 1 2 3\r\nv 0 1 0 # c\nv 0 0 1\nf 1 2 3\nf 1 2 3 \\\nf 1 2 3";
+        let mut at = 0;
+        let mut lens = Vec::new();
+        while let Some((len, added)) = p.in_place(&text[at..]) {
+            added.unwrap();
+            lens.push(len);
+            at += len;
+        }
+        assert_eq!(lens, [9, 12, 8, 8]);
+        assert_eq!(&text[at..], b"f 1 2 3 \\\nf 1 2 3");
+        assert_eq!(p.mesh.positions().len(), 3);
+        assert_eq!(p.mesh.face(0), &[0, 1, 2]);
+        assert!(p.in_place(b"f 1 2 3").is_none());
+        assert!(p.in_place(b"v 1 2 3").is_none());
     }
 
     #[test]

@@ -299,10 +299,21 @@ impl Mesh {
         Ok(mesh)
     }
 
+    /// Forgets the closed parts found for the mesh as it was, which a change makes stale.
+    /// While a loader adds to the mesh there are none, and this is a load and a branch
+    /// (`OnceLock::take` alone is a call, and the drop of what it takes another, for
+    /// every vertex and face).
+    #[inline(always)]
+    fn forget_closed(&mut self) {
+        if self.closed.get().is_some() {
+            self.closed.take();
+        }
+    }
+
     /// Adds a vertex and returns its index; refuses NaN and infinite coordinates.
     #[inline]
     pub fn add_vertex(&mut self, p: Vec3) -> Result<u32, MeshError> {
-        self.closed.take();
+        self.forget_closed();
         if !p.is_finite() {
             return Err(MeshError::NonFinite(p));
         }
@@ -608,7 +619,7 @@ impl Mesh {
         if added == 0 {
             return Ok(result);
         }
-        self.closed.take();
+        self.forget_closed();
         if !self.face_starts.is_empty() {
             self.face_starts
                 .extend((1..=added / 3).map(|k| (corners + 3 * k) as u32));
@@ -637,7 +648,7 @@ impl Mesh {
             return Err(MeshError::MaterialOutOfRange(material));
         }
         self.check_indices(vertices)?;
-        self.closed.take();
+        self.forget_closed();
         if vertices.len() != 3 && self.face_starts.is_empty() {
             // The first face that is not a triangle: from now on every start is kept, the
             // triangles' before it too.
@@ -645,8 +656,10 @@ impl Mesh {
             self.face_starts.extend((0..=triangles).map(|k| 3 * k));
         }
         match *vertices {
-            // Most faces: three copies rather than a call to `memcpy` for 12 bytes.
-            [a, b, c] => self.indices.extend([a, b, c]),
+            // Most faces: a copy of 12 bytes known when compiled, never a call to
+            // `memcpy`. (`extend` of the array became one where the OBJ reader inlines
+            // this: a tenth of the bunny's load. Three `push`es were slower than this.)
+            [a, b, c] => self.indices.extend_from_slice(&[a, b, c]),
             _ => self.indices.extend_from_slice(vertices),
         }
         if !self.normal_indices.is_empty() {
@@ -827,7 +840,7 @@ impl Mesh {
         } else {
             1.0
         };
-        self.closed.take();
+        self.forget_closed();
         for p in &mut self.positions {
             *p = ((p.as_dvec3() - centre) * scale).as_vec3();
         }
