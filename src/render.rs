@@ -241,6 +241,8 @@ pub struct Renderer {
     pool: Pool,
     /// Where each thread's share of the faces starts, and the last share ends.
     bounds: Vec<usize>,
+    /// Whether a frame has been drawn: its buffers' pages have then been touched.
+    warm: bool,
 }
 
 /// A vertex's [`Fixed`] point in 32 bits, as the renderer keeps it.
@@ -430,9 +432,16 @@ impl Renderer {
             // space kept for every vertex (see `Vertices::transform`).
             let dense = mesh.face_count() as u64
                 > CULL_FACES_PER_PIXEL * fb.width() as u64 * fb.height() as u64;
+            // A renderer's first frame of a mesh with more faces than pixels keeps no
+            // camera space either: the pages it would write for the first time cost
+            // more (1.4 µs each here) than making the corners of the few faces that
+            // cover a pixel again (the bunny's one frame at 160x48: 0.1 ms less). From
+            // the second frame (the viewer's) those pages are there and it is kept.
+            let first_detailed =
+                !self.warm && mesh.face_count() as u64 > fb.width() as u64 * fb.height() as u64;
             let pool = &mut self.pool;
             // (Edges are drawn for every face: their corners are kept.)
-            let solid_dense = dense && options.mode == Mode::Solid;
+            let solid_dense = (dense || first_detailed) && options.mode == Mode::Solid;
             self.vertices
                 .transform(mesh, &placed, &view, &proj, threads, solid_dense, pool);
             if self.scratch.len() < threads {
@@ -497,6 +506,7 @@ impl Renderer {
             .iter_mut()
             .map(|s| std::mem::take(&mut s.culled))
             .sum();
+        self.warm = true;
         if let Some(bg) = options.background {
             fb.fill_background(bg);
         }
@@ -1231,6 +1241,45 @@ mod tests {
         assert_eq!(thread_count(four, 1 << 20, 4096, 4096), 3);
         // A frame past the limit on its own is drawn by one thread.
         assert_eq!(thread_count(four, 1 << 20, 8192, 8192), 1);
+    }
+
+    /// A first frame of a mesh with more faces than pixels keeps no camera space, and
+    /// the frames after it do; every one is the same, byte for byte, flat or lit, culled
+    /// or not.
+    #[test]
+    fn a_first_frame_without_camera_space_is_the_frame_with_it() {
+        let mut sphere = shapes::uv_sphere(48, 24);
+        sphere.fit_to_unit_sphere();
+        let camera = Camera {
+            yaw: 30.0,
+            pitch: 20.0,
+            ..Camera::default()
+        }
+        .filling(sphere.positions(), Mat4::IDENTITY, (40, 24), 1.0)
+        .unwrap();
+        assert!(sphere.face_count() > 40 * 24);
+        let smooth = Lighting::default()
+            .with_shading(crate::Shading::Smooth)
+            .with_specular(Some(0.5))
+            .with_fog(0.8);
+        for options in [
+            RenderOptions::default(),
+            RenderOptions::default().with_culling(Culling::Off),
+            RenderOptions::default().with_lighting(smooth),
+        ] {
+            let mut r = Renderer::new();
+            let frames: Vec<String> = (0..3)
+                .map(|k| {
+                    let mut fb = Framebuffer::new(40, 24);
+                    r.render(&sphere, &camera, &options, &mut fb);
+                    let kept = r.vertices.camera_space.len();
+                    assert_eq!(kept, if k == 0 { 0 } else { sphere.positions().len() });
+                    crate::encode::to_ansi(&fb)
+                })
+                .collect();
+            assert!(frames[0].contains('▀'));
+            assert!(frames.iter().all(|f| *f == frames[0]), "{options:?}");
+        }
     }
 
     /// Regression: a frame with culling off still found the mesh's closed parts (the
