@@ -656,10 +656,16 @@ impl Mesh {
             self.face_starts.extend((0..=triangles).map(|k| 3 * k));
         }
         match *vertices {
-            // Most faces: a copy of 12 bytes known when compiled, never a call to
-            // `memcpy`. (`extend` of the array became one where the OBJ reader inlines
-            // this: a tenth of the bunny's load. Three `push`es were slower than this.)
-            [a, b, c] => self.indices.extend_from_slice(&[a, b, c]),
+            // Most faces: three stores, no call. (`extend` of the array became a call
+            // to `memcpy` where the OBJ reader inlines this, a tenth of the bunny's load;
+            // `extend_from_slice` a call that reads the three stores back as one, which
+            // stalls: 0.1 ms of the bunny's one frame.)
+            [a, b, c] => {
+                self.indices.reserve(3);
+                self.indices.push(a);
+                self.indices.push(b);
+                self.indices.push(c);
+            }
             _ => self.indices.extend_from_slice(vertices),
         }
         if !self.normal_indices.is_empty() {
