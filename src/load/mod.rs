@@ -162,29 +162,30 @@ pub fn load_with_progress(
     // as the data comes.
     let size = meta.is_file().then_some(meta.len());
     let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
-    let head = std::io::BufRead::fill_buf(&mut reader)
-        .map_err(io)?
-        .to_vec();
+    // The format from the first block, where it lies (not copied: 16 pages of a one-frame run).
+    let head = std::io::BufRead::fill_buf(&mut reader).map_err(io)?;
+    let format = detect(head, size, path);
     let mut report = |done: u64| progress(done, size.unwrap_or(0));
-    read(reader, &head, size, path, &mut report)
+    read_as(format, reader, size, path, &mut report)
 }
 
 /// Parses a model held in memory, choosing the format as [`load`] does; `path` names it
 /// in messages, gives the extension, and locates OBJ material libraries.
 pub fn parse_model(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
-    read(bytes, bytes, Some(bytes.len() as u64), path, &mut |_| {})
+    let size = Some(bytes.len() as u64);
+    read_as(detect(bytes, size, path), bytes, size, path, &mut |_| {})
 }
 
-/// Reads a model from `reader`, in the format its first bytes (`head`), its size (none
-/// for a stream) and `path`'s extension say.
-fn read(
+/// Reads a model from `reader` (of `size` bytes; none for a stream) in `format`, as
+/// [`detect`] told it from the first bytes, the size and `path`'s extension.
+fn read_as(
+    format: Option<Format>,
     reader: impl std::io::BufRead,
-    head: &[u8],
     size: Option<u64>,
     path: &Path,
     progress: &mut dyn FnMut(u64),
 ) -> Result<Loaded, LoadError> {
-    match detect(head, size, path) {
+    match format {
         Some(Format::Ply) => ply::read_ply(reader, size, path, progress),
         Some(Format::StlBinary) => stl::read_binary(reader, size, path, progress),
         Some(Format::StlAscii) => stl::read_ascii(reader, path, progress),
