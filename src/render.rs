@@ -926,10 +926,13 @@ impl Pass<'_> {
         // Coverage first: most faces of a detailed model cover no pixel centre at terminal
         // resolution, and those need no shading at all.
         s.spans.clear();
-        match (one_centre, &s.poly_fixed[..]) {
-            // The filler's one span or none, from that centre alone.
+        match (one_centre, f) {
+            // The filler's one span or none, from that centre alone. (The corners are
+            // read from the vertices again rather than from `poly_fixed`: its 8-byte
+            // stores, read back as 16-byte words for the call, stall.)
             (Some((x, y)), &[a, b, c]) => {
-                if covers_centre([a, b, c], x, y) {
+                let corner = |v: u32| unsnap(vertices.fixed[v as usize]);
+                if covers_centre([corner(a), corner(b), corner(c)], x, y) {
                     s.spans.push((y as u32, x as u32, x as u32 + 1));
                 }
             }
