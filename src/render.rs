@@ -907,8 +907,11 @@ impl Pass<'_> {
                 one_centre = Some((x0, y0));
             }
             // The common case: shared vertices snap to the same fixed point in every face.
-            s.poly_fixed
-                .extend(f.iter().map(|&v| unsnap(vertices.fixed[v as usize])));
+            // (Not needed by a one-centre face unless culling looks at it.)
+            if one_centre.is_none() || !vertices.facing.is_empty() {
+                s.poly_fixed
+                    .extend(f.iter().map(|&v| unsnap(vertices.fixed[v as usize])));
+            }
             // (Culling::Off leaves `facing` empty, and the closed parts are never asked for.)
             if !vertices.facing.is_empty()
                 && let facing = vertices.facing[mesh.closed_parts().part_of(f[0])]
