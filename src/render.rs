@@ -260,8 +260,9 @@ fn unsnap([x, y]: Snapped) -> Fixed {
 /// The vertices of the mesh being drawn, transformed once a frame and read by every thread.
 #[derive(Clone, Debug, Default)]
 struct Vertices {
-    /// Each vertex in camera space; empty for a dense mesh (see [`Vertices::transform`]),
-    /// whose faces that cover a pixel take their corners' from the positions again.
+    /// Each vertex in camera space; empty for a dense mesh (see [`Vertices::transform`])
+    /// and in a renderer's first frame of a detailed one, whose faces that cover a pixel
+    /// take their corners' from the positions again.
     camera_space: Vec<Vec3>,
     /// Each vertex in fixed-point pixels where it is simple, [`NOT_SIMPLE`] for the
     /// others: a vertex is simple when it is in front of the near plane and inside the
