@@ -872,6 +872,8 @@ impl Pass<'_> {
     fn fill_face(&self, s: &mut Scratch, i: usize, f: &[u32], fb: &mut Framebuffer) {
         let (mesh, vertices, proj, light) = (self.mesh, self.vertices, self.proj, self.light);
         s.poly_fixed.clear();
+        // A simple vertex's fixed point (see `Vertices::fixed`).
+        let fixed_point = |v: u32| unsnap(vertices.fixed[v as usize]);
         // The corners' bounding box, for the box test.
         let (mut lo, mut hi) = ([i32::MAX; 2], [i32::MIN; 2]);
         let mut all_simple = true;
@@ -910,8 +912,7 @@ impl Pass<'_> {
             // The common case: shared vertices snap to the same fixed point in every face.
             // (Not needed by a one-centre face unless culling looks at it.)
             if one_centre.is_none() || !vertices.facing.is_empty() {
-                s.poly_fixed
-                    .extend(f.iter().map(|&v| unsnap(vertices.fixed[v as usize])));
+                s.poly_fixed.extend(f.iter().map(|&v| fixed_point(v)));
             }
             // (Culling::Off leaves `facing` empty, and the closed parts are never asked for.)
             if !vertices.facing.is_empty()
@@ -935,8 +936,7 @@ impl Pass<'_> {
             // read from the vertices again rather than from `poly_fixed`: its 8-byte
             // stores, read back as 16-byte words for the call, stall.)
             (Some((x, y)), &[a, b, c]) => {
-                let corner = |v: u32| unsnap(vertices.fixed[v as usize]);
-                if covers_centre([corner(a), corner(b), corner(c)], x, y) {
+                if covers_centre([fixed_point(a), fixed_point(b), fixed_point(c)], x, y) {
                     s.spans.push((y as u32, x as u32, x as u32 + 1));
                 }
             }
