@@ -289,32 +289,22 @@ fn small_triangle(
     rows: (i64, i64),
     mut span: impl FnMut(u32, u32, u32),
 ) {
-    const N: i64 = SMALL_TRIANGLE;
     let (cx0, cy0) = (cols.0 * SUBPIXEL + HALF, rows.0 * SUBPIXEL + HALF);
     let height = (rows.1 - rows.0) as usize;
-    // Bit c of row r: whether centre (cols.0 + c, rows.0 + r) is inside.
-    let mut inside = [0u8; N as usize];
-    let mut prev = poly[2];
-    for cur in poly {
-        let (top, bottom) = downward(prev, cur);
-        prev = cur;
-        // A horizontal edge has first = end: it crosses no row centre.
-        let first = ceil_div(top.y - HALF, SUBPIXEL);
-        let end = ceil_div(bottom.y - HALF, SUBPIXEL);
-        let (dx, dy) = (bottom.x - top.x, bottom.y - top.y);
-        // E at the block's first centre; it grows by S·dy a column and falls by S·dx a row.
-        let e0 = (cx0 - top.x) * dy - (cy0 - top.y) * dx;
-        for (r, bits) in inside.iter_mut().enumerate().take(height) {
-            let j = rows.0 + r as i64;
-            let crosses = (j >= first && j < end) as u8;
-            let e = e0 - r as i64 * SUBPIXEL * dx;
-            let mut row = 0u8;
-            for c in 0..N {
-                row |= ((e + c * SUBPIXEL * dy >= 0) as u8) << c;
-            }
-            *bits ^= row & crosses.wrapping_neg();
-        }
-    }
+    // The corners relative to the block's first centre. A triangle wholly near its block
+    // (not one cut to the block by the image's sides) is tested in 32 bits: within 2¹²
+    // units of that centre, every edge function below stays under 2²⁷. The rows an edge
+    // crosses are found by comparing with each row's centre, with no division.
+    let rel = poly.map(|p| (p.x - cx0, p.y - cy0));
+    const NEAR: u64 = 1 << 12;
+    let near = rel
+        .iter()
+        .all(|&(x, y)| x.unsigned_abs() < NEAR && y.unsigned_abs() < NEAR);
+    let inside = if near {
+        inside_bits(rel.map(|(x, y)| (x as i32, y as i32)), height)
+    } else {
+        inside_bits(rel, height)
+    };
     let in_box = (1u8 << (cols.1 - cols.0)) - 1;
     for (r, &bits) in inside.iter().enumerate().take(height) {
         let mut bits = bits & in_box;
@@ -326,6 +316,55 @@ fn small_triangle(
             bits &= !((((1u16 << len) - 1) as u8) << start);
         }
     }
+}
+
+/// For [`small_triangle`]: bit c of row r is whether the centre c columns right of and r
+/// rows below the block's first one is inside the triangle `rel` (corners relative to
+/// that centre, in integers of type `T` wide enough for its edge functions), for the
+/// first `height` rows of [`SMALL_TRIANGLE`] columns.
+#[inline(always)]
+fn inside_bits<T>(rel: [(T, T); 3], height: usize) -> [u8; SMALL_TRIANGLE as usize]
+where
+    T: Copy
+        + Ord
+        + From<i16>
+        + std::ops::Add<Output = T>
+        + std::ops::Sub<Output = T>
+        + std::ops::Mul<Output = T>,
+{
+    let zero = T::from(0);
+    let s = T::from(SUBPIXEL as i16);
+    let mut inside = [0u8; SMALL_TRIANGLE as usize];
+    let mut prev = rel[2];
+    for cur in rel {
+        // Oriented down: the top end (the lesser y) first.
+        let (top, bottom) = if prev.1 < cur.1 {
+            (prev, cur)
+        } else {
+            (cur, prev)
+        };
+        prev = cur;
+        let (dx, dy) = (bottom.0 - top.0, bottom.1 - top.1);
+        // E at the block's first centre (the origin); it grows by S·dy a column and
+        // falls by S·dx a row. A horizontal edge crosses no row.
+        let e0 = top.1 * dx - top.0 * dy;
+        let (col_step, row_step) = (s * dy, s * dx);
+        let (mut cy, mut e) = (zero, e0);
+        for bits in inside.iter_mut().take(height) {
+            // The edge crosses this row when its centre is in [top.y, bottom.y).
+            let crosses = (top.1 <= cy && cy < bottom.1) as u8;
+            let mut row = 0u8;
+            let mut ec = e;
+            for c in 0..SMALL_TRIANGLE {
+                row |= ((ec >= zero) as u8) << c;
+                ec = ec + col_step;
+            }
+            *bits ^= row & crosses.wrapping_neg();
+            cy = cy + s;
+            e = e - row_step;
+        }
+    }
+    inside
 }
 
 /// Whether the triangle `poly` covers the centre of pixel (x, y): [`small_triangle`]'s
@@ -678,6 +717,21 @@ mod tests {
             filler.fill_by_edges(&poly, 20, range, |y, x0, x1| stepped.push((y, x0, x1)));
             let t = [poly[0], poly[1], poly[2]];
             prop_assert!(agrees(t, 20, (rows.start, rows.end), &stepped));
+            prop_assert_eq!(fast, stepped);
+        }
+
+        /// A triangle reaching far past an image of 3 × 3 pixels is filled by testing
+        /// the centres of its box cut to the image, its edge functions in 64 bits (too big
+        /// for the 32 bits of a triangle near its box): the spans of the edge stepper.
+        #[test]
+        fn triangles_cut_to_a_small_image_get_the_spans_of_the_edge_stepper(
+            corners in prop::collection::vec((-300f32..303.0, -300f32..303.0), 3),
+        ) {
+            let poly: Vec<Fixed> = corners.iter().map(|&(x, y)| px(x, y)).collect();
+            let mut filler = PolygonFiller::default();
+            let (mut fast, mut stepped) = (Vec::new(), Vec::new());
+            filler.fill(&poly, 3, 0..3, |y, x0, x1| fast.push((y, x0, x1)));
+            filler.fill_by_edges(&poly, 3, (0, 3), |y, x0, x1| stepped.push((y, x0, x1)));
             prop_assert_eq!(fast, stepped);
         }
 
