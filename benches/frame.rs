@@ -74,16 +74,32 @@ fn frames(c: &mut Criterion) {
     }
 }
 
-/// The 100,000-triangle sphere at 200x60 drawn by 1, 2 and 3 threads (same frame).
+/// The 100,000-triangle sphere at 200x60 drawn by 1, 2 and 3 threads, and the teapot
+/// (6,320 faces) at 160x48 by 1 and 2 (the same frames).
 fn threads(c: &mut Criterion) {
     let sphere = tty3d::uv_sphere(250, 201);
-    let mut group = c.benchmark_group("threads/sphere-100k/200x60");
-    for n in [1, 2, 3] {
-        let options = RenderOptions::default().with_threads(Threads::new(n).expect("1 to 3"));
-        let id = BenchmarkId::from_parameter(n);
-        render_and_encode(&mut group, id, &sphere, &options, (200, 60));
+    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/teapot.obj");
+    let teapot = match tty3d::load(&teapot) {
+        Ok(loaded) => Some(fitted(loaded.mesh)),
+        Err(e) => {
+            eprintln!("skipped the teapot: {e}");
+            None
+        }
+    };
+    let scenes = [
+        ("sphere-100k/200x60", Some(sphere), (200, 60), 3),
+        ("teapot/160x48", teapot, (160, 48), 2),
+    ];
+    for (name, mesh, size, most) in scenes {
+        let Some(mesh) = mesh else { continue };
+        let mut group = c.benchmark_group(format!("threads/{name}"));
+        for n in 1..=most {
+            let options = RenderOptions::default().with_threads(Threads::new(n).expect("1 to 3"));
+            let id = BenchmarkId::from_parameter(n);
+            render_and_encode(&mut group, id, &mesh, &options, size);
+        }
+        group.finish();
     }
-    group.finish();
 }
 
 /// The whole binary, process start to exit, printing one cube frame at 160x48 to a pipe.

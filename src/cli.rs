@@ -150,7 +150,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1, value_parser = parse_aa, value_name = "N")]
     pub aa: u32,
 
-    /// Threads to draw a big model with (16,384 faces or more), 1 to 256; the picture is
+    /// Threads to draw a big model with (4,096 faces or more), 1 to 256; the picture is
     /// the same with any number [default: as many as the machine runs at once in the
     /// viewer and recordings, 1 for one frame].
     #[arg(long, value_parser = parse_threads, value_name = "N")]

@@ -24,12 +24,18 @@ struct Job {
 struct Worker {
     jobs: Sender<Job>,
     thread: JoinHandle<()>,
+    /// The thread's id for the scheduler, once it has said it (see [`affinity`]).
+    #[cfg(all(target_os = "linux", feature = "cli"))]
+    tid: Option<libc::pid_t>,
 }
 
 /// Worker threads, started when first needed and kept until dropped.
 #[derive(Default)]
 pub(crate) struct Pool {
     workers: Vec<Worker>,
+    /// The caller's CPU that the workers were last kept off (see [`affinity`]).
+    #[cfg(all(target_os = "linux", feature = "cli"))]
+    kept_off: Option<i32>,
 }
 
 impl Clone for Pool {
@@ -47,9 +53,9 @@ impl std::fmt::Debug for Pool {
 
 impl Drop for Pool {
     fn drop(&mut self) {
-        for Worker { jobs, thread } in self.workers.drain(..) {
-            drop(jobs); // its loop ends
-            let _ = thread.join();
+        for worker in self.workers.drain(..) {
+            drop(worker.jobs); // its loop ends
+            let _ = worker.thread.join();
         }
     }
 }
@@ -78,6 +84,8 @@ impl Pool {
         f: impl for<'scope> FnOnce(&'scope Scope<'scope, 'env>) -> T,
     ) -> T {
         self.grow(workers);
+        #[cfg(all(target_os = "linux", feature = "cli"))]
+        affinity::keep_off_caller(self);
         let (done, finished) = mpsc::channel();
         let workers = &self.workers[..workers.min(self.workers.len())];
         let scope = Scope {
@@ -114,9 +122,14 @@ impl Pool {
     fn grow(&mut self, n: usize) {
         while self.workers.len() < n {
             let (jobs, incoming) = mpsc::channel::<Job>();
+            #[cfg(all(target_os = "linux", feature = "cli"))]
+            let (tid_out, tid_in) = mpsc::sync_channel(1);
             let started = thread::Builder::new()
                 .name("tty3d-render".into())
                 .spawn(move || {
+                    #[cfg(all(target_os = "linux", feature = "cli"))]
+                    // SAFETY: gettid has no preconditions.
+                    let _ = tid_out.send(unsafe { libc::gettid() });
                     while let Ok(Job { task, done }) = receive(&incoming) {
                         // The task and what it holds are dropped before it is said done.
                         let ended = panic::catch_unwind(AssertUnwindSafe(task));
@@ -124,10 +137,70 @@ impl Pool {
                     }
                 });
             match started {
-                Ok(thread) => self.workers.push(Worker { jobs, thread }),
+                Ok(thread) => self.workers.push(Worker {
+                    jobs,
+                    thread,
+                    #[cfg(all(target_os = "linux", feature = "cli"))]
+                    tid: tid_in.recv().ok(),
+                }),
                 Err(_) => break,
             }
         }
+    }
+}
+
+/// Keeping the workers off the caller's CPU. A worker that sleeps between frames (the
+/// viewer's, 20–33 ms apart) is woken by the caller, and Linux wakes it on the caller's
+/// own CPU; the two then took turns on that one core (each waiting exactly as long as
+/// the other ran, by `perf sched`) while the other core idled, so two threads drew a
+/// paced frame no faster than one: the 200,500-face sphere 6.66 against 6.63 ms. So
+/// before each split the workers are allowed only the caller's other CPUs (a syscall
+/// for each worker, made only when the caller has moved): 3.34 → 1.98 ms.
+#[cfg(all(target_os = "linux", feature = "cli"))]
+mod affinity {
+    use super::Pool;
+
+    /// Allows each worker of `pool` one of the CPUs the caller may use other than the
+    /// one it is on, and any further workers all the caller's CPUs; nothing when the
+    /// caller has not moved since, may use one CPU only, or the system does not say.
+    pub(super) fn keep_off_caller(pool: &mut Pool) {
+        // SAFETY: sched_getcpu has no preconditions.
+        let here = unsafe { libc::sched_getcpu() };
+        if here < 0 || pool.kept_off == Some(here) || pool.workers.is_empty() {
+            return;
+        }
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        // SAFETY: an all-zero cpu_set_t is the empty set.
+        let mut allowed: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        // SAFETY: `allowed` is a cpu_set_t of `size` bytes, written by the call.
+        if unsafe { libc::sched_getaffinity(0, size, &mut allowed) } != 0 {
+            return;
+        }
+        let others = (0..libc::CPU_SETSIZE as usize)
+            // SAFETY: c < CPU_SETSIZE, inside the set.
+            .filter(|&c| c != here as usize && unsafe { libc::CPU_ISSET(c, &allowed) });
+        let others: Vec<usize> = others.collect();
+        if others.is_empty() {
+            return;
+        }
+        for (k, worker) in pool.workers.iter().enumerate() {
+            let Some(tid) = worker.tid else { continue };
+            // Workers past the other CPUs' number go wherever the caller may: pinned two
+            // to a CPU, three threads on two cores drew the sphere 12% slower.
+            let set = match others.get(k) {
+                Some(&cpu) => {
+                    // SAFETY: as above; `cpu` is below CPU_SETSIZE.
+                    let mut one: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+                    unsafe { libc::CPU_SET(cpu, &mut one) };
+                    one
+                }
+                None => allowed,
+            };
+            // SAFETY: `set` is a cpu_set_t of `size` bytes; `tid` is this pool's thread,
+            // alive until the pool is dropped. A failure leaves the worker as it was.
+            unsafe { libc::sched_setaffinity(tid, size, &set) };
+        }
+        pool.kept_off = Some(here);
     }
 }
 
@@ -231,6 +304,55 @@ mod tests {
         fn send_and_sync<T: Send + Sync>() {}
         send_and_sync::<Pool>();
         send_and_sync::<crate::Renderer>();
+    }
+
+    /// Regression: a worker woken by the caller ran on the caller's own CPU, the two
+    /// taking turns on one core while the other idled.
+    #[cfg(all(target_os = "linux", feature = "cli"))]
+    #[test]
+    fn workers_are_kept_off_the_callers_cpu() {
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        let cpus = |tid: libc::pid_t| {
+            // SAFETY: an all-zero cpu_set_t is the empty set, written by the call.
+            let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+            let rc = unsafe { libc::sched_getaffinity(tid, size, &mut set) };
+            assert_eq!(rc, 0);
+            (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| unsafe { libc::CPU_ISSET(c, &set) })
+                .collect::<Vec<_>>()
+        };
+        let allowed = cpus(0);
+        let mut pool = Pool::default();
+        // More workers than CPUs.
+        let workers = allowed.len() + 1;
+        pool.scope(workers, |s| {
+            for _ in 0..workers {
+                s.spawn(|| {});
+            }
+        });
+        if allowed.len() < 2 {
+            return; // one CPU: nothing to keep off
+        }
+        let caller = pool.kept_off.expect("the workers were kept off a CPU") as usize;
+        assert!(allowed.contains(&caller));
+        // One worker a CPU other than the caller's; past those, any of the caller's.
+        let mut pinned = Vec::new();
+        for (k, worker) in pool.workers.iter().enumerate() {
+            let theirs = cpus(worker.tid.expect("the worker said its id"));
+            if k + 1 < allowed.len() {
+                assert_eq!(theirs.len(), 1, "{theirs:?}");
+                assert!(
+                    allowed.contains(&theirs[0]) && theirs[0] != caller,
+                    "{theirs:?}, {caller}"
+                );
+                pinned.push(theirs[0]);
+            } else {
+                assert_eq!(theirs, allowed);
+            }
+        }
+        pinned.sort_unstable();
+        pinned.dedup();
+        assert_eq!(pinned.len(), allowed.len() - 1, "each on a CPU of its own");
     }
 
     #[test]

@@ -351,7 +351,7 @@ const PRIVATE_FRAME_BYTES: u64 = 256 << 20;
 
 /// The fewest faces a frame must have to be drawn by several threads:
 /// below it, starting the threads costs more than they save (see the README's figures).
-pub const PARALLEL_FACES: usize = 16_384;
+pub const PARALLEL_FACES: usize = 4_096;
 
 impl Renderer {
     /// A renderer with empty working buffers.
