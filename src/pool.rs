@@ -33,9 +33,10 @@ struct Worker {
 #[derive(Default)]
 pub(crate) struct Pool {
     workers: Vec<Worker>,
-    /// The caller's CPU that the workers were last kept off (see [`affinity`]).
+    /// The caller's CPU that the workers were last kept off, and how many workers there
+    /// were then (see [`affinity`]).
     #[cfg(all(target_os = "linux", feature = "cli"))]
-    kept_off: Option<i32>,
+    kept_off: Option<(i32, usize)>,
 }
 
 impl Clone for Pool {
@@ -154,19 +155,22 @@ impl Pool {
 /// own CPU; the two then took turns on that one core (each waiting exactly as long as
 /// the other ran, by `perf sched`) while the other core idled, so two threads drew a
 /// paced frame no faster than one: the 200,500-face sphere 6.66 against 6.63 ms. So
-/// before each split the workers are allowed only the caller's other CPUs (a syscall
-/// for each worker, made only when the caller has moved): 3.34 → 1.98 ms.
+/// before each split each worker is allowed one of the caller's other CPUs, and any
+/// further workers all its CPUs (a syscall for each worker, made only when the caller
+/// has moved or the pool has grown): 3.34 → 1.98 ms.
 #[cfg(all(target_os = "linux", feature = "cli"))]
 mod affinity {
     use super::Pool;
 
     /// Allows each worker of `pool` one of the CPUs the caller may use other than the
     /// one it is on, and any further workers all the caller's CPUs; nothing when the
-    /// caller has not moved since, may use one CPU only, or the system does not say.
+    /// caller has not moved nor the pool grown since, the caller may use one CPU only,
+    /// or the system does not say.
     pub(super) fn keep_off_caller(pool: &mut Pool) {
         // SAFETY: sched_getcpu has no preconditions.
         let here = unsafe { libc::sched_getcpu() };
-        if here < 0 || pool.kept_off == Some(here) || pool.workers.is_empty() {
+        let now = (here, pool.workers.len());
+        if here < 0 || pool.kept_off == Some(now) || pool.workers.is_empty() {
             return;
         }
         let size = std::mem::size_of::<libc::cpu_set_t>();
@@ -200,7 +204,7 @@ mod affinity {
             // alive until the pool is dropped. A failure leaves the worker as it was.
             unsafe { libc::sched_setaffinity(tid, size, &set) };
         }
-        pool.kept_off = Some(here);
+        pool.kept_off = Some(now);
     }
 }
 
@@ -313,7 +317,8 @@ mod tests {
     fn workers_are_kept_off_the_callers_cpu() {
         let size = std::mem::size_of::<libc::cpu_set_t>();
         let cpus = |tid: libc::pid_t| {
-            // SAFETY: an all-zero cpu_set_t is the empty set, written by the call.
+            // SAFETY: an all-zero cpu_set_t is the empty set, written by the call (of
+            // `size` bytes); CPU_ISSET is asked below CPU_SETSIZE.
             let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
             let rc = unsafe { libc::sched_getaffinity(tid, size, &mut set) };
             assert_eq!(rc, 0);
@@ -333,7 +338,8 @@ mod tests {
         if allowed.len() < 2 {
             return; // one CPU: nothing to keep off
         }
-        let caller = pool.kept_off.expect("the workers were kept off a CPU") as usize;
+        let (caller, _) = pool.kept_off.expect("the workers were kept off a CPU");
+        let caller = caller as usize;
         assert!(allowed.contains(&caller));
         // One worker a CPU other than the caller's; past those, any of the caller's.
         let mut pinned = Vec::new();
@@ -353,6 +359,37 @@ mod tests {
         pinned.sort_unstable();
         pinned.dedup();
         assert_eq!(pinned.len(), allowed.len() - 1, "each on a CPU of its own");
+    }
+
+    /// A worker started after the others (a later frame split more ways) is kept off the
+    /// caller's CPU too, though the caller has not moved.
+    #[cfg(all(target_os = "linux", feature = "cli"))]
+    #[test]
+    fn a_worker_started_later_is_kept_off_the_callers_cpu_too() {
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        // SAFETY: as in the test above.
+        let mut allowed: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        assert_eq!(unsafe { libc::sched_getaffinity(0, size, &mut allowed) }, 0);
+        let cpus = unsafe { libc::CPU_COUNT(&allowed) };
+        if cpus < 2 {
+            return; // one CPU: nothing to keep off
+        }
+        let mut pool = Pool::default();
+        pool.scope(1, |s| s.spawn(|| {}));
+        pool.scope(2, |s| s.spawn(|| {}));
+        let (caller, workers) = pool.kept_off.expect("the workers were kept off a CPU");
+        assert_eq!(workers, 2, "the second worker was seen to");
+        if cpus < 3 {
+            return; // the second worker may go anywhere the caller may
+        }
+        let tid = pool.workers[1].tid.expect("the worker said its id");
+        let mut theirs: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        assert_eq!(
+            unsafe { libc::sched_getaffinity(tid, size, &mut theirs) },
+            0
+        );
+        assert_eq!(unsafe { libc::CPU_COUNT(&theirs) }, 1);
+        assert!(!unsafe { libc::CPU_ISSET(caller as usize, &theirs) });
     }
 
     #[test]
