@@ -157,7 +157,8 @@ impl Pool {
 /// paced frame no faster than one: the 200,500-face sphere 6.66 against 6.63 ms. So
 /// before each split each worker is allowed one of the caller's other CPUs, and any
 /// further workers all its CPUs (a syscall for each worker, made only when the caller
-/// has moved or the pool has grown): 3.34 → 1.98 ms.
+/// has moved or the pool has grown): 3.27 → 2.11 ms a paced frame (3.9–4.7 → 2.5–2.7 on
+/// a busier host).
 #[cfg(all(target_os = "linux", feature = "cli"))]
 mod affinity {
     use super::Pool;
