@@ -102,6 +102,52 @@ fn threads(c: &mut Criterion) {
     }
 }
 
+/// The viewer's case: frames 5 ms apart (only the frame timed), so that the workers
+/// sleep between them; the teapot at 160x48 and the 100,000-triangle sphere at 200x60,
+/// by 1 and 2 threads.
+fn paced(c: &mut Criterion) {
+    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/teapot.obj");
+    let teapot = tty3d::load(&teapot).ok().map(|loaded| fitted(loaded.mesh));
+    let sphere = Some(tty3d::uv_sphere(250, 201));
+    for (name, mesh, (cols, rows)) in [
+        ("teapot/160x48", teapot, (160, 48)),
+        ("sphere-100k/200x60", sphere, (200, 60)),
+    ] {
+        let Some(mesh) = mesh else { continue };
+        let mut group = c.benchmark_group(format!("paced/{name}"));
+        group
+            .sample_size(10)
+            .warm_up_time(Duration::from_millis(20))
+            .measurement_time(Duration::from_millis(500));
+        let camera = Camera {
+            distance: Camera::framing_distance(1.0, Camera::DEFAULT_FOV, cols, 2 * rows),
+            ..Camera::default()
+        };
+        for n in [1, 2] {
+            let options = RenderOptions::default().with_threads(Threads::new(n).expect("1 or 2"));
+            let mut renderer = Renderer::new();
+            let mut fb = Framebuffer::new(cols, 2 * rows);
+            let mut out = Vec::new();
+            group.bench_function(BenchmarkId::from_parameter(n), |b| {
+                b.iter_custom(|iters| {
+                    let mut busy = Duration::ZERO;
+                    for _ in 0..iters {
+                        std::thread::sleep(Duration::from_millis(5));
+                        let start = std::time::Instant::now();
+                        renderer.render(&mesh, &camera, &options, &mut fb);
+                        out.clear();
+                        tty3d::write_ansi(&fb, &mut out);
+                        black_box(out.len());
+                        busy += start.elapsed();
+                    }
+                    busy
+                })
+            });
+        }
+        group.finish();
+    }
+}
+
 /// The whole binary, process start to exit, printing one cube frame at 160x48 to a pipe.
 fn one_frame_process(c: &mut Criterion) {
     let exe = env!("CARGO_BIN_EXE_tty3d");
@@ -144,6 +190,6 @@ fn preview_process(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
-    targets = frames, threads, one_frame_process, preview_process
+    targets = frames, threads, paced, one_frame_process, preview_process
 }
 criterion_main!(benches);
