@@ -14,6 +14,18 @@ fn fitted(mut mesh: Mesh) -> Mesh {
     mesh
 }
 
+/// The teapot of `../shared/models`, fitted; `None` (said on stderr) when it is not there.
+fn teapot() -> Option<Mesh> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/teapot.obj");
+    match tty3d::load(&path) {
+        Ok(loaded) => Some(fitted(loaded.mesh)),
+        Err(e) => {
+            eprintln!("skipped the teapot: {e}");
+            None
+        }
+    }
+}
+
 /// Benchmarks `id` in `group`: `mesh` rendered with `options` at `cols × rows` cells
 /// (framed as the unit sphere) and encoded, buffers reused across iterations.
 fn render_and_encode(
@@ -67,10 +79,8 @@ fn frames(c: &mut Criterion) {
     let sphere = tty3d::uv_sphere(250, 201);
     assert!(sphere.triangle_count() >= 100_000);
     bench_model(c, "sphere-100k", &sphere, &sizes);
-    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/teapot.obj");
-    match tty3d::load(&teapot) {
-        Ok(loaded) => bench_model(c, "teapot", &fitted(loaded.mesh), &[(160, 48)]),
-        Err(e) => eprintln!("skipped the teapot: {e}"),
+    if let Some(teapot) = teapot() {
+        bench_model(c, "teapot", &teapot, &[(160, 48)]);
     }
 }
 
@@ -78,14 +88,7 @@ fn frames(c: &mut Criterion) {
 /// (6,320 faces) at 160x48 by 1 and 2 (the same frames).
 fn threads(c: &mut Criterion) {
     let sphere = tty3d::uv_sphere(250, 201);
-    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/teapot.obj");
-    let teapot = match tty3d::load(&teapot) {
-        Ok(loaded) => Some(fitted(loaded.mesh)),
-        Err(e) => {
-            eprintln!("skipped the teapot: {e}");
-            None
-        }
-    };
+    let teapot = teapot();
     let scenes = [
         ("sphere-100k/200x60", Some(sphere), (200, 60), 3),
         ("teapot/160x48", teapot, (160, 48), 2),
@@ -106,8 +109,7 @@ fn threads(c: &mut Criterion) {
 /// sleep between them; the teapot at 160x48 and the 100,000-triangle sphere at 200x60,
 /// by 1 and 2 threads.
 fn paced(c: &mut Criterion) {
-    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models/teapot.obj");
-    let teapot = tty3d::load(&teapot).ok().map(|loaded| fitted(loaded.mesh));
+    let teapot = teapot();
     let sphere = Some(tty3d::uv_sphere(250, 201));
     for (name, mesh, (cols, rows)) in [
         ("teapot/160x48", teapot, (160, 48)),

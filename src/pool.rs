@@ -181,19 +181,19 @@ mod affinity {
         if unsafe { libc::sched_getaffinity(0, size, &mut allowed) } != 0 {
             return;
         }
-        let others = (0..libc::CPU_SETSIZE as usize)
-            // SAFETY: c < CPU_SETSIZE, inside the set.
-            .filter(|&c| c != here as usize && unsafe { libc::CPU_ISSET(c, &allowed) });
-        let others: Vec<usize> = others.collect();
-        if others.is_empty() {
+        // SAFETY: `allowed` is a cpu_set_t.
+        if unsafe { libc::CPU_COUNT(&allowed) } < 2 {
             return;
         }
-        for (k, worker) in pool.workers.iter().enumerate() {
+        let mut others = (0..libc::CPU_SETSIZE as usize)
+            // SAFETY: c < CPU_SETSIZE, inside the set.
+            .filter(|&c| c != here as usize && unsafe { libc::CPU_ISSET(c, &allowed) });
+        for worker in &pool.workers {
             let Some(tid) = worker.tid else { continue };
             // Workers past the other CPUs' number go wherever the caller may: pinned two
             // to a CPU, three threads on two cores drew the sphere 12% slower.
-            let set = match others.get(k) {
-                Some(&cpu) => {
+            let set = match others.next() {
+                Some(cpu) => {
                     // SAFETY: as above; `cpu` is below CPU_SETSIZE.
                     let mut one: libc::cpu_set_t = unsafe { std::mem::zeroed() };
                     unsafe { libc::CPU_SET(cpu, &mut one) };
