@@ -450,8 +450,20 @@ impl<'a> ObjParser<'a> {
             Some(())
         };
         let mut len = corners.len();
-        for (k, &b) in corners.iter().enumerate() {
+        let mut k = 0;
+        while let Some(&b) = corners.get(k) {
             if b.is_ascii_digit() {
+                // A number's start with eight bytes to read: its digits all at once, when
+                // they are fewer than eight (a byte at a time costs a mispredicted branch
+                // at each number's end).
+                if digits == 0
+                    && let Some(word) = corners[k..].first_chunk::<8>()
+                    && let Some((value, run)) = short_number(u64::from_le_bytes(*word))
+                {
+                    (n, digits) = (value, run);
+                    k += run as usize;
+                    continue;
+                }
                 if digits == 10 {
                     return None; // a long number
                 }
@@ -465,6 +477,7 @@ impl<'a> ObjParser<'a> {
             } else {
                 return None; // `/`, `-`, `#`, `\`, a bad number
             }
+            k += 1;
         }
         if IN_PLACE && len == corners.len() {
             return None; // no LF: the line goes on past the block
@@ -807,6 +820,31 @@ impl<'a> Iterator for Tokens<'a> {
     }
 }
 
+/// The number written by the digits that start `word` (its eight bytes in memory order,
+/// the first the lowest), and how many digits they are; `None` unless they are 1 to 7.
+///
+/// Each byte less `'0'` is its digit; a byte is a digit when that is at most 9. The first
+/// non-digit's high bit is set by `x | (x + 0x76)` in its byte; a carry out of a byte goes
+/// only into the ones after it, so it cannot move the first. The `run` digits, shifted to
+/// the top bytes, read as eight digits with leading zeros `d₀…d₇` (d₀ first, in the lowest
+/// byte), combined
+/// in pairs three times: `10·d₀ + d₁` in each even byte, `100·p₀ + p₁` in each even 16
+/// bits, `10⁴·q₀ + q₁` in the low 32; no lane overflows, so no carry crosses lanes.
+#[inline]
+fn short_number(word: u64) -> Option<(u64, u32)> {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    let x = word ^ (ONES * b'0' as u64);
+    let non_digit = (x | x.wrapping_add(ONES * 0x76)) & (ONES * 0x80);
+    let run = non_digit.trailing_zeros() / 8;
+    if !(1..8).contains(&run) {
+        return None;
+    }
+    let d = x << (64 - 8 * run);
+    let p = (d * 10 + (d >> 8)) & 0x00ff_00ff_00ff_00ff;
+    let q = (p * 100 + (p >> 16)) & 0x0000_ffff_0000_ffff;
+    Some(((q * 10_000 + (q >> 32)) & 0xffff_ffff, run))
+}
+
 /// [`parse_xyz`] of `v` read straight off the line, the three coordinates and what follows
 /// them: each number is parsed where it starts (as [`super::parse_f64`] parses a whole
 /// word: that is its prefix parse and a check that it took the word) and must end a word
@@ -908,6 +946,8 @@ mod tests {
             words in proptest::collection::vec(
                 proptest::sample::select(vec![
                     "1", "2", "3", "4", "5", "6", "05", "0", "-1", "12345678901", "0000000004",
+                    "1234", "1299", "1300", "1301", "0001234", "00000005", "000000012", "987",
+                    "9999999", "12345678",
                     "18446744073709551619", // 2⁶⁴ + 3
                     "1/2", "2//1", "#", "3#", "x", "", " ", "\t", "\x0c", "\x0b", "\r",
                 ]),
@@ -919,15 +959,29 @@ mod tests {
             let path = Path::new("t.obj");
             let (mut fast, mut general) = (ObjParser::new(path), ObjParser::new(path));
             for p in [&mut fast, &mut general] {
-                for v in 0..5 {
+                for v in 0..1300 {
                     p.statement(format!("v {v} 0 {}", v * v).as_bytes(), v + 1).unwrap();
                 }
-                p.statement(b"vn 0 0 1", 6).unwrap();
+                p.statement(b"vn 0 0 1", 1301).unwrap();
             }
-            let a = fast.statement(line.as_bytes(), 7);
-            let b = general.any_statement(line.as_bytes(), 7);
-            proptest::prop_assert_eq!(a, b, "{:?}", line);
+            // Read where it lies too, with what follows it in a block (eight bytes and
+            // more past the last number, so that each is read at once).
+            let block = format!("{line}\nv 1 2 3\n");
+            let mut in_place = ObjParser::new(path);
+            in_place.mesh = fast.mesh.clone();
+            let c = in_place.in_place(block.as_bytes()).map(|(len, added)| (block[..len].to_string(), added));
+            let a = fast.statement(line.as_bytes(), 1302);
+            let b = general.any_statement(line.as_bytes(), 1302);
+            let c_read = c.is_some();
+            if let Some((read, added)) = c {
+                proptest::prop_assert_eq!(read, format!("{line}\n"));
+                proptest::prop_assert_eq!(&added, &b, "{:?}", line);
+            }
+            proptest::prop_assert_eq!(&a, &b, "{:?}", line);
             let faces = |p: &ObjParser| (0..p.mesh.face_count()).map(|i| p.mesh.face(i).to_vec()).collect::<Vec<_>>();
+            if b.is_ok() && c_read {
+                proptest::prop_assert_eq!(faces(&in_place), faces(&general));
+            }
             proptest::prop_assert_eq!(faces(&fast), faces(&general));
         }
 
@@ -1025,6 +1079,18 @@ mod tests {
                 };
                 proptest::prop_assert_eq!(&in_place, &by_lines, "{:?}", String::from_utf8_lossy(&text));
             }
+        }
+
+        /// A number's digits read eight bytes at once are those read one at a time.
+        #[test]
+        fn short_numbers_are_their_digits(
+            bytes in proptest::collection::vec(proptest::sample::select(b"0123456789 \n\t/#-:x\xb0\xff".to_vec()), 8),
+        ) {
+            let word: [u8; 8] = bytes.clone().try_into().unwrap();
+            let run = bytes.iter().take_while(|b| b.is_ascii_digit()).count();
+            let value = bytes[..run].iter().fold(0u64, |n, &d| n * 10 + (d - b'0') as u64);
+            let expected = (1..8).contains(&run).then_some((value, run as u32));
+            proptest::prop_assert_eq!(short_number(u64::from_le_bytes(word)), expected);
         }
 
         /// The words of a line are those of cutting it at its first `#` and splitting at
