@@ -180,14 +180,20 @@ pub fn parse_model(bytes: &[u8], path: &Path) -> Result<Loaded, LoadError> {
 /// [`detect`] told it from the first bytes, the size and `path`'s extension.
 fn read_as(
     format: Option<Format>,
-    reader: impl std::io::BufRead,
+    reader: impl std::io::BufRead + Send,
     size: Option<u64>,
     path: &Path,
     progress: &mut dyn FnMut(u64),
 ) -> Result<Loaded, LoadError> {
     match format {
         Some(Format::Ply) => ply::read_ply(reader, size, path, progress),
-        Some(Format::StlBinary) => stl::read_binary(reader, size, path, progress),
+        Some(Format::StlBinary) => stl::read_binary(
+            reader,
+            size,
+            path,
+            progress,
+            stl::Reading::AsTheMachineAllows,
+        ),
         Some(Format::StlAscii) => stl::read_ascii(reader, path, progress),
         Some(Format::Obj) => obj::read_obj(reader, size, path, progress),
         Some(Format::Gltf) => read_gltf(reader, size, path, progress),

@@ -185,11 +185,12 @@ fn hash((lo, hi): (u64, u64)) -> usize {
 
 /// Reads a binary STL of `size` bytes (a file, whose size is checked against its header
 /// before anything is allocated) or of unknown size (a stream, read as its triangles come).
-pub(super) fn read_binary(
-    mut reader: impl Read,
+pub(super) fn read_binary<R: Read + Send>(
+    mut reader: R,
     size: Option<u64>,
     path: &Path,
     progress: &mut dyn FnMut(u64),
+    mode: Reading,
 ) -> Result<Loaded, LoadError> {
     let invalid = |message: String| LoadError::Invalid {
         path: path.to_path_buf(),
@@ -221,45 +222,53 @@ pub(super) fn read_binary(
     let mut w = Welder::new(reserve / 2);
     w.mesh.reserve_faces(reserve, 3 * reserve);
     let mut skipped = 0usize;
-    // Triangles a batch at a time: every corner's slot is looked up first, so that the
-    // memory reads of a batch overlap instead of waiting one after another.
-    const BATCH: usize = 64;
-    let mut records = vec![0u8; RECORD as usize * BATCH];
-    let mut corners = [Vec3::ZERO; 3 * BATCH];
     let mut t = 0u64;
-    while t < n {
-        let k = (n - t).min(BATCH as u64) as usize;
-        let want = RECORD as usize * k;
-        let got =
-            read_full(&mut reader, &mut records[..want]).map_err(|e| LoadError::io(path, e))?;
-        if got < want {
-            return Err(ended(t + (got / RECORD as usize) as u64));
-        }
-        for (record, c) in records[..want]
-            .chunks_exact(RECORD as usize)
-            .zip(corners.chunks_exact_mut(3))
-        {
-            let f = |k: usize| {
-                f32::from_le_bytes([record[k], record[k + 1], record[k + 2], record[k + 3]])
-            };
-            // Bytes 0..12 are the facet normal, recomputed from the vertices anyway.
-            for (j, corner) in c.iter_mut().enumerate() {
-                *corner = Vec3::new(f(12 + 12 * j), f(16 + 12 * j), f(20 + 12 * j));
-            }
-        }
-        w.touch(&corners[..3 * k]);
-        for c in corners[..3 * k].chunks_exact(3) {
-            match [c[0], c[1], c[2]].map(|p| w.vertex(p)) {
-                [Some(a), Some(b), Some(c)] => {
-                    let _ = w.mesh.add_triangle([a, b, c], 0);
+    // Each run of triangles read is welded in order, so the mesh is the same either way.
+    let mut weld = |corners: &[Vec3]| {
+        // A batch at a time: every corner's slot is looked up first, so that the memory
+        // reads of a batch overlap instead of waiting one after another.
+        for batch in corners.chunks(3 * BATCH) {
+            w.touch(batch);
+            for c in batch.chunks_exact(3) {
+                match [c[0], c[1], c[2]].map(|p| w.vertex(p)) {
+                    [Some(a), Some(b), Some(c)] => {
+                        let _ = w.mesh.add_triangle([a, b, c], 0);
+                    }
+                    _ => skipped += 1,
                 }
-                _ => skipped += 1,
             }
+            if t % 65536 < BATCH as u64 {
+                progress(HEADER + RECORD * t);
+            }
+            t += (batch.len() / 3) as u64;
         }
-        if t % 65536 < BATCH as u64 {
-            progress(HEADER + RECORD * t);
+    };
+    let read = |reader: &mut R, from: u64, records: &mut Vec<u8>, corners: &mut Vec<Vec3>| {
+        let k = (n - from).min(CHUNK as u64) as usize;
+        read_corners(reader, k, records, corners).map_err(|got| match got {
+            Got::Triangles(got) => ended(from + got as u64),
+            Got::Error(e) => LoadError::io(path, e),
+        })
+    };
+    let (mut records, mut corners) = (Vec::new(), Vec::new());
+    // (Without a thread to be had, nothing was read: then the reading is done here.)
+    let alongside = n > CHUNK as u64
+        && match mode {
+            #[cfg(test)]
+            Reading::InTurn => false,
+            #[cfg(test)]
+            Reading::Alongside => true,
+            Reading::AsTheMachineAllows => {
+                std::thread::available_parallelism().is_ok_and(|cpus| cpus.get() > 1)
+            }
+        };
+    if !(alongside && read_alongside(&mut reader, n, &read, &mut weld)?) {
+        let mut from = 0;
+        while from < n {
+            read(&mut reader, from, &mut records, &mut corners)?;
+            weld(&corners);
+            from += (corners.len() / 3) as u64;
         }
-        t += k as u64;
     }
     let none = if n == 0 {
         "the header announces 0 triangles".to_string()
@@ -274,6 +283,104 @@ pub(super) fn read_binary(
         Vec::new(),
         &none,
     )
+}
+
+/// Triangles welded a batch at a time ([`Welder::touch`]).
+const BATCH: usize = 64;
+
+/// Triangles read at a time: 200 KiB of records.
+const CHUNK: usize = 4096;
+
+/// How a binary STL's records are read and decoded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Reading {
+    /// On the thread that welds them, a run at a time (the tests' choice: the loaders
+    /// ask the machine).
+    #[cfg(test)]
+    InTurn,
+    /// On a thread of their own, while the caller's welds the runs read before (more than
+    /// one run of triangles; the kernel's copy of the file and the decoding, a third of
+    /// the load, then take none of the welding's time).
+    #[cfg(test)]
+    Alongside,
+    /// Alongside where the machine has a second CPU for it, else in turn (asked only of
+    /// a file of more than one run).
+    AsTheMachineAllows,
+}
+
+/// Why [`read_corners`] stopped short.
+enum Got {
+    /// The input ended after this many whole triangles.
+    Triangles(usize),
+    /// Reading failed.
+    Error(std::io::Error),
+}
+
+/// Reads `k` triangles' records and leaves their corners in `corners`, three a triangle
+/// in order; `records` is room for the bytes.
+fn read_corners(
+    reader: &mut impl Read,
+    k: usize,
+    records: &mut Vec<u8>,
+    corners: &mut Vec<Vec3>,
+) -> Result<(), Got> {
+    let want = RECORD as usize * k;
+    records.resize(want, 0);
+    let got = read_full(reader, records).map_err(Got::Error)?;
+    if got < want {
+        return Err(Got::Triangles(got / RECORD as usize));
+    }
+    corners.clear();
+    for record in records.chunks_exact(RECORD as usize) {
+        let f =
+            |k: usize| f32::from_le_bytes([record[k], record[k + 1], record[k + 2], record[k + 3]]);
+        // Bytes 0..12 are the facet normal, recomputed from the vertices anyway.
+        for j in 0..3 {
+            corners.push(Vec3::new(f(12 + 12 * j), f(16 + 12 * j), f(20 + 12 * j)));
+        }
+    }
+    Ok(())
+}
+
+/// Reads the `n` triangles by `read` on a thread of its own, and hands each run of them
+/// to `weld` here, in order: two runs read ahead at most, their buffers passed back to
+/// be filled again. An error stops both where `read` met it (the runs before it were
+/// welded, which changes nothing: the load fails). `false`, having read nothing, when
+/// no thread is to be had.
+fn read_alongside<R: Read + Send>(
+    reader: &mut R,
+    n: u64,
+    read: &(impl Fn(&mut R, u64, &mut Vec<u8>, &mut Vec<Vec3>) -> Result<(), LoadError> + Sync),
+    weld: &mut impl FnMut(&[Vec3]),
+) -> Result<bool, LoadError> {
+    use std::sync::mpsc;
+    let (full, runs) = mpsc::sync_channel::<Result<Vec<Vec3>, LoadError>>(2);
+    let (give_back, returned) = mpsc::channel::<Vec<Vec3>>();
+    std::thread::scope(|scope| {
+        let reading = std::thread::Builder::new().spawn_scoped(scope, move || {
+            let mut records = Vec::new();
+            let mut from = 0;
+            while from < n {
+                let mut corners = returned.try_recv().unwrap_or_default();
+                let run = read(reader, from, &mut records, &mut corners).map(|()| corners);
+                let failed = run.is_err();
+                from += CHUNK as u64;
+                // The welder gone (it stopped) or an error sent: nothing more to read.
+                if full.send(run).is_err() || failed {
+                    return;
+                }
+            }
+        });
+        if reading.is_err() {
+            return Ok(false);
+        }
+        for run in runs {
+            let corners = run?;
+            weld(&corners);
+            let _ = give_back.send(corners);
+        }
+        Ok(true)
+    })
 }
 
 /// Reads into `buf` until it is full or the input ends; the bytes read.
@@ -458,6 +565,88 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A binary STL read alongside (on a thread of its own) gives the mesh, the warnings,
+    /// the error and the progress of reading it in turn: files of one run and of several
+    /// (a last one short), with shared corners, −0.0 and NaN among them, whole, and as a
+    /// stream cut off inside a run, at a run's end, and inside the header's count.
+    #[test]
+    fn a_binary_stl_read_alongside_is_read_as_in_turn() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            // xorshift64*: enough to scatter corners over a small pool of positions.
+            seed ^= seed >> 12;
+            seed ^= seed << 25;
+            seed ^= seed >> 27;
+            seed.wrapping_mul(0x2545_f491_4f6c_dd1d)
+        };
+        let pool = [0.0, -0.0, 1.0, 0.5, -2.25, 3.0e-3, f32::NAN];
+        for triangles in [5usize, CHUNK, CHUNK + 1, 2 * CHUNK + 77] {
+            let mut file = vec![7u8; 80];
+            file.extend_from_slice(&(triangles as u32).to_le_bytes());
+            for _ in 0..triangles {
+                file.extend_from_slice(&[0u8; 12]);
+                for _ in 0..9 {
+                    let r = next();
+                    // Mostly pool values (shared corners), NaN rarely, else anything finite.
+                    let c = match r % 64 {
+                        0 => pool[6],
+                        1..=40 => pool[(r >> 8) as usize % 6],
+                        _ => ((r >> 16) % 1000) as f32 * 0.125,
+                    };
+                    file.extend_from_slice(&c.to_le_bytes());
+                }
+                file.extend_from_slice(&[0, 0]);
+            }
+            let whole = file.len();
+            let cuts = [
+                whole,
+                whole - 1,
+                whole - 50,
+                84 + 50 * CHUNK.min(triangles),
+                84 + 17,
+                84,
+            ];
+            for cut in cuts {
+                for size in [Some(cut as u64).filter(|_| cut == whole), None] {
+                    let read = |mode| {
+                        let mut calls = Vec::new();
+                        let loaded = read_binary(
+                            &file[..cut],
+                            size,
+                            Path::new("t.stl"),
+                            &mut |b| calls.push(b),
+                            mode,
+                        );
+                        let summary = match loaded {
+                            Ok(l) => {
+                                let m = &l.mesh;
+                                let xyz: Vec<[u32; 3]> = m
+                                    .positions()
+                                    .iter()
+                                    .map(|p| p.to_array().map(f32::to_bits))
+                                    .collect();
+                                let faces: Vec<Vec<u32>> =
+                                    (0..m.face_count()).map(|i| m.face(i).to_vec()).collect();
+                                format!("{xyz:?} {faces:?} {:?}", l.warnings)
+                            }
+                            Err(e) => e.to_string(),
+                        };
+                        (summary, calls)
+                    };
+                    let in_turn = read(Reading::InTurn);
+                    assert_eq!(
+                        read(Reading::Alongside),
+                        in_turn,
+                        "{triangles} triangles cut at {cut} of {whole}, size {size:?}"
+                    );
+                    if cut == whole {
+                        assert!(!in_turn.0.contains("ends"), "{}", in_turn.0);
+                    }
+                }
+            }
+        }
+    }
 
     /// Equal positions are one vertex, +0.0 and −0.0 too, however often the table grows;
     /// different ones never are.
