@@ -207,6 +207,54 @@ mod affinity {
         }
         pool.kept_off = Some(now);
     }
+
+    /// Allows the calling thread every CPU it may use but `cpu`; nothing when it may use
+    /// fewer than two, or the system does not say.
+    pub(super) fn keep_this_thread_off(cpu: i32) {
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        // SAFETY: an all-zero cpu_set_t is the empty set.
+        let mut allowed: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        // SAFETY: `allowed` is a cpu_set_t of `size` bytes, written by the call.
+        if cpu < 0 || unsafe { libc::sched_getaffinity(0, size, &mut allowed) } != 0 {
+            return;
+        }
+        // SAFETY: `allowed` is a cpu_set_t; `cpu` is checked below CPU_SETSIZE first.
+        let listed = (cpu as usize) < libc::CPU_SETSIZE as usize
+            && unsafe { libc::CPU_ISSET(cpu as usize, &allowed) };
+        // SAFETY: as above.
+        if !listed || unsafe { libc::CPU_COUNT(&allowed) } < 2 {
+            return;
+        }
+        // SAFETY: as above; a failure leaves the thread as it was.
+        unsafe {
+            libc::CPU_CLR(cpu as usize, &mut allowed);
+            libc::sched_setaffinity(0, size, &allowed);
+        }
+    }
+}
+
+/// The CPU a thread was on, for a helper thread it starts to keep off (Linux, in the
+/// build with the viewer; see [`affinity`]): a helper that hands it work, woken or
+/// waking it, is otherwise run on that same CPU, and the two take turns there.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CallerCpu(#[allow(dead_code)] i32);
+
+impl CallerCpu {
+    /// The CPU the calling thread is on now (-1 where that is not known or not used).
+    pub(crate) fn here() -> CallerCpu {
+        #[cfg(all(target_os = "linux", feature = "cli"))]
+        // SAFETY: sched_getcpu has no preconditions.
+        return CallerCpu(unsafe { libc::sched_getcpu() });
+        #[cfg(not(all(target_os = "linux", feature = "cli")))]
+        CallerCpu(-1)
+    }
+
+    /// Allows the calling thread (the helper) every CPU it may use but this one, when it
+    /// may use two or more.
+    pub(crate) fn keep_this_thread_off(self) {
+        #[cfg(all(target_os = "linux", feature = "cli"))]
+        affinity::keep_this_thread_off(self.0);
+    }
 }
 
 /// How long a thread waiting on a channel polls it before it sleeps: longer than the
@@ -309,6 +357,51 @@ mod tests {
         fn send_and_sync<T: Send + Sync>() {}
         send_and_sync::<Pool>();
         send_and_sync::<crate::Renderer>();
+    }
+
+    /// A helper thread keeps off the CPU it is told: all the others it may use are left
+    /// it (the binary STL reader's thread, which took turns with its caller on one CPU).
+    #[cfg(all(target_os = "linux", feature = "cli"))]
+    #[test]
+    fn a_helper_is_kept_off_its_callers_cpu() {
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        let cpus = || {
+            // SAFETY: as in the test below, for the calling thread.
+            let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+            let rc = unsafe { libc::sched_getaffinity(0, size, &mut set) };
+            assert_eq!(rc, 0);
+            (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| unsafe { libc::CPU_ISSET(c, &set) })
+                .collect::<Vec<_>>()
+        };
+        let allowed = cpus();
+        for &off in &allowed {
+            let left = std::thread::scope(|s| {
+                s.spawn(|| {
+                    CallerCpu(off as i32).keep_this_thread_off();
+                    cpus()
+                })
+                .join()
+                .unwrap()
+            });
+            let expected = if allowed.len() < 2 {
+                allowed.clone() // one CPU: nothing to keep off
+            } else {
+                allowed.iter().copied().filter(|&c| c != off).collect()
+            };
+            assert_eq!(left, expected);
+        }
+        // A CPU it may not use, or none known, leaves it as it was.
+        let left = std::thread::scope(|s| {
+            s.spawn(|| {
+                CallerCpu(-1).keep_this_thread_off();
+                cpus()
+            })
+            .join()
+            .unwrap()
+        });
+        assert_eq!(left, allowed);
+        assert_eq!(cpus(), allowed, "the caller is left as it was");
     }
 
     /// Regression: a worker woken by the caller ran on the caller's own CPU, the two

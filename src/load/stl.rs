@@ -243,26 +243,31 @@ pub(super) fn read_binary<R: Read + Send>(
             t += (batch.len() / 3) as u64;
         }
     };
-    let read = |reader: &mut R, from: u64, records: &mut Vec<u8>, corners: &mut Vec<Vec3>| {
-        let k = (n - from).min(CHUNK as u64) as usize;
-        read_corners(reader, k, records, corners).map_err(|got| match got {
+    // The next run of at most `records.len()` triangles, from triangle `from`.
+    let read = |reader: &mut R, from: u64, records: &mut [u8], corners: &mut Vec<Vec3>| {
+        let most = (records.len() / RECORD as usize) as u64;
+        let k = (n - from).min(most) as usize;
+        let records = &mut records[..RECORD as usize * k];
+        read_corners(reader, records, corners).map_err(|got| match got {
             Got::Triangles(got) => ended(from + got as u64),
             Got::Error(e) => LoadError::io(path, e),
         })
     };
-    let (mut records, mut corners) = (Vec::new(), Vec::new());
     // (Without a thread to be had, nothing was read: then the reading is done here.)
-    let alongside = n > CHUNK as u64
-        && match mode {
-            #[cfg(test)]
-            Reading::InTurn => false,
-            #[cfg(test)]
-            Reading::Alongside => true,
-            Reading::AsTheMachineAllows => {
-                std::thread::available_parallelism().is_ok_and(|cpus| cpus.get() > 1)
-            }
-        };
+    let alongside = match mode {
+        #[cfg(test)]
+        Reading::InTurn => false,
+        #[cfg(test)]
+        Reading::Alongside => true,
+        Reading::AsTheMachineAllows => {
+            n >= ALONGSIDE_FROM
+                && std::thread::available_parallelism().is_ok_and(|cpus| cpus.get() > 1)
+        }
+    };
     if !(alongside && read_alongside(&mut reader, n, &read, &mut weld)?) {
+        // A batch at a time, in buffers that touch no fresh memory.
+        let mut records = [0u8; RECORD as usize * BATCH];
+        let mut corners = Vec::with_capacity(3 * BATCH);
         let mut from = 0;
         while from < n {
             read(&mut reader, from, &mut records, &mut corners)?;
@@ -288,8 +293,12 @@ pub(super) fn read_binary<R: Read + Send>(
 /// Triangles welded a batch at a time ([`Welder::touch`]).
 const BATCH: usize = 64;
 
-/// Triangles read at a time: 200 KiB of records.
+/// Triangles read at a time by the thread that reads alongside: 200 KiB of records.
 const CHUNK: usize = 4096;
+
+/// The fewest triangles read alongside: below, starting the thread and the first touch
+/// of its buffers cost more than it saves.
+const ALONGSIDE_FROM: u64 = 1 << 17;
 
 /// How a binary STL's records are read and decoded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -298,13 +307,13 @@ pub(super) enum Reading {
     /// ask the machine).
     #[cfg(test)]
     InTurn,
-    /// On a thread of their own, while the caller's welds the runs read before (more than
-    /// one run of triangles; the kernel's copy of the file and the decoding, a third of
-    /// the load, then take none of the welding's time).
+    /// On a thread of their own, while the caller's welds the runs read before (the
+    /// kernel's copy of the file and the decoding, a third of the load, then take none
+    /// of the welding's time).
     #[cfg(test)]
     Alongside,
-    /// Alongside where the machine has a second CPU for it, else in turn (asked only of
-    /// a file of more than one run).
+    /// Alongside for a file of [`ALONGSIDE_FROM`] triangles or more where the machine
+    /// has a second CPU for it, else in turn.
     AsTheMachineAllows,
 }
 
@@ -316,16 +325,14 @@ enum Got {
     Error(std::io::Error),
 }
 
-/// Reads `k` triangles' records and leaves their corners in `corners`, three a triangle
-/// in order; `records` is room for the bytes.
+/// Fills `records` with whole triangles' records and leaves their corners in `corners`,
+/// three a triangle in order.
 fn read_corners(
     reader: &mut impl Read,
-    k: usize,
-    records: &mut Vec<u8>,
+    records: &mut [u8],
     corners: &mut Vec<Vec3>,
 ) -> Result<(), Got> {
-    let want = RECORD as usize * k;
-    records.resize(want, 0);
+    let want = records.len();
     let got = read_full(reader, records).map_err(Got::Error)?;
     if got < want {
         return Err(Got::Triangles(got / RECORD as usize));
@@ -350,15 +357,17 @@ fn read_corners(
 fn read_alongside<R: Read + Send>(
     reader: &mut R,
     n: u64,
-    read: &(impl Fn(&mut R, u64, &mut Vec<u8>, &mut Vec<Vec3>) -> Result<(), LoadError> + Sync),
+    read: &(impl Fn(&mut R, u64, &mut [u8], &mut Vec<Vec3>) -> Result<(), LoadError> + Sync),
     weld: &mut impl FnMut(&[Vec3]),
 ) -> Result<bool, LoadError> {
     use std::sync::mpsc;
     let (full, runs) = mpsc::sync_channel::<Result<Vec<Vec3>, LoadError>>(2);
     let (give_back, returned) = mpsc::channel::<Vec<Vec3>>();
+    let caller = crate::pool::CallerCpu::here();
     std::thread::scope(|scope| {
         let reading = std::thread::Builder::new().spawn_scoped(scope, move || {
-            let mut records = Vec::new();
+            caller.keep_this_thread_off();
+            let mut records = vec![0u8; RECORD as usize * CHUNK];
             let mut from = 0;
             while from < n {
                 let mut corners = returned.try_recv().unwrap_or_default();
@@ -566,10 +575,11 @@ fn finish(
 mod tests {
     use super::*;
 
-    /// A binary STL read alongside (on a thread of its own) gives the mesh, the warnings,
-    /// the error and the progress of reading it in turn: files of one run and of several
-    /// (a last one short), with shared corners, −0.0 and NaN among them, whole, and as a
-    /// stream cut off inside a run, at a run's end, and inside the header's count.
+    /// A binary STL read alongside (on a thread of its own) gives the mesh, the warnings
+    /// and the progress, or the error, of reading it in turn: files of one run and of
+    /// several (a last one short; past 65,536 triangles, a second progress call), with
+    /// shared corners, −0.0 and NaN among them, whole, and as a stream cut off inside a
+    /// run, at a run's end, and inside the header's count.
     #[test]
     fn a_binary_stl_read_alongside_is_read_as_in_turn() {
         let mut seed = 0x9e37_79b9_7f4a_7c15u64;
@@ -581,7 +591,7 @@ mod tests {
             seed.wrapping_mul(0x2545_f491_4f6c_dd1d)
         };
         let pool = [0.0, -0.0, 1.0, 0.5, -2.25, 3.0e-3, f32::NAN];
-        for triangles in [5usize, CHUNK, CHUNK + 1, 2 * CHUNK + 77] {
+        for triangles in [5usize, CHUNK, CHUNK + 1, 2 * CHUNK + 77, (1 << 16) + 5] {
             let mut file = vec![7u8; 80];
             file.extend_from_slice(&(triangles as u32).to_le_bytes());
             for _ in 0..triangles {
@@ -630,7 +640,12 @@ mod tests {
                                     (0..m.face_count()).map(|i| m.face(i).to_vec()).collect();
                                 format!("{xyz:?} {faces:?} {:?}", l.warnings)
                             }
-                            Err(e) => e.to_string(),
+                            // (A failed load's progress is not compared: read alongside,
+                            // the run that fails is read whole before any of it is welded.)
+                            Err(e) => {
+                                calls.clear();
+                                e.to_string()
+                            }
                         };
                         (summary, calls)
                     };
