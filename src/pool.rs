@@ -237,7 +237,9 @@ mod affinity {
 /// build with the viewer; see [`affinity`]): a helper that hands it work, woken or
 /// waking it, is otherwise run on that same CPU, and the two take turns there.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct CallerCpu(#[allow(dead_code)] i32);
+pub(crate) struct CallerCpu(
+    #[cfg_attr(not(all(target_os = "linux", feature = "cli")), allow(dead_code))] i32,
+);
 
 impl CallerCpu {
     /// The CPU the calling thread is on now (-1 where that is not known or not used).
@@ -392,15 +394,20 @@ mod tests {
             assert_eq!(left, expected);
         }
         // A CPU it may not use, or none known, leaves it as it was.
-        let left = std::thread::scope(|s| {
-            s.spawn(|| {
-                CallerCpu(-1).keep_this_thread_off();
-                cpus()
-            })
-            .join()
-            .unwrap()
-        });
-        assert_eq!(left, allowed);
+        for off in [-1, libc::CPU_SETSIZE - 1, libc::CPU_SETSIZE] {
+            if allowed.contains(&(off as usize)) {
+                continue;
+            }
+            let left = std::thread::scope(|s| {
+                s.spawn(|| {
+                    CallerCpu(off).keep_this_thread_off();
+                    cpus()
+                })
+                .join()
+                .unwrap()
+            });
+            assert_eq!(left, allowed, "{off}");
+        }
         assert_eq!(cpus(), allowed, "the caller is left as it was");
     }
 

@@ -253,7 +253,6 @@ pub(super) fn read_binary<R: Read + Send>(
             Got::Error(e) => LoadError::io(path, e),
         })
     };
-    // (Without a thread to be had, nothing was read: then the reading is done here.)
     let alongside = match mode {
         #[cfg(test)]
         Reading::InTurn => false,
@@ -264,6 +263,7 @@ pub(super) fn read_binary<R: Read + Send>(
                 && std::thread::available_parallelism().is_ok_and(|cpus| cpus.get() > 1)
         }
     };
+    // (Without a thread to be had, nothing was read alongside: then it is read here.)
     if !(alongside && read_alongside(&mut reader, n, &read, &mut weld)?) {
         // A batch at a time, in buffers that touch no fresh memory.
         let mut records = [0u8; RECORD as usize * BATCH];
@@ -338,6 +338,7 @@ fn read_corners(
         return Err(Got::Triangles(got / RECORD as usize));
     }
     corners.clear();
+    corners.reserve(3 * (want / RECORD as usize));
     for record in records.chunks_exact(RECORD as usize) {
         let f =
             |k: usize| f32::from_le_bytes([record[k], record[k + 1], record[k + 2], record[k + 3]]);
