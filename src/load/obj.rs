@@ -826,10 +826,10 @@ impl<'a> Iterator for Tokens<'a> {
 /// Each byte less `'0'` is its digit; a byte is a digit when that is at most 9. The first
 /// non-digit's high bit is set by `x | (x + 0x76)` in its byte; a carry out of a byte goes
 /// only into the ones after it, so it cannot move the first. The `run` digits, shifted to
-/// the top bytes, read as eight digits with leading zeros `d₀…d₇` (d₀ first, in the lowest
-/// byte), combined
-/// in pairs three times: `10·d₀ + d₁` in each even byte, `100·p₀ + p₁` in each even 16
-/// bits, `10⁴·q₀ + q₁` in the low 32; no lane overflows, so no carry crosses lanes.
+/// the top bytes, read as eight digits with leading zeros `d₀…d₇` (d₀ first, in the
+/// lowest byte), combined in pairs three times: `10·d₀ + d₁` in each even byte,
+/// `100·p₀ + p₁` in each even 16 bits, `10⁴·q₀ + q₁` in the low 32; no lane overflows,
+/// so no carry crosses lanes.
 #[inline]
 fn short_number(word: u64) -> Option<(u64, u32)> {
     const ONES: u64 = 0x0101_0101_0101_0101;
