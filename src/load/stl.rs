@@ -296,9 +296,11 @@ const BATCH: usize = 64;
 /// Triangles read at a time by the thread that reads alongside: 200 KiB of records.
 const CHUNK: usize = 4096;
 
-/// The fewest triangles read alongside: below, starting the thread and the first touch
-/// of its buffers cost more than it saves.
-const ALONGSIDE_FROM: u64 = 1 << 17;
+/// The fewest triangles read alongside. Below, a load in a fresh process (a one-frame
+/// run, the viewer's start), whose first touches of the mesh's memory stay on the
+/// welding thread, was no faster for the thread's CPU (200,000 to 400,000 triangles) or
+/// slower (a 6,000-triangle file's frame by 0.9 ms); at 1,000,000 it was 15–25% faster.
+const ALONGSIDE_FROM: u64 = 1 << 19;
 
 /// How a binary STL's records are read and decoded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
