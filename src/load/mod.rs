@@ -144,7 +144,9 @@ pub fn load(path: &Path) -> Result<Loaded, LoadError> {
 /// [`load`], calling `progress(bytes_read, file_size)` now and then while it reads.
 ///
 /// The file is read once, front to back, through a buffer: a text model is never held
-/// in memory whole, so memory is about the size of the mesh.
+/// in memory whole, so memory is about the size of the mesh. A binary STL of 524,288
+/// triangles or more is read on a second thread, where the machine has a second CPU,
+/// while this one merges its corners: the mesh is the same either way.
 pub fn load_with_progress(
     path: &Path,
     progress: &mut dyn FnMut(u64, u64),
