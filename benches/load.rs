@@ -1,7 +1,7 @@
 //! Loading and rendering a model of 1,000,000 triangles, generated here (a finely cut
 //! sphere) and written once as OBJ and as binary STL to a temporary folder.
 //! Also prints the peak memory of the binary rendering each file, next to the size of
-//! the model's vertex and index data.
+//! the model's vertex and index data, and times that one-frame run as a whole process.
 
 use std::hint::black_box;
 use std::io::Write;
@@ -122,6 +122,21 @@ fn load_and_render(c: &mut Criterion) {
             black_box(out.len())
         })
     });
+    // A one-frame run as a whole process: its load is a first one, whose touches of fresh
+    // memory the loops above do not pay.
+    for (name, file) in [("obj", &obj), ("stl-binary", &stl)] {
+        group.bench_function(format!("process/{name}-200x60"), |b| {
+            b.iter(|| {
+                let status = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"))
+                    .arg(file)
+                    .args(["--frame", "--size", "200x60"])
+                    .stdout(std::process::Stdio::null())
+                    .status()
+                    .unwrap();
+                assert!(status.success());
+            })
+        });
+    }
     group.finish();
     let _ = std::fs::remove_dir_all(obj.parent().unwrap());
 }
