@@ -57,15 +57,20 @@ fn write_files(mesh: &Mesh) -> (PathBuf, PathBuf) {
     (obj, stl)
 }
 
-/// Peak resident memory of `tty3d FILE --frame --size 200x60`, in MiB.
-#[allow(clippy::zombie_processes)] // reaped by wait4 below, which also gives its rusage
-fn peak_memory_of_binary(file: &Path) -> f64 {
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"))
+/// `tty3d FILE --frame --size 200x60`, its frame thrown away.
+fn one_frame_of(file: &Path) -> std::process::Command {
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"));
+    command
         .arg(file)
         .args(["--frame", "--size", "200x60"])
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+        .stdout(std::process::Stdio::null());
+    command
+}
+
+/// Peak resident memory of [`one_frame_of`] `file`, in MiB.
+#[allow(clippy::zombie_processes)] // reaped by wait4 below, which also gives its rusage
+fn peak_memory_of_binary(file: &Path) -> f64 {
+    let child = one_frame_of(file).spawn().unwrap();
     let mut status = 0;
     // SAFETY: wait4 on our own child fills `status` and the rusage struct it is given.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
@@ -127,13 +132,7 @@ fn load_and_render(c: &mut Criterion) {
     for (name, file) in [("obj", &obj), ("stl-binary", &stl)] {
         group.bench_function(format!("process/{name}-200x60"), |b| {
             b.iter(|| {
-                let status = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"))
-                    .arg(file)
-                    .args(["--frame", "--size", "200x60"])
-                    .stdout(std::process::Stdio::null())
-                    .status()
-                    .unwrap();
-                assert!(status.success());
+                assert!(one_frame_of(file).status().unwrap().success());
             })
         });
     }

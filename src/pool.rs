@@ -174,17 +174,10 @@ mod affinity {
         if here < 0 || pool.kept_off == Some(now) || pool.workers.is_empty() {
             return;
         }
+        let Some(allowed) = allowed_cpus() else {
+            return;
+        };
         let size = std::mem::size_of::<libc::cpu_set_t>();
-        // SAFETY: an all-zero cpu_set_t is the empty set.
-        let mut allowed: libc::cpu_set_t = unsafe { std::mem::zeroed() };
-        // SAFETY: `allowed` is a cpu_set_t of `size` bytes, written by the call.
-        if unsafe { libc::sched_getaffinity(0, size, &mut allowed) } != 0 {
-            return;
-        }
-        // SAFETY: `allowed` is a cpu_set_t.
-        if unsafe { libc::CPU_COUNT(&allowed) } < 2 {
-            return;
-        }
         let mut others = (0..libc::CPU_SETSIZE as usize)
             // SAFETY: c < CPU_SETSIZE, inside the set.
             .filter(|&c| c != here as usize && unsafe { libc::CPU_ISSET(c, &allowed) });
@@ -211,25 +204,35 @@ mod affinity {
     /// Allows the calling thread every CPU it may use but `cpu`; nothing when it may use
     /// fewer than two, or the system does not say.
     pub(super) fn keep_this_thread_off(cpu: i32) {
-        let size = std::mem::size_of::<libc::cpu_set_t>();
-        // SAFETY: an all-zero cpu_set_t is the empty set.
-        let mut allowed: libc::cpu_set_t = unsafe { std::mem::zeroed() };
-        // SAFETY: `allowed` is a cpu_set_t of `size` bytes, written by the call.
-        if cpu < 0 || unsafe { libc::sched_getaffinity(0, size, &mut allowed) } != 0 {
+        let Some(mut allowed) = allowed_cpus() else {
             return;
-        }
+        };
         // SAFETY: `allowed` is a cpu_set_t; `cpu` is checked below CPU_SETSIZE first.
-        let listed = (cpu as usize) < libc::CPU_SETSIZE as usize
+        let listed = (0..libc::CPU_SETSIZE).contains(&cpu)
             && unsafe { libc::CPU_ISSET(cpu as usize, &allowed) };
-        // SAFETY: as above.
-        if !listed || unsafe { libc::CPU_COUNT(&allowed) } < 2 {
+        if !listed {
             return;
         }
-        // SAFETY: as above; a failure leaves the thread as it was.
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        // SAFETY: as above; `allowed` is a cpu_set_t of `size` bytes. A failure leaves the
+        // thread as it was.
         unsafe {
             libc::CPU_CLR(cpu as usize, &mut allowed);
             libc::sched_setaffinity(0, size, &allowed);
         }
+    }
+
+    /// The CPUs the calling thread may use, when they are two or more and the system says.
+    fn allowed_cpus() -> Option<libc::cpu_set_t> {
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        // SAFETY: an all-zero cpu_set_t is the empty set.
+        let mut allowed: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        // SAFETY: `allowed` is a cpu_set_t of `size` bytes, written by the call.
+        if unsafe { libc::sched_getaffinity(0, size, &mut allowed) } != 0 {
+            return None;
+        }
+        // SAFETY: `allowed` is a cpu_set_t.
+        (unsafe { libc::CPU_COUNT(&allowed) } >= 2).then_some(allowed)
     }
 }
 
