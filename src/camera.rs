@@ -580,8 +580,14 @@ fn slice_extremes<const R: bool, const U: bool>(
             (2, u, true, U),
             (3, u, false, U),
         ] {
-            if wanted && ((high && v > e[k][0]) || (!high && v < e[k][0])) {
-                e[k] = [v, back];
+            if wanted {
+                // Chosen, not branched on: a new extreme comes as often as not.
+                let [kept, kept_back] = e[k];
+                let take = if high { v > kept } else { v < kept };
+                e[k] = [
+                    if take { v } else { kept },
+                    if take { back } else { kept_back },
+                ];
             }
         }
     }

@@ -154,7 +154,7 @@ impl<R: BufRead> Lines<R> {
             None => {
                 // An old Mac file has CRs and no LF: read it up to its CRs.
                 let head = self.reader.fill_buf().map_err(LineError::Io)?;
-                let cr_only = head.contains(&b'\r') && !head.contains(&b'\n');
+                let cr_only = !head.contains(&b'\n') && head.contains(&b'\r');
                 *self.newline.insert(if cr_only { b'\r' } else { b'\n' })
             }
         };
