@@ -272,35 +272,20 @@ impl Camera {
                 0
             }
         };
-        let mut extremes = vec![
-            [
-                [f64::MIN, 0.0],
-                [f64::MAX, 0.0],
-                [f64::MIN, 0.0],
-                [f64::MAX, 0.0]
-            ];
-            SLICES
-        ];
         // Only an axis that does not limit needs them (see `centre` below); most often
         // that is one of the two, and a model that fills both needs no second pass.
         let fills = |k: f64, (hi, lo): (f64, f64)| (hi - lo) / (2.0 * k) >= depth;
         let need = [!fills(a, (hi_r, lo_r)), !fills(b, (hi_u, lo_u))];
         // A loop for each axis that needs them, so that each point is compared only
         // where it counts.
-        match need {
-            [true, true] => slice_extremes::<true, true>(points, place, slice, &mut extremes),
-            [true, false] => slice_extremes::<true, false>(points, place, slice, &mut extremes),
-            [false, true] => slice_extremes::<false, true>(points, place, slice, &mut extremes),
-            [false, false] => {}
-        }
+        let kept = match need {
+            [true, true] => extremes_by_slice::<true, true>(points, place, slice, SLICES),
+            [true, false] => extremes_by_slice::<true, false>(points, place, slice, SLICES),
+            [false, true] => extremes_by_slice::<false, true>(points, place, slice, SLICES),
+            [false, false] => Vec::new(),
+        };
         // Per axis: (coordinate along it, depth) of each slice's highest and lowest point.
-        let candidates: [Vec<[f64; 2]>; 2] = [0, 2].map(|k| {
-            extremes
-                .iter()
-                .flat_map(|e| [e[k], e[k + 1]])
-                .filter(|c| c[0].abs() < f64::MAX / 2.0) // a slice no point fell in
-                .collect()
-        });
+        let candidates = candidates(&kept);
         // (max(c + k·back), min(c − k·back)) along `axis` for slope k, over its candidates.
         let bounds = |axis: usize, k: f64| {
             candidates[axis]
@@ -559,6 +544,41 @@ impl Projection {
     }
 }
 
+/// A slice's extremes: the (coordinate, depth) of its highest and lowest point along R,
+/// then along U.
+type SliceExtremes = [[f64; 2]; 4];
+
+/// The extremes of a slice no point has fallen in yet (which no point's coordinate
+/// reaches: they are f32 at most, however placed).
+const NO_EXTREMES: SliceExtremes = [
+    [f64::MIN, 0.0],
+    [f64::MAX, 0.0],
+    [f64::MIN, 0.0],
+    [f64::MAX, 0.0],
+];
+
+/// Below this many points, [`extremes_by_slice`] sorts them by slice rather than filling
+/// a table of every slice (64 KiB, whose fresh pages cost a small model's one frame
+/// more than all the rest of its framing).
+const FEW_POINTS: usize = 256;
+
+/// [`slice_extremes`] of the points that fall in each slice, for the slices `0..slices`
+/// that some point falls in, in order: by a table of all of them, or for few points by
+/// sorting them by slice. The same extremes either way.
+fn extremes_by_slice<const R: bool, const U: bool>(
+    points: &[Vec3],
+    place: impl Fn(Vec3) -> [f64; 3],
+    slice: impl Fn(f64) -> usize,
+    slices: usize,
+) -> Vec<SliceExtremes> {
+    if points.len() < FEW_POINTS {
+        return few_slice_extremes::<R, U>(points, place, slice);
+    }
+    let mut table = vec![NO_EXTREMES; slices];
+    slice_extremes::<R, U>(points, place, slice, &mut table);
+    table
+}
+
 /// For each point (as `place` puts it, in `slice` of depth), keeps in `extremes[slice]`
 /// the (coordinate, depth) of the highest and lowest point along R (entries 0 and 1,
 /// when `R`) and along U (entries 2 and 3, when `U`). The first of equals is kept.
@@ -567,30 +587,77 @@ fn slice_extremes<const R: bool, const U: bool>(
     points: &[Vec3],
     place: impl Fn(Vec3) -> [f64; 3],
     slice: impl Fn(f64) -> usize,
-    extremes: &mut [[[f64; 2]; 4]],
+    extremes: &mut [SliceExtremes],
 ) {
     for &p in points {
         let [r, u, back] = place(p);
-        let Some(e) = extremes.get_mut(slice(back)) else {
-            continue;
-        };
-        for (k, v, high, wanted) in [
-            (0, r, true, R),
-            (1, r, false, R),
-            (2, u, true, U),
-            (3, u, false, U),
-        ] {
-            if wanted {
-                // Chosen, not branched on: a new extreme comes as often as not.
-                let [kept, kept_back] = e[k];
-                let take = if high { v > kept } else { v < kept };
-                e[k] = [
-                    if take { v } else { kept },
-                    if take { back } else { kept_back },
-                ];
-            }
+        if let Some(e) = extremes.get_mut(slice(back)) {
+            keep_extremes::<R, U>(e, [r, u], back);
         }
     }
+}
+
+/// [`slice_extremes`] with no table of every slice: the points sorted by slice (stably,
+/// so that a slice's points keep their order and the first of equals is the same one),
+/// each slice's extremes kept as its points pass. Only the slices some point falls in.
+fn few_slice_extremes<const R: bool, const U: bool>(
+    points: &[Vec3],
+    place: impl Fn(Vec3) -> [f64; 3],
+    slice: impl Fn(f64) -> usize,
+) -> Vec<SliceExtremes> {
+    let mut placed: Vec<(usize, [f64; 3])> = points
+        .iter()
+        .map(|&p| {
+            let q = place(p);
+            (slice(q[2]), q)
+        })
+        .collect();
+    placed.sort_by_key(|&(s, _)| s);
+    let mut kept: Vec<SliceExtremes> = Vec::new();
+    let mut current = None;
+    for (s, [r, u, back]) in placed {
+        if current != Some(s) {
+            current = Some(s);
+            kept.push(NO_EXTREMES);
+        }
+        if let Some(e) = kept.last_mut() {
+            keep_extremes::<R, U>(e, [r, u], back);
+        }
+    }
+    kept
+}
+
+/// Keeps a point at `[r, u]`, `back` in `e` where it is higher or lower than what `e`
+/// holds along R (when `R`) and along U (when `U`); an equal point is not kept.
+#[inline(always)]
+fn keep_extremes<const R: bool, const U: bool>(e: &mut SliceExtremes, [r, u]: [f64; 2], back: f64) {
+    for (k, v, high, wanted) in [
+        (0, r, true, R),
+        (1, r, false, R),
+        (2, u, true, U),
+        (3, u, false, U),
+    ] {
+        if wanted {
+            // Chosen, not branched on: a new extreme comes as often as not.
+            let [kept, kept_back] = e[k];
+            let take = if high { v > kept } else { v < kept };
+            e[k] = [
+                if take { v } else { kept },
+                if take { back } else { kept_back },
+            ];
+        }
+    }
+}
+
+/// Per axis (R, then U), the (coordinate, depth) of each slice's highest and lowest
+/// point, slice by slice; none for a slice no point fell in, or an axis not asked for.
+fn candidates(kept: &[SliceExtremes]) -> [Vec<[f64; 2]>; 2] {
+    [0, 2].map(|k| {
+        kept.iter()
+            .flat_map(|e| [e[k], e[k + 1]])
+            .filter(|c| c[0].abs() < f64::MAX / 2.0) // a slice no point fell in
+            .collect()
+    })
 }
 
 #[cfg(test)]
@@ -802,6 +869,54 @@ mod tests {
                 e.iter().flatten().flatten().map(|v| v.to_bits()).collect()
             };
             proptest::prop_assert_eq!(bits(&got), bits(&expected));
+        }
+
+        /// A few points' extremes, sorted into their slices, are the table's for the slices
+        /// they fall in, bit for bit, and give the same candidates: the first of equal
+        /// points too, and points in any order of depth.
+        #[test]
+        fn few_points_sorted_by_slice_keep_what_the_table_keeps(
+            points in proptest::collection::vec(
+                proptest::array::uniform3(proptest::prop_oneof![
+                    3 => -2.0f32..2.0,
+                    1 => proptest::strategy::Just(0.5f32),
+                    1 => proptest::strategy::Just(-0.0f32),
+                ]),
+                0..80,
+            ),
+            need in proptest::array::uniform2(proptest::bool::ANY),
+        ) {
+            let points: Vec<Vec3> = points.into_iter().map(Vec3::from).collect();
+            let place = |p: Vec3| [p.x as f64, p.y as f64, p.z as f64 * 0.3];
+            let slice = |back: f64| ((back + 1.0) * 3.0).clamp(0.0, 7.0) as usize;
+            let (few, mut table) = (
+                match need {
+                    [true, true] => few_slice_extremes::<true, true>(&points, place, slice),
+                    [true, false] => few_slice_extremes::<true, false>(&points, place, slice),
+                    [false, true] => few_slice_extremes::<false, true>(&points, place, slice),
+                    [false, false] => few_slice_extremes::<false, false>(&points, place, slice),
+                },
+                vec![NO_EXTREMES; 8],
+            );
+            match need {
+                [true, true] => slice_extremes::<true, true>(&points, place, slice, &mut table),
+                [true, false] => slice_extremes::<true, false>(&points, place, slice, &mut table),
+                [false, true] => slice_extremes::<false, true>(&points, place, slice, &mut table),
+                [false, false] => slice_extremes::<false, false>(&points, place, slice, &mut table),
+            }
+            let mut fallen_in: Vec<usize> = points.iter().map(|&p| slice(place(p)[2])).collect();
+            fallen_in.sort();
+            fallen_in.dedup();
+            let bits = |e: &[[[f64; 2]; 4]]| -> Vec<u64> {
+                e.iter().flatten().flatten().map(|v| v.to_bits()).collect()
+            };
+            let table_fallen_in: Vec<SliceExtremes> = fallen_in.iter().map(|&k| table[k]).collect();
+            proptest::prop_assert_eq!(bits(&few), bits(&table_fallen_in));
+            let both = [candidates(&few), candidates(&table)];
+            let cbits = |c: &[Vec<[f64; 2]>; 2]| -> Vec<u64> {
+                c.iter().flatten().flatten().map(|v| v.to_bits()).collect()
+            };
+            proptest::prop_assert_eq!(cbits(&both[0]), cbits(&both[1]));
         }
     }
 }
