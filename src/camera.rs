@@ -629,6 +629,10 @@ fn few_slice_extremes<const R: bool, const U: bool>(
 
 /// Keeps a point at `[r, u]`, `back` in `e` where it is higher or lower than what `e`
 /// holds along R (when `R`) and along U (when `U`); an equal point is not kept.
+///
+/// (By a branch a comparison: chosen without one, each store waits on the one before
+/// wherever points run on in one slice, and igea's framing took 1.10 → 1.40 ms, though
+/// the bunny's, whose extremes change more often, 0.45 → 0.35.)
 #[inline(always)]
 fn keep_extremes<const R: bool, const U: bool>(e: &mut SliceExtremes, [r, u]: [f64; 2], back: f64) {
     for (k, v, high, wanted) in [
@@ -637,14 +641,8 @@ fn keep_extremes<const R: bool, const U: bool>(e: &mut SliceExtremes, [r, u]: [f
         (2, u, true, U),
         (3, u, false, U),
     ] {
-        if wanted {
-            // Chosen, not branched on: a new extreme comes as often as not.
-            let [kept, kept_back] = e[k];
-            let take = if high { v > kept } else { v < kept };
-            e[k] = [
-                if take { v } else { kept },
-                if take { back } else { kept_back },
-            ];
+        if wanted && ((high && v > e[k][0]) || (!high && v < e[k][0])) {
+            e[k] = [v, back];
         }
     }
 }

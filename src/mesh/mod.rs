@@ -1,8 +1,8 @@
 //! The model: world-space vertices, polygon faces of any size, line segments and materials.
 
-use glam::{Vec2, Vec3, Vec3A};
+use glam::{Vec2, Vec3};
 
-use crate::fmath::greater;
+use crate::fmath::{greater, lesser};
 use crate::framebuffer::Rgb;
 use crate::texture::TextureMap;
 
@@ -159,19 +159,16 @@ fn bounds_of_used(points: &[Vec3], used: Option<&[bool]>) -> Option<(Vec3, Vec3)
         None => *points.first()?,
         Some(marks) => points[marks.iter().position(|&u| u)?],
     };
-    // `lesser` and `greater` of each coordinate, three lanes at once: `b` where it is
-    // less (greater) than `a`, else `a`.
-    let less = |a: Vec3A, b: Vec3A| Vec3A::select(b.cmplt(a), b, a);
-    let more = |a: Vec3A, b: Vec3A| Vec3A::select(b.cmpgt(a), b, a);
-    let seed = Vec3A::from(seed);
+    let less = |a: Vec3, b: Vec3| Vec3::new(lesser(a.x, b.x), lesser(a.y, b.y), lesser(a.z, b.z));
+    let more =
+        |a: Vec3, b: Vec3| Vec3::new(greater(a.x, b.x), greater(a.y, b.y), greater(a.z, b.z));
     let (mut lo, mut hi) = ([seed; 4], [seed; 4]);
     each_used(points, used, |k, p, used| {
-        let p = if used { Vec3A::from(p) } else { seed };
+        let p = if used { p } else { seed };
         lo[k] = less(lo[k], p);
         hi[k] = more(hi[k], p);
     });
-    let (lo, hi) = (lo.into_iter().reduce(less)?, hi.into_iter().reduce(more)?);
-    Some((lo.into(), hi.into()))
+    Some((lo.into_iter().reduce(less)?, hi.into_iter().reduce(more)?))
 }
 
 /// [`farthest`] of the points of `points` that `used` marks, in four sets at a time (the
