@@ -152,10 +152,10 @@ fn paced(c: &mut Criterion) {
 
 /// The whole binary, process start to exit, printing one cube frame at 160x48 to a pipe.
 fn one_frame_process(c: &mut Criterion) {
-    let exe = env!("CARGO_BIN_EXE_tty3d");
+    let exe = process_exe();
     c.bench_function("process/cube-160x48", |b| {
         b.iter(|| {
-            let out = std::process::Command::new(exe)
+            let out = std::process::Command::new(&exe)
                 .args(["cube", "--frame", "--size", "160x48"])
                 .output()
                 .expect("run tty3d");
@@ -167,7 +167,7 @@ fn one_frame_process(c: &mut Criterion) {
 
 /// A file-manager preview: one frame of a real scan at 70x30, process start to exit.
 fn preview_process(c: &mut Criterion) {
-    let exe = env!("CARGO_BIN_EXE_tty3d");
+    let exe = process_exe();
     let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
     for name in ["stanford-bunny.obj", "igea.ply"] {
         let path = models.join(name);
@@ -177,7 +177,7 @@ fn preview_process(c: &mut Criterion) {
         }
         c.bench_function(&format!("process/preview-70x30/{name}"), |b| {
             b.iter(|| {
-                let out = std::process::Command::new(exe)
+                let out = std::process::Command::new(&exe)
                     .arg(&path)
                     .args(["--frame", "--size", "70x30"])
                     .output()
@@ -189,9 +189,72 @@ fn preview_process(c: &mut Criterion) {
     }
 }
 
+/// The binary the process benchmarks run: this build's, or the one `TTY3D_BENCH_EXE` names
+/// (an older build, to time both by the same launcher in one sitting).
+fn process_exe() -> std::ffi::OsString {
+    std::env::var_os("TTY3D_BENCH_EXE").unwrap_or_else(|| env!("CARGO_BIN_EXE_tty3d").into())
+}
+
+/// User + system time of the child processes waited for so far.
+#[cfg(unix)]
+fn children_cpu() -> Duration {
+    // SAFETY: `rusage` is plain integers, for which all zeros is a value, and getrusage
+    // only writes the one it is given.
+    let usage = unsafe {
+        let mut usage: libc::rusage = std::mem::zeroed();
+        libc::getrusage(libc::RUSAGE_CHILDREN, &mut usage);
+        usage
+    };
+    let time = |t: libc::timeval| Duration::new(t.tv_sec as u64, t.tv_usec as u32 * 1000);
+    time(usage.ru_utime) + time(usage.ru_stime)
+}
+
+/// One frame at 160x48 as a whole process, by the CPU time it takes (user + system, as
+/// the kernel counts it for the process from its exec to its exit), for the issue's
+/// one-frame targets: criterion's "time" here is CPU time a run. Started as Rust starts
+/// a command (posix_spawn, a vfork): a launcher that forks a big process instead, such
+/// as Python's `os.fork`, has its child tear down a copy of that process's memory at
+/// exec, which is counted as the child's, about 1.5 ms more a run on the AMD VM.
+#[cfg(unix)]
+fn one_frame_cpu(c: &mut Criterion) {
+    let exe = process_exe();
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
+    let mut group = c.benchmark_group("process-cpu/160x48");
+    for name in ["cube", "stanford-bunny.obj", "igea.ply"] {
+        let model = if name == "cube" {
+            name.into()
+        } else {
+            models.join(name)
+        };
+        if name != "cube" && !model.is_file() {
+            eprintln!("skipped {name}: {} is not here", models.display());
+            continue;
+        }
+        group.bench_function(name, |b| {
+            b.iter_custom(|runs| {
+                let before = children_cpu();
+                for _ in 0..runs {
+                    let status = std::process::Command::new(&exe)
+                        .arg(&model)
+                        .args(["--frame", "--size", "160x48"])
+                        .stdout(std::process::Stdio::null())
+                        .status()
+                        .expect("run tty3d");
+                    assert!(status.success());
+                }
+                children_cpu() - before
+            })
+        });
+    }
+    group.finish();
+}
+
+#[cfg(not(unix))]
+fn one_frame_cpu(_: &mut Criterion) {}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
-    targets = frames, threads, paced, one_frame_process, preview_process
+    targets = frames, threads, paced, one_frame_process, preview_process, one_frame_cpu
 }
 criterion_main!(benches);
