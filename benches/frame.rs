@@ -152,10 +152,9 @@ fn paced(c: &mut Criterion) {
 
 /// The whole binary, process start to exit, printing one cube frame at 160x48 to a pipe.
 fn one_frame_process(c: &mut Criterion) {
-    let exe = process_exe();
     c.bench_function("process/cube-160x48", |b| {
         b.iter(|| {
-            let out = std::process::Command::new(&exe)
+            let out = tty3d_command()
                 .args(["cube", "--frame", "--size", "160x48"])
                 .output()
                 .expect("run tty3d");
@@ -167,7 +166,6 @@ fn one_frame_process(c: &mut Criterion) {
 
 /// A file-manager preview: one frame of a real scan at 70x30, process start to exit.
 fn preview_process(c: &mut Criterion) {
-    let exe = process_exe();
     let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
     for name in ["stanford-bunny.obj", "igea.ply"] {
         let path = models.join(name);
@@ -177,7 +175,7 @@ fn preview_process(c: &mut Criterion) {
         }
         c.bench_function(&format!("process/preview-70x30/{name}"), |b| {
             b.iter(|| {
-                let out = std::process::Command::new(&exe)
+                let out = tty3d_command()
                     .arg(&path)
                     .args(["--frame", "--size", "70x30"])
                     .output()
@@ -189,10 +187,18 @@ fn preview_process(c: &mut Criterion) {
     }
 }
 
-/// The binary the process benchmarks run: this build's, or the one `TTY3D_BENCH_EXE` names
-/// (an older build, to time both by the same launcher in one sitting).
-fn process_exe() -> std::ffi::OsString {
-    std::env::var_os("TTY3D_BENCH_EXE").unwrap_or_else(|| env!("CARGO_BIN_EXE_tty3d").into())
+/// A command to run the binary as a user's shell would: this build's, or the one
+/// `TTY3D_BENCH_EXE` names (an older build, to time both by the same launcher in one
+/// sitting). Without the `LD_LIBRARY_PATH` that `cargo bench` sets (four directories of
+/// the toolchain and `target/`, in each of which, and in their CPU-level subfolders, the
+/// dynamic loader would look for libc and libgcc_s first: 80 failed lookups, about 0.2
+/// ms of every run).
+fn tty3d_command() -> std::process::Command {
+    let exe =
+        std::env::var_os("TTY3D_BENCH_EXE").unwrap_or_else(|| env!("CARGO_BIN_EXE_tty3d").into());
+    let mut command = std::process::Command::new(exe);
+    command.env_remove("LD_LIBRARY_PATH");
+    command
 }
 
 /// User + system time of the child processes waited for so far.
@@ -217,7 +223,6 @@ fn children_cpu() -> Duration {
 /// exec, which is counted as the child's, about 1.5 ms more a run on the AMD VM.
 #[cfg(unix)]
 fn one_frame_cpu(c: &mut Criterion) {
-    let exe = process_exe();
     let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
     let mut group = c.benchmark_group("process-cpu/160x48");
     for name in ["cube", "stanford-bunny.obj", "igea.ply"] {
@@ -234,7 +239,7 @@ fn one_frame_cpu(c: &mut Criterion) {
             b.iter_custom(|runs| {
                 let before = children_cpu();
                 for _ in 0..runs {
-                    let status = std::process::Command::new(&exe)
+                    let status = tty3d_command()
                         .arg(&model)
                         .args(["--frame", "--size", "160x48"])
                         .stdout(std::process::Stdio::null())

@@ -57,10 +57,13 @@ fn write_files(mesh: &Mesh) -> (PathBuf, PathBuf) {
     (obj, stl)
 }
 
-/// `tty3d FILE --frame --size 200x60`, its frame thrown away.
+/// `tty3d FILE --frame --size 200x60`, its frame thrown away; without the
+/// `LD_LIBRARY_PATH` that `cargo bench` sets, in whose directories the dynamic loader
+/// would look for libc first.
 fn one_frame_of(file: &Path) -> std::process::Command {
     let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"));
     command
+        .env_remove("LD_LIBRARY_PATH")
         .arg(file)
         .args(["--frame", "--size", "200x60"])
         .stdout(std::process::Stdio::null());

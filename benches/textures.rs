@@ -108,7 +108,10 @@ fn duck_process(c: &mut Criterion) {
     ] {
         group.bench_function(name, |b| {
             b.iter(|| {
+                // (Without the `LD_LIBRARY_PATH` that `cargo bench` sets, in whose
+                // directories the dynamic loader would look for libc first.)
                 let out = std::process::Command::new(exe)
+                    .env_remove("LD_LIBRARY_PATH")
                     .arg(&path)
                     .args(["--frame", "--size", "160x48", "--color", "truecolor"])
                     .output()
