@@ -558,8 +558,8 @@ const NO_EXTREMES: SliceExtremes = [
 ];
 
 /// Below this many points, [`extremes_by_slice`] sorts them by slice rather than filling
-/// a table of every slice (64 KiB, whose fresh pages cost a small model's one frame
-/// more than all the rest of its framing).
+/// a table of every slice (64 KiB, written and then walked whole: the cube's framing
+/// took 11 µs with it, 1.4 µs without).
 const FEW_POINTS: usize = 256;
 
 /// [`slice_extremes`] of the points that fall in each slice, for the slices `0..slices`
