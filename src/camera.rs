@@ -793,6 +793,53 @@ mod tests {
         }
     }
 
+    /// Points for the slice tests: coordinates in −2..2, with repeated 0.5 and −0.
+    fn sliced_points(most: usize) -> impl proptest::strategy::Strategy<Value = Vec<Vec3>> {
+        use proptest::strategy::Strategy;
+        proptest::collection::vec(
+            proptest::array::uniform3(proptest::prop_oneof![
+                3 => -2.0f32..2.0,
+                1 => proptest::strategy::Just(0.5f32),
+                1 => proptest::strategy::Just(-0.0f32),
+            ]),
+            0..most,
+        )
+        .prop_map(|ps| ps.into_iter().map(Vec3::from).collect())
+    }
+
+    /// The slice tests' placement: x and y as they are, depth a third of z.
+    fn test_place(p: Vec3) -> [f64; 3] {
+        [p.x as f64, p.y as f64, p.z as f64 * 0.3]
+    }
+
+    /// The slice tests' eight slices of depth.
+    fn test_slice(back: f64) -> usize {
+        ((back + 1.0) * 3.0).clamp(0.0, 7.0) as usize
+    }
+
+    /// [`slice_extremes`] of `points` into a table of the eight slices, for the axes `need`s.
+    fn table_extremes(points: &[Vec3], need: [bool; 2]) -> Vec<SliceExtremes> {
+        let (place, slice) = (test_place, test_slice);
+        let mut table = vec![NO_EXTREMES; 8];
+        match need {
+            [true, true] => slice_extremes::<true, true>(points, place, slice, &mut table),
+            [true, false] => slice_extremes::<true, false>(points, place, slice, &mut table),
+            [false, true] => slice_extremes::<false, true>(points, place, slice, &mut table),
+            [false, false] => slice_extremes::<false, false>(points, place, slice, &mut table),
+        }
+        table
+    }
+
+    /// Extremes as bits, to compare exactly.
+    fn bits(extremes: &[SliceExtremes]) -> Vec<u64> {
+        extremes
+            .iter()
+            .flatten()
+            .flatten()
+            .map(|v| v.to_bits())
+            .collect()
+    }
+
     proptest::proptest! {
         /// The identity placement is left out of the framing's passes, and that changes
         /// nothing: the camera is the one framing the points as the identity places them
@@ -829,24 +876,13 @@ mod tests {
         /// both kept, comparing only the axes asked for: the first of equal points too.
         #[test]
         fn a_loop_per_axis_keeps_the_extremes_one_loop_kept(
-            points in proptest::collection::vec(
-                proptest::array::uniform3(proptest::prop_oneof![
-                    3 => -2.0f32..2.0,
-                    1 => proptest::strategy::Just(0.5f32),
-                    1 => proptest::strategy::Just(-0.0f32),
-                ]),
-                0..60,
-            ),
+            points in sliced_points(60),
             need in proptest::array::uniform2(proptest::bool::ANY),
         ) {
-            let points: Vec<Vec3> = points.into_iter().map(Vec3::from).collect();
-            let place = |p: Vec3| [p.x as f64, p.y as f64, p.z as f64 * 0.3];
-            let slice = |back: f64| ((back + 1.0) * 3.0).clamp(0.0, 7.0) as usize;
-            let empty = [[f64::MIN, 0.0], [f64::MAX, 0.0], [f64::MIN, 0.0], [f64::MAX, 0.0]];
-            let mut expected = vec![empty; 8];
+            let mut expected = vec![NO_EXTREMES; 8];
             for &p in &points {
-                let [r, u, back] = place(p);
-                let e = &mut expected[slice(back)];
+                let [r, u, back] = test_place(p);
+                let e = &mut expected[test_slice(back)];
                 for (k, (v, high)) in [(r, true), (r, false), (u, true), (u, false)]
                     .into_iter()
                     .enumerate()
@@ -856,17 +892,7 @@ mod tests {
                     }
                 }
             }
-            let mut got = vec![empty; 8];
-            match need {
-                [true, true] => slice_extremes::<true, true>(&points, place, slice, &mut got),
-                [true, false] => slice_extremes::<true, false>(&points, place, slice, &mut got),
-                [false, true] => slice_extremes::<false, true>(&points, place, slice, &mut got),
-                [false, false] => {}
-            }
-            let bits = |e: &[[[f64; 2]; 4]]| -> Vec<u64> {
-                e.iter().flatten().flatten().map(|v| v.to_bits()).collect()
-            };
-            proptest::prop_assert_eq!(bits(&got), bits(&expected));
+            proptest::prop_assert_eq!(bits(&table_extremes(&points, need)), bits(&expected));
         }
 
         /// A few points' extremes, sorted into their slices, are the table's for the slices
@@ -874,47 +900,26 @@ mod tests {
         /// points too, and points in any order of depth.
         #[test]
         fn few_points_sorted_by_slice_keep_what_the_table_keeps(
-            points in proptest::collection::vec(
-                proptest::array::uniform3(proptest::prop_oneof![
-                    3 => -2.0f32..2.0,
-                    1 => proptest::strategy::Just(0.5f32),
-                    1 => proptest::strategy::Just(-0.0f32),
-                ]),
-                0..80,
-            ),
+            points in sliced_points(80),
             need in proptest::array::uniform2(proptest::bool::ANY),
         ) {
-            let points: Vec<Vec3> = points.into_iter().map(Vec3::from).collect();
-            let place = |p: Vec3| [p.x as f64, p.y as f64, p.z as f64 * 0.3];
-            let slice = |back: f64| ((back + 1.0) * 3.0).clamp(0.0, 7.0) as usize;
-            let (few, mut table) = (
-                match need {
-                    [true, true] => few_slice_extremes::<true, true>(&points, place, slice),
-                    [true, false] => few_slice_extremes::<true, false>(&points, place, slice),
-                    [false, true] => few_slice_extremes::<false, true>(&points, place, slice),
-                    [false, false] => few_slice_extremes::<false, false>(&points, place, slice),
-                },
-                vec![NO_EXTREMES; 8],
-            );
-            match need {
-                [true, true] => slice_extremes::<true, true>(&points, place, slice, &mut table),
-                [true, false] => slice_extremes::<true, false>(&points, place, slice, &mut table),
-                [false, true] => slice_extremes::<false, true>(&points, place, slice, &mut table),
-                [false, false] => slice_extremes::<false, false>(&points, place, slice, &mut table),
-            }
+            let (place, slice) = (test_place, test_slice);
+            let few = match need {
+                [true, true] => few_slice_extremes::<true, true>(&points, place, slice),
+                [true, false] => few_slice_extremes::<true, false>(&points, place, slice),
+                [false, true] => few_slice_extremes::<false, true>(&points, place, slice),
+                [false, false] => few_slice_extremes::<false, false>(&points, place, slice),
+            };
+            let table = table_extremes(&points, need);
             let mut fallen_in: Vec<usize> = points.iter().map(|&p| slice(place(p)[2])).collect();
             fallen_in.sort();
             fallen_in.dedup();
-            let bits = |e: &[[[f64; 2]; 4]]| -> Vec<u64> {
-                e.iter().flatten().flatten().map(|v| v.to_bits()).collect()
-            };
             let table_fallen_in: Vec<SliceExtremes> = fallen_in.iter().map(|&k| table[k]).collect();
             proptest::prop_assert_eq!(bits(&few), bits(&table_fallen_in));
-            let both = [candidates(&few), candidates(&table)];
-            let cbits = |c: &[Vec<[f64; 2]>; 2]| -> Vec<u64> {
-                c.iter().flatten().flatten().map(|v| v.to_bits()).collect()
-            };
-            proptest::prop_assert_eq!(cbits(&both[0]), cbits(&both[1]));
+            let [few, table] = [candidates(&few), candidates(&table)].map(|c| {
+                c.iter().flatten().flatten().map(|v| v.to_bits()).collect::<Vec<u64>>()
+            });
+            proptest::prop_assert_eq!(few, table);
         }
     }
 }
