@@ -90,6 +90,11 @@ pub(super) fn read_obj(
         let triangles = guess(OBJ_BYTES_PER_CORNER) / 3;
         p.mesh.reserve_vertices(guess(OBJ_BYTES_PER_VERTEX));
         p.mesh.reserve_faces(triangles, 3 * triangles);
+        // Three quarters of each guess filled in at once: the guesses run 0.9 to 1.2
+        // times the counts of most models, and to twice them with normals and texture
+        // coordinates, where filling in a page that is never written costs what it saves.
+        p.mesh
+            .fill_in_reserved(guess(OBJ_BYTES_PER_VERTEX) / 4 * 3, 3 * (triangles / 4 * 3));
     }
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;

@@ -176,9 +176,16 @@ pub(super) fn read_ply(
         // Room for what the counts promise, once they are known to fit in the file (a
         // record takes at least a byte); a stream's buffers grow as its data comes.
         if let Some(count) = size.map(|_| e.count as usize) {
+            // (Filled in at once too: see `Mesh::fill_in_reserved`.)
             match kind {
-                Kind::Vertex => built.mesh.reserve_vertices(count),
-                Kind::Face => built.mesh.reserve_faces(count, 3 * count),
+                Kind::Vertex => {
+                    built.mesh.reserve_vertices(count);
+                    built.mesh.fill_in_reserved(count, 0);
+                }
+                Kind::Face => {
+                    built.mesh.reserve_faces(count, 3 * count);
+                    built.mesh.fill_in_reserved(0, 3 * count);
+                }
                 Kind::Strips | Kind::Other => {}
             }
         }
@@ -568,6 +575,7 @@ impl Builder {
     fn strip_room(&mut self, items: u64) {
         let items = items.min(u32::MAX as u64) as usize;
         self.mesh.reserve_faces(items, 3 * items);
+        self.mesh.fill_in_reserved(0, 3 * items);
     }
 
     /// The next index of a record's triangle strips: v0 v1 v2 v3 … make (v0 v1 v2),

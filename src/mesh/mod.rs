@@ -171,6 +171,37 @@ fn bounds_of_used(points: &[Vec3], used: Option<&[bool]>) -> Option<(Vec3, Vec3)
     Some((lo.into_iter().reduce(less)?, hi.into_iter().reduce(more)?))
 }
 
+/// Has the system fill in the whole pages of the first `count` elements of `v`'s spare
+/// capacity, as [`Mesh::fill_in_reserved`] says.
+fn fill_in_spare<T>(v: &mut Vec<T>, count: usize) {
+    let spare = v.spare_capacity_mut();
+    let room = count.min(spare.len());
+    let spare = &mut spare[..room];
+    #[cfg(all(target_os = "linux", feature = "cli"))]
+    {
+        const PAGE: usize = 4096;
+        let start = spare.as_mut_ptr() as usize;
+        let end = start + std::mem::size_of_val(spare);
+        // The whole pages inside the room (a part page at either end comes by a fault).
+        let (first, last) = (start.next_multiple_of(PAGE), end / PAGE * PAGE);
+        if last > first {
+            // SAFETY: the range lies inside `v`'s allocation, which this borrow keeps
+            // alive and unshared; MADV_POPULATE_WRITE only makes its pages present, as a
+            // write of what they already hold would, and changes no byte. A kernel that
+            // does not know it (before 5.14) returns EINVAL, and nothing happens.
+            unsafe {
+                libc::madvise(
+                    first as *mut libc::c_void,
+                    last - first,
+                    libc::MADV_POPULATE_WRITE,
+                );
+            }
+        }
+    }
+    #[cfg(not(all(target_os = "linux", feature = "cli")))]
+    let _ = spare;
+}
+
 /// [`farthest`] of the points of `points` that `used` marks, in four sets at a time (the
 /// greatest of squared distances, which are never NaN or −0, is the same bits in any
 /// order). A point not used counts as at distance 0.
@@ -552,6 +583,18 @@ impl Mesh {
         self.indices.reserve(corners);
     }
 
+    /// Asks the system to fill in now the memory of the next `vertices` positions and
+    /// `corners` face indices of the room reserved (at most what is reserved), which a
+    /// loader that knows or guesses its counts is about to write: one call for all of
+    /// its pages, rather than a page fault each as they are first written (a page fault
+    /// costs about 2 µs on the VMs measured; filled in, a page costs about 1.3). Only on
+    /// Linux, in the build with `libc`; elsewhere, or on a kernel older than 5.14, the
+    /// pages come by faults as before. The contents do not change.
+    pub(crate) fn fill_in_reserved(&mut self, vertices: usize, corners: usize) {
+        fill_in_spare(&mut self.positions, vertices);
+        fill_in_spare(&mut self.indices, corners);
+    }
+
     /// Gives back the spare capacity of every buffer, once a model is complete.
     pub fn shrink_to_fit(&mut self) {
         self.positions.shrink_to_fit();
@@ -881,6 +924,71 @@ mod tests {
         }
         m.add_face(&[0, 1, 2, 3]).unwrap();
         m
+    }
+
+    /// Filling in reserved room changes nothing a mesh holds or has room for, however
+    /// much is asked for (more than is reserved too), with room of any size.
+    #[test]
+    fn filling_in_reserved_room_changes_nothing() {
+        for (reserved, asked) in [(0, 5), (10, 3), (5_000, 5_000), (100_000, 1 << 30)] {
+            let mut m = square();
+            m.reserve_vertices(reserved);
+            m.reserve_faces(reserved, 3 * reserved);
+            let (positions, indices) = (m.positions.capacity(), m.indices.capacity());
+            let before = m.clone();
+            m.fill_in_reserved(asked, 3 * asked);
+            assert_eq!(m.positions, before.positions);
+            assert_eq!(m.indices, before.indices);
+            assert_eq!(
+                (m.positions.capacity(), m.indices.capacity()),
+                (positions, indices)
+            );
+            // The room is still the vectors' to write.
+            m.add_vertex(Vec3::ONE).unwrap();
+            m.add_face(&[0, 1, 4]).unwrap();
+            assert_eq!(m.positions.len(), 5);
+        }
+    }
+
+    /// The room filled in is written without page faults; the same room not filled in
+    /// faults a page at a time. (Skipped, saying so, on a kernel without the call.)
+    #[cfg(all(target_os = "linux", feature = "cli"))]
+    #[test]
+    fn reserved_room_filled_in_is_written_without_faults() {
+        // This thread's page faults so far.
+        fn faults() -> i64 {
+            // SAFETY: getrusage writes the plain-integer struct it is given.
+            let usage = unsafe {
+                let mut usage: libc::rusage = std::mem::zeroed();
+                libc::getrusage(libc::RUSAGE_THREAD, &mut usage);
+                usage
+            };
+            usage.ru_minflt
+        }
+        let n = 200_000; // 2.4 MB of positions: a fresh mapping of its own
+        let write = |m: &mut Mesh| {
+            let before = faults();
+            for k in 0..n {
+                m.add_vertex(Vec3::splat(k as f32)).unwrap();
+            }
+            faults() - before
+        };
+        let (mut filled, mut plain) = (Mesh::new(), Mesh::new());
+        filled.reserve_vertices(n);
+        plain.reserve_vertices(n);
+        let probe = filled.positions.spare_capacity_mut().as_mut_ptr() as usize;
+        let page = probe.next_multiple_of(4096);
+        // SAFETY: one whole page inside `filled`'s reserved room, which nothing else uses.
+        if unsafe { libc::madvise(page as *mut libc::c_void, 4096, libc::MADV_POPULATE_WRITE) } != 0
+        {
+            eprintln!("skipped: this kernel cannot fill in memory (MADV_POPULATE_WRITE)");
+            return;
+        }
+        filled.fill_in_reserved(n, 0);
+        let (with, without) = (write(&mut filled), write(&mut plain));
+        assert!(without > 400, "{without} faults writing room not filled in");
+        assert!(with < 8, "{with} faults writing room filled in");
+        assert_eq!(filled.positions, plain.positions);
     }
 
     #[test]
