@@ -951,10 +951,13 @@ mod tests {
     }
 
     /// The room filled in is written without page faults; the same room not filled in
-    /// faults a page at a time. (Skipped, saying so, on a kernel without the call.)
+    /// faults a page at a time. (40 MiB each, above the most that glibc's allocator
+    /// serves from memory it has used before, so that both are fresh. Skipped, saying
+    /// so, on a kernel without the call, or one that gives fresh memory in large pages.)
     #[cfg(all(target_os = "linux", feature = "cli"))]
     #[test]
     fn reserved_room_filled_in_is_written_without_faults() {
+        const ROOM: usize = 40 << 20;
         // This thread's page faults so far.
         fn faults() -> i64 {
             // SAFETY: getrusage writes the plain-integer struct it is given.
@@ -965,30 +968,33 @@ mod tests {
             };
             usage.ru_minflt
         }
-        let n = 200_000; // 2.4 MB of positions: a fresh mapping of its own
-        let write = |m: &mut Mesh| {
+        // Faults taken writing a byte in every page of `v`'s spare room.
+        fn write(v: &mut Vec<u8>) -> i64 {
             let before = faults();
-            for k in 0..n {
-                m.add_vertex(Vec3::splat(k as f32)).unwrap();
+            for byte in v.spare_capacity_mut().iter_mut().step_by(4096) {
+                byte.write(1);
             }
             faults() - before
-        };
-        let (mut filled, mut plain) = (Mesh::new(), Mesh::new());
-        filled.reserve_vertices(n);
-        plain.reserve_vertices(n);
-        let probe = filled.positions.spare_capacity_mut().as_mut_ptr() as usize;
-        let page = probe.next_multiple_of(4096);
-        // SAFETY: one whole page inside `filled`'s reserved room, which nothing else uses.
-        if unsafe { libc::madvise(page as *mut libc::c_void, 4096, libc::MADV_POPULATE_WRITE) } != 0
-        {
+        }
+        let (mut filled, mut plain) = (Vec::<u8>::with_capacity(ROOM), Vec::with_capacity(ROOM));
+        let page = (filled.spare_capacity_mut().as_mut_ptr() as usize).next_multiple_of(4096);
+        // SAFETY: one whole page inside `filled`'s room, which nothing else uses.
+        let probe =
+            unsafe { libc::madvise(page as *mut libc::c_void, 4096, libc::MADV_POPULATE_WRITE) };
+        if probe != 0 {
             eprintln!("skipped: this kernel cannot fill in memory (MADV_POPULATE_WRITE)");
             return;
         }
-        filled.fill_in_reserved(n, 0);
+        fill_in_spare(&mut filled, ROOM);
         let (with, without) = (write(&mut filled), write(&mut plain));
-        assert!(without > 400, "{without} faults writing room not filled in");
-        assert!(with < 8, "{with} faults writing room filled in");
-        assert_eq!(filled.positions, plain.positions);
+        if without < 1000 {
+            eprintln!("skipped: fresh memory came in large pages ({without} faults for 40 MiB)");
+            return;
+        }
+        assert!(
+            with < 8,
+            "{with} faults writing room filled in, {without} without"
+        );
     }
 
     #[test]
