@@ -51,6 +51,7 @@ mod fmath;
 mod frame;
 mod framebuffer;
 mod load;
+mod memory;
 mod mesh;
 mod pool;
 mod present;

@@ -13,6 +13,7 @@ use crate::clip::{
     Rect, clip_polygon_near, clip_polygon_rect, clip_segment_near, clip_segment_rect, guard_band,
 };
 use crate::framebuffer::{Framebuffer, Rgb};
+use crate::memory::resize_filled_in;
 use crate::mesh::Mesh;
 use crate::pool::Pool;
 use crate::raster::{DepthPlane, Fixed, PolygonFiller, covers_centre, line_pixels};
@@ -564,12 +565,13 @@ impl Vertices {
         pool: &mut Pool,
     ) {
         let n = mesh.positions().len();
+        // (Their room filled in at once as they first grow: a one-frame run's are new.)
         if dense {
             self.camera_space.clear();
         } else {
-            self.camera_space.resize(n, Vec3::ZERO);
+            resize_filled_in(&mut self.camera_space, n, Vec3::ZERO);
         }
-        self.fixed.resize(n, NOT_SIMPLE);
+        resize_filled_in(&mut self.fixed, n, NOT_SIMPLE);
         // `camera` is empty, or as long as `positions`.
         let one = |positions: &[Vec3], camera: &mut [Vec3], fixed: &mut [Snapped]| {
             let near = view.near();

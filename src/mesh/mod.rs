@@ -4,6 +4,7 @@ use glam::{Vec2, Vec3};
 
 use crate::fmath::{greater, lesser};
 use crate::framebuffer::Rgb;
+use crate::memory::fill_in_spare;
 use crate::texture::TextureMap;
 
 mod closed;
@@ -169,37 +170,6 @@ fn bounds_of_used(points: &[Vec3], used: Option<&[bool]>) -> Option<(Vec3, Vec3)
         hi[k] = more(hi[k], p);
     });
     Some((lo.into_iter().reduce(less)?, hi.into_iter().reduce(more)?))
-}
-
-/// Has the system fill in the whole pages of the first `count` elements of `v`'s spare
-/// capacity, as [`Mesh::fill_in_reserved`] says.
-fn fill_in_spare<T>(v: &mut Vec<T>, count: usize) {
-    let spare = v.spare_capacity_mut();
-    let room = count.min(spare.len());
-    let spare = &mut spare[..room];
-    #[cfg(all(target_os = "linux", feature = "cli"))]
-    {
-        const PAGE: usize = 4096;
-        let start = spare.as_mut_ptr() as usize;
-        let end = start + std::mem::size_of_val(spare);
-        // The whole pages inside the room (a part page at either end comes by a fault).
-        let (first, last) = (start.next_multiple_of(PAGE), end / PAGE * PAGE);
-        if last > first {
-            // SAFETY: the range lies inside `v`'s allocation, which this borrow keeps
-            // alive and unshared; MADV_POPULATE_WRITE only makes its pages present, as a
-            // write of what they already hold would, and changes no byte. A kernel that
-            // does not know it (before 5.14) returns EINVAL, and nothing happens.
-            unsafe {
-                libc::madvise(
-                    first as *mut libc::c_void,
-                    last - first,
-                    libc::MADV_POPULATE_WRITE,
-                );
-            }
-        }
-    }
-    #[cfg(not(all(target_os = "linux", feature = "cli")))]
-    let _ = spare;
 }
 
 /// [`farthest`] of the points of `points` that `used` marks, in four sets at a time (the
@@ -583,13 +553,10 @@ impl Mesh {
         self.indices.reserve(corners);
     }
 
-    /// Asks the system to fill in now the memory of the next `vertices` positions and
-    /// `corners` face indices of the room reserved (at most what is reserved), which a
-    /// loader that knows or guesses its counts is about to write: one call for all of
-    /// its pages, rather than a page fault each as they are first written (a page fault
-    /// costs about 2 µs on the VMs measured; filled in, a page costs about 1.3). Only on
-    /// Linux, in the build with `libc`; elsewhere, or on a kernel older than 5.14, the
-    /// pages come by faults as before. The contents do not change.
+    /// Has the memory of the next `vertices` positions and `corners` face indices of the
+    /// room reserved filled in at once (at most what is reserved; see
+    /// [`fill_in_spare`]), for a loader that knows or guesses its counts and is about to
+    /// write them.
     pub(crate) fn fill_in_reserved(&mut self, vertices: usize, corners: usize) {
         fill_in_spare(&mut self.positions, vertices);
         fill_in_spare(&mut self.indices, corners);
@@ -948,53 +915,6 @@ mod tests {
             m.add_face(&[0, 1, 4]).unwrap();
             assert_eq!(m.positions.len(), 5);
         }
-    }
-
-    /// The room filled in is written without page faults; the same room not filled in
-    /// faults a page at a time. (40 MiB each, above the most that glibc's allocator
-    /// serves from memory it has used before, so that both are fresh. Skipped, saying
-    /// so, on a kernel without the call, or one that gives fresh memory in large pages.)
-    #[cfg(all(target_os = "linux", feature = "cli"))]
-    #[test]
-    fn reserved_room_filled_in_is_written_without_faults() {
-        const ROOM: usize = 40 << 20;
-        // This thread's page faults so far.
-        fn faults() -> i64 {
-            // SAFETY: getrusage writes the plain-integer struct it is given.
-            let usage = unsafe {
-                let mut usage: libc::rusage = std::mem::zeroed();
-                libc::getrusage(libc::RUSAGE_THREAD, &mut usage);
-                usage
-            };
-            usage.ru_minflt
-        }
-        // Faults taken writing a byte in every page of `v`'s spare room.
-        fn write(v: &mut Vec<u8>) -> i64 {
-            let before = faults();
-            for byte in v.spare_capacity_mut().iter_mut().step_by(4096) {
-                byte.write(1);
-            }
-            faults() - before
-        }
-        let (mut filled, mut plain) = (Vec::<u8>::with_capacity(ROOM), Vec::with_capacity(ROOM));
-        let page = (filled.spare_capacity_mut().as_mut_ptr() as usize).next_multiple_of(4096);
-        // SAFETY: one whole page inside `filled`'s room, which nothing else uses.
-        let probe =
-            unsafe { libc::madvise(page as *mut libc::c_void, 4096, libc::MADV_POPULATE_WRITE) };
-        if probe != 0 {
-            eprintln!("skipped: this kernel cannot fill in memory (MADV_POPULATE_WRITE)");
-            return;
-        }
-        fill_in_spare(&mut filled, ROOM);
-        let (with, without) = (write(&mut filled), write(&mut plain));
-        if without < 1000 {
-            eprintln!("skipped: fresh memory came in large pages ({without} faults for 40 MiB)");
-            return;
-        }
-        assert!(
-            with < 8,
-            "{with} faults writing room filled in, {without} without"
-        );
     }
 
     #[test]
