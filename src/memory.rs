@@ -45,6 +45,28 @@ pub(crate) fn resize_filled_in<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
     v.resize(n, value);
 }
 
+/// The calling thread's page faults so far (for tests of what is filled in).
+#[cfg(all(test, target_os = "linux", feature = "cli"))]
+pub(crate) fn thread_page_faults() -> i64 {
+    // SAFETY: getrusage writes the plain-integer struct it is given.
+    let usage = unsafe {
+        let mut usage: libc::rusage = std::mem::zeroed();
+        libc::getrusage(libc::RUSAGE_THREAD, &mut usage);
+        usage
+    };
+    usage.ru_minflt
+}
+
+/// Whether this kernel fills in memory when asked (MADV_POPULATE_WRITE, Linux 5.14), by
+/// asking for one page of `v`'s room (for tests).
+#[cfg(all(test, target_os = "linux", feature = "cli"))]
+pub(crate) fn can_fill_in<T>(v: &mut Vec<T>) -> bool {
+    let page = (v.spare_capacity_mut().as_mut_ptr() as usize).next_multiple_of(4096);
+    // SAFETY: one whole page inside `v`'s room (at least two pages of it, as the caller
+    // reserves), which nothing else uses.
+    unsafe { libc::madvise(page as *mut libc::c_void, 4096, libc::MADV_POPULATE_WRITE) == 0 }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -57,30 +79,16 @@ mod tests {
     #[test]
     fn reserved_room_filled_in_is_written_without_faults() {
         const ROOM: usize = 40 << 20;
-        // This thread's page faults so far.
-        fn faults() -> i64 {
-            // SAFETY: getrusage writes the plain-integer struct it is given.
-            let usage = unsafe {
-                let mut usage: libc::rusage = std::mem::zeroed();
-                libc::getrusage(libc::RUSAGE_THREAD, &mut usage);
-                usage
-            };
-            usage.ru_minflt
-        }
         // Faults taken writing a byte in every page of `v`'s spare room.
         fn write(v: &mut Vec<u8>) -> i64 {
-            let before = faults();
+            let before = thread_page_faults();
             for byte in v.spare_capacity_mut().iter_mut().step_by(4096) {
                 byte.write(1);
             }
-            faults() - before
+            thread_page_faults() - before
         }
         let (mut filled, mut plain) = (Vec::<u8>::with_capacity(ROOM), Vec::with_capacity(ROOM));
-        let page = (filled.spare_capacity_mut().as_mut_ptr() as usize).next_multiple_of(4096);
-        // SAFETY: one whole page inside `filled`'s room, which nothing else uses.
-        let probe =
-            unsafe { libc::madvise(page as *mut libc::c_void, 4096, libc::MADV_POPULATE_WRITE) };
-        if probe != 0 {
+        if !can_fill_in(&mut filled) {
             eprintln!("skipped: this kernel cannot fill in memory (MADV_POPULATE_WRITE)");
             return;
         }

@@ -93,8 +93,11 @@ pub(super) fn read_obj(
         // Three quarters of each guess filled in at once: the guesses run 0.9 to 1.2
         // times the counts of most models, and to twice them with normals and texture
         // coordinates, where filling in a page that is never written costs what it saves.
-        p.mesh
-            .fill_in_reserved(guess(OBJ_BYTES_PER_VERTEX) / 4 * 3, 3 * (triangles / 4 * 3));
+        p.mesh.fill_in_reserved(
+            guess(OBJ_BYTES_PER_VERTEX) / 4 * 3,
+            3 * (triangles / 4 * 3),
+            size as usize,
+        );
     }
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;

@@ -169,7 +169,10 @@ pub(super) fn read_ply(
             offset: header_bytes,
         },
     };
-    let mut built = Builder::default();
+    let mut built = Builder {
+        fill_in_most: size.unwrap_or(0) as usize,
+        ..Builder::default()
+    };
     let mut record = Record::default();
     for e in &elements {
         let kind = Kind::of(&e.name);
@@ -180,11 +183,13 @@ pub(super) fn read_ply(
             match kind {
                 Kind::Vertex => {
                     built.mesh.reserve_vertices(count);
-                    built.mesh.fill_in_reserved(count, 0);
+                    built.mesh.fill_in_reserved(count, 0, built.fill_in_most);
                 }
                 Kind::Face => {
                     built.mesh.reserve_faces(count, 3 * count);
-                    built.mesh.fill_in_reserved(0, 3 * count);
+                    built
+                        .mesh
+                        .fill_in_reserved(0, 3 * count, built.fill_in_most);
                 }
                 Kind::Strips | Kind::Other => {}
             }
@@ -503,6 +508,9 @@ struct Builder {
     /// record is read whole, so that a read error in it comes first, as for faces).
     strip: Strip,
     strip_error: Option<String>,
+    /// The most bytes a buffer's reserved room may be filled in with at once (the
+    /// file's size; none for a stream).
+    fill_in_most: usize,
 }
 
 /// A triangle strip as it is read: its last two vertices and its length so far.
@@ -575,7 +583,7 @@ impl Builder {
     fn strip_room(&mut self, items: u64) {
         let items = items.min(u32::MAX as u64) as usize;
         self.mesh.reserve_faces(items, 3 * items);
-        self.mesh.fill_in_reserved(0, 3 * items);
+        self.mesh.fill_in_reserved(0, 3 * items, self.fill_in_most);
     }
 
     /// The next index of a record's triangle strips: v0 v1 v2 v3 … make (v0 v1 v2),

@@ -221,7 +221,9 @@ pub(super) fn read_binary<R: Read + Send>(
     let reserve = if size.is_some() { n } else { n.min(1 << 16) } as usize;
     let mut w = Welder::new(reserve / 2);
     w.mesh.reserve_faces(reserve, 3 * reserve);
-    w.mesh.fill_in_reserved(0, 3 * reserve);
+    if let Some(size) = size {
+        w.mesh.fill_in_reserved(0, 3 * reserve, size as usize);
+    }
     let mut skipped = 0usize;
     let mut t = 0u64;
     // Each run of triangles read is welded in order, so the mesh is the same either way.

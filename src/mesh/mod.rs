@@ -554,12 +554,14 @@ impl Mesh {
     }
 
     /// Has the memory of the next `vertices` positions and `corners` face indices of the
-    /// room reserved filled in at once (at most what is reserved; see
-    /// [`fill_in_spare`]), for a loader that knows or guesses its counts and is about to
-    /// write them.
-    pub(crate) fn fill_in_reserved(&mut self, vertices: usize, corners: usize) {
-        fill_in_spare(&mut self.positions, vertices);
-        fill_in_spare(&mut self.indices, corners);
+    /// room reserved filled in at once (see [`fill_in_spare`]), for a loader that knows
+    /// or guesses its counts and is about to write them: at most what is reserved, and
+    /// at most `most_bytes` a buffer (a file's size: a header's counts are only known to
+    /// fit in the file, a byte a record, and what is filled in is memory taken at once).
+    pub(crate) fn fill_in_reserved(&mut self, vertices: usize, corners: usize, most_bytes: usize) {
+        let most = |each: usize| most_bytes / each;
+        fill_in_spare(&mut self.positions, vertices.min(most(size_of::<Vec3>())));
+        fill_in_spare(&mut self.indices, corners.min(most(size_of::<u32>())));
     }
 
     /// Gives back the spare capacity of every buffer, once a model is complete.
@@ -903,7 +905,7 @@ mod tests {
             m.reserve_faces(reserved, 3 * reserved);
             let (positions, indices) = (m.positions.capacity(), m.indices.capacity());
             let before = m.clone();
-            m.fill_in_reserved(asked, 3 * asked);
+            m.fill_in_reserved(asked, 3 * asked, usize::MAX);
             assert_eq!(m.positions, before.positions);
             assert_eq!(m.indices, before.indices);
             assert_eq!(
@@ -915,6 +917,52 @@ mod tests {
             m.add_face(&[0, 1, 4]).unwrap();
             assert_eq!(m.positions.len(), 5);
         }
+    }
+
+    /// Filling in stops at the bytes allowed: the room past them is written a fault a
+    /// page, the room before them without. (Skipped as the fill-in test of `memory` is.)
+    #[cfg(all(target_os = "linux", feature = "cli"))]
+    #[test]
+    fn filling_in_stops_at_the_bytes_allowed() {
+        use crate::memory::{can_fill_in, thread_page_faults};
+        const VERTICES: usize = 4 << 20; // 48 MiB: fresh memory
+        const ALLOWED: usize = 8 << 20;
+        let mut m = Mesh::new();
+        m.reserve_vertices(VERTICES);
+        if !can_fill_in(&mut m.positions) {
+            eprintln!("skipped: this kernel cannot fill in memory (MADV_POPULATE_WRITE)");
+            return;
+        }
+        m.fill_in_reserved(VERTICES, 0, ALLOWED);
+        let per = size_of::<Vec3>();
+        let mut faults_writing = |bytes: std::ops::Range<usize>| {
+            let before = thread_page_faults();
+            let room = m.positions.spare_capacity_mut();
+            for v in room[bytes.start / per..bytes.end / per]
+                .iter_mut()
+                .step_by(4096 / per)
+            {
+                v.write(Vec3::ONE);
+            }
+            thread_page_faults() - before
+        };
+        let beyond = faults_writing(ALLOWED + 8192..2 * ALLOWED);
+        let inside = faults_writing(8192..ALLOWED - 8192);
+        // The same 8 MiB not filled in, in memory of its own, for what a page costs here.
+        let mut plain = Vec::<u8>::with_capacity(40 << 20);
+        let before = thread_page_faults();
+        for byte in plain.spare_capacity_mut()[..ALLOWED]
+            .iter_mut()
+            .step_by(4096)
+        {
+            byte.write(1);
+        }
+        if thread_page_faults() - before < 1000 {
+            eprintln!("skipped: fresh memory comes in large pages here");
+            return;
+        }
+        assert!(inside < 8, "{inside} faults inside the bytes allowed");
+        assert!(beyond > 1000, "{beyond} faults beyond the bytes allowed");
     }
 
     #[test]
