@@ -57,6 +57,17 @@ pub(crate) fn thread_page_faults() -> i64 {
     usage.ru_minflt
 }
 
+/// The page faults this thread takes writing `value` into one element of each page of
+/// `room` (for tests of what is filled in).
+#[cfg(all(test, target_os = "linux", feature = "cli"))]
+pub(crate) fn faults_writing<T: Copy>(room: &mut [std::mem::MaybeUninit<T>], value: T) -> i64 {
+    let before = thread_page_faults();
+    for slot in room.iter_mut().step_by((4096 / size_of::<T>()).max(1)) {
+        slot.write(value);
+    }
+    thread_page_faults() - before
+}
+
 /// Whether this kernel fills in memory when asked (MADV_POPULATE_WRITE, Linux 5.14), by
 /// asking for one page of `v`'s room (for tests).
 #[cfg(all(test, target_os = "linux", feature = "cli"))]
@@ -79,21 +90,16 @@ mod tests {
     #[test]
     fn reserved_room_filled_in_is_written_without_faults() {
         const ROOM: usize = 40 << 20;
-        // Faults taken writing a byte in every page of `v`'s spare room.
-        fn write(v: &mut Vec<u8>) -> i64 {
-            let before = thread_page_faults();
-            for byte in v.spare_capacity_mut().iter_mut().step_by(4096) {
-                byte.write(1);
-            }
-            thread_page_faults() - before
-        }
         let (mut filled, mut plain) = (Vec::<u8>::with_capacity(ROOM), Vec::with_capacity(ROOM));
         if !can_fill_in(&mut filled) {
             eprintln!("skipped: this kernel cannot fill in memory (MADV_POPULATE_WRITE)");
             return;
         }
         fill_in_spare(&mut filled, ROOM);
-        let (with, without) = (write(&mut filled), write(&mut plain));
+        let (with, without) = (
+            faults_writing(filled.spare_capacity_mut(), 1),
+            faults_writing(plain.spare_capacity_mut(), 1),
+        );
         if without < 1000 {
             eprintln!("skipped: fresh memory came in large pages ({without} faults for 40 MiB)");
             return;

@@ -87,17 +87,14 @@ pub(super) fn read_obj(
         // (a tenth of the bunny's in one frame). The spare room is given back at the end.
         let guess = |per: u64| (size / per).min(MAX_GUESSED) as usize;
         // Triangles' worth of corners, so that no table of face starts is reserved.
-        let triangles = guess(OBJ_BYTES_PER_CORNER) / 3;
-        p.mesh.reserve_vertices(guess(OBJ_BYTES_PER_VERTEX));
+        let (vertices, triangles) = (guess(OBJ_BYTES_PER_VERTEX), guess(OBJ_BYTES_PER_CORNER) / 3);
+        p.mesh.reserve_vertices(vertices);
         p.mesh.reserve_faces(triangles, 3 * triangles);
         // Three quarters of each guess filled in at once: the guesses run 0.9 to 1.2
         // times the counts of most models, and to twice them with normals and texture
         // coordinates, where filling in a page that is never written costs what it saves.
-        p.mesh.fill_in_reserved(
-            guess(OBJ_BYTES_PER_VERTEX) / 4 * 3,
-            3 * (triangles / 4 * 3),
-            size as usize,
-        );
+        p.mesh
+            .fill_in_reserved(vertices / 4 * 3, 3 * (triangles / 4 * 3), size as usize);
     }
     let mut lines = Lines::new(reader);
     let mut reported = 0u64;

@@ -924,7 +924,7 @@ mod tests {
     #[cfg(all(target_os = "linux", feature = "cli"))]
     #[test]
     fn filling_in_stops_at_the_bytes_allowed() {
-        use crate::memory::{can_fill_in, thread_page_faults};
+        use crate::memory::{can_fill_in, faults_writing};
         const VERTICES: usize = 4 << 20; // 48 MiB: fresh memory
         const ALLOWED: usize = 8 << 20;
         let mut m = Mesh::new();
@@ -935,29 +935,15 @@ mod tests {
         }
         m.fill_in_reserved(VERTICES, 0, ALLOWED);
         let per = size_of::<Vec3>();
-        let mut faults_writing = |bytes: std::ops::Range<usize>| {
-            let before = thread_page_faults();
-            let room = m.positions.spare_capacity_mut();
-            for v in room[bytes.start / per..bytes.end / per]
-                .iter_mut()
-                .step_by(4096 / per)
-            {
-                v.write(Vec3::ONE);
-            }
-            thread_page_faults() - before
+        let mut faults_in = |bytes: std::ops::Range<usize>| {
+            let room = &mut m.positions.spare_capacity_mut()[bytes.start / per..bytes.end / per];
+            faults_writing(room, Vec3::ONE)
         };
-        let beyond = faults_writing(ALLOWED + 8192..2 * ALLOWED);
-        let inside = faults_writing(8192..ALLOWED - 8192);
+        let beyond = faults_in(ALLOWED + 8192..2 * ALLOWED);
+        let inside = faults_in(8192..ALLOWED - 8192);
         // The same 8 MiB not filled in, in memory of its own, for what a page costs here.
         let mut plain = Vec::<u8>::with_capacity(40 << 20);
-        let before = thread_page_faults();
-        for byte in plain.spare_capacity_mut()[..ALLOWED]
-            .iter_mut()
-            .step_by(4096)
-        {
-            byte.write(1);
-        }
-        if thread_page_faults() - before < 1000 {
+        if faults_writing(&mut plain.spare_capacity_mut()[..ALLOWED], 1) < 1000 {
             eprintln!("skipped: fresh memory comes in large pages here");
             return;
         }
