@@ -965,17 +965,33 @@ fn the_trace_notes_each_frame_and_its_view() {
 
 /// Regression: an arrow key cut by the link (`ESC`, then `[D` 50 ms later) quit the
 /// viewer as a lone Escape.
+///
+/// The cut must be shorter than the viewer's wait for the rest (150 ms) to mean
+/// anything, and a busy machine may hold this thread asleep for longer than asked
+/// (once, on a loaded CI machine, so long that the lone `ESC` rightly quit). So the
+/// cut is measured, and a run whose cut came out longer than 100 ms is tried again.
 #[test]
 fn an_arrow_key_cut_by_the_link_turns_and_does_not_quit() {
-    let mut v = Viewer::spawn(&["cube", "--spin", "0"], 160, 24);
-    v.wait_for("the cube", shows_a_model);
-    v.send(b"\x1b");
-    std::thread::sleep(Duration::from_millis(50));
-    v.send(b"[D");
-    v.wait_for("the turned view", |s| status(s).contains("yaw 30°"));
-    assert!(v.child.try_wait().unwrap().is_none(), "the viewer quit");
-    v.send(b"q");
-    assert!(v.wait_exit().success());
+    const MEANT: Duration = Duration::from_millis(100);
+    for _ in 0..8 {
+        let mut v = Viewer::spawn(&["cube", "--spin", "0"], 160, 24);
+        v.wait_for("the cube", shows_a_model);
+        let cut = Instant::now();
+        v.send(b"\x1b");
+        std::thread::sleep(Duration::from_millis(50));
+        v.send(b"[D");
+        if cut.elapsed() > MEANT {
+            let _ = v.child.kill();
+            let _ = v.wait_exit();
+            continue;
+        }
+        v.wait_for("the turned view", |s| status(s).contains("yaw 30°"));
+        assert!(v.child.try_wait().unwrap().is_none(), "the viewer quit");
+        v.send(b"q");
+        assert!(v.wait_exit().success());
+        return;
+    }
+    panic!("the machine never let the two writes come within {MEANT:?} of each other");
 }
 
 /// Regression: the body of a control string (a terminal's answer to a colour query,
