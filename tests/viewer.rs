@@ -172,6 +172,23 @@ impl Viewer {
         w.flush().unwrap();
     }
 
+    /// Sends `parts` with `gap` between them, as a link that cuts one key's bytes
+    /// does: the terminal wrote them whole, so no answer to a status report can come
+    /// between them (the answers wait on the same writer). Returns how long the cut
+    /// took, which a busy machine may stretch past `gap`.
+    fn send_cut(&mut self, parts: &[&[u8]], gap: Duration) -> Duration {
+        let mut w = self.writer.lock().unwrap();
+        let start = Instant::now();
+        for (i, part) in parts.iter().enumerate() {
+            if i > 0 {
+                std::thread::sleep(gap);
+            }
+            w.write_all(part).unwrap();
+            w.flush().unwrap();
+        }
+        start.elapsed()
+    }
+
     fn screen<T>(&self, f: impl FnOnce(&vt100::Screen) -> T) -> T {
         f(self.parser.lock().unwrap().screen())
     }
@@ -967,20 +984,19 @@ fn the_trace_notes_each_frame_and_its_view() {
 /// viewer as a lone Escape.
 ///
 /// The cut must be shorter than the viewer's wait for the rest (150 ms) to mean
-/// anything, and a busy machine may hold this thread asleep for longer than asked
-/// (once, on a loaded CI machine, so long that the lone `ESC` rightly quit). So the
-/// cut is measured, and a run whose cut came out longer than 100 ms is tried again.
+/// anything, and a busy machine may hold this thread asleep for longer than asked. So
+/// the cut is measured, and a run whose cut came out longer than 100 ms is tried
+/// again. (This test once failed on a loaded CI machine for another reason: the
+/// harness wrote the answer to the first frame's status report between the `ESC` and
+/// the `[D`, which a real terminal never does; [`Viewer::send_cut`] keeps them whole.)
 #[test]
 fn an_arrow_key_cut_by_the_link_turns_and_does_not_quit() {
     const MEANT: Duration = Duration::from_millis(100);
     for _ in 0..8 {
         let mut v = Viewer::spawn(&["cube", "--spin", "0"], 160, 24);
         v.wait_for("the cube", shows_a_model);
-        let cut = Instant::now();
-        v.send(b"\x1b");
-        std::thread::sleep(Duration::from_millis(50));
-        v.send(b"[D");
-        if cut.elapsed() > MEANT {
+        let cut = v.send_cut(&[b"\x1b", b"[D"], Duration::from_millis(50));
+        if cut > MEANT {
             let _ = v.child.kill();
             let _ = v.wait_exit();
             continue;
@@ -1004,9 +1020,10 @@ fn a_control_string_from_the_terminal_is_never_keys() {
     v.send(b"\x1b[C");
     v.wait_for("the turned view", |s| status(s).contains("yaw 40°"));
     v.send(b"\x1b]11;rgb:ffff/0000/0000\x1b\\");
-    v.send(b"\x1bP1$r0;1m\x1b\\\x1b]10;rgb:00");
-    std::thread::sleep(Duration::from_millis(30));
-    v.send(b"00/0000/0000\x07");
+    v.send_cut(
+        &[b"\x1bP1$r0;1m\x1b\\\x1b]10;rgb:00", b"00/0000/0000\x07"],
+        Duration::from_millis(30),
+    );
     // Then a key, to know the strings have been read.
     v.send(b"s");
     v.wait_for("the status line gone", |s| !status(s).contains("yaw"));
