@@ -1,14 +1,19 @@
 //! The `tty3d` binary: parse the arguments, load the model, then print one frame or run
 //! the viewer. Errors are handled here, at the edge; a closed pipe is a quiet success.
 
+// On Linux with glibc the process starts at the C `main` below rather than by the Rust
+// runtime's start-up (see `start`); a build of the unit tests keeps its harness's `main`.
+#![cfg_attr(all(target_os = "linux", target_env = "gnu", not(test)), no_main)]
+
 mod cli;
 mod output;
 mod record;
 mod sheet;
+#[cfg(all(target_os = "linux", target_env = "gnu", not(test)))]
+mod start;
 mod viewer;
 
 use std::io::{self, IsTerminal};
-use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
@@ -16,13 +21,32 @@ use clap::Parser;
 use cli::Args;
 use tty3d::Camera;
 
-fn main() -> ExitCode {
+/// The process's start (see `start`): what the runtime's start-up did that the binary
+/// needs, then [`tty3d_main`], whose panic ends the process with status 101 after the
+/// panic hook has reported it, as under the runtime; then standard output flushed, as the
+/// runtime flushes it at exit (clap's `--help` goes through it).
+#[cfg(all(target_os = "linux", target_env = "gnu", not(test)))]
+#[unsafe(no_mangle)]
+extern "C" fn main(_argc: libc::c_int, _argv: *const *const libc::c_char) -> libc::c_int {
+    start::begin();
+    let code = std::panic::catch_unwind(tty3d_main).unwrap_or(101);
+    let _ = io::Write::flush(&mut io::stdout());
+    code.into()
+}
+
+#[cfg(any(not(all(target_os = "linux", target_env = "gnu")), test))]
+fn main() -> std::process::ExitCode {
+    tty3d_main().into()
+}
+
+/// The whole run, to its exit status: 0, 1 for an error, 2 for a usage error.
+fn tty3d_main() -> u8 {
     let args = match Args::try_parse() {
         Ok(args) => args,
         Err(e) if !e.use_stderr() => {
             // --help and --version: print them as clap does, and succeed.
             let _ = e.print();
-            return ExitCode::SUCCESS;
+            return 0;
         }
         Err(e) => {
             // One line, like every other error: clap's first line without its "error: ".
@@ -41,19 +65,19 @@ fn main() -> ExitCode {
                 format!("{first} {}", more.join(", "))
             };
             output::diagnostic(format_args!("tty3d: error: {message} (see tty3d --help)\n"));
-            return ExitCode::from(2);
+            return 2;
         }
     };
     match run(&args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Ok(()) => 0,
+        Err(e) if is_broken_pipe(&e) => 0,
         Err(e) => {
             output::diagnostic(format_args!("tty3d: error: {e:#}\n"));
             // A command line that asks for too much is a usage error, as a malformed one is.
             if e.downcast_ref::<cli::TooLarge>().is_some() {
-                ExitCode::from(2)
+                2
             } else {
-                ExitCode::FAILURE
+                1
             }
         }
     }

@@ -66,8 +66,9 @@ mod start {
     /// Set before `main` when descriptor 1 was not open.
     pub static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
-    /// Runs with the other ELF constructors, before the Rust runtime's start-up (which
-    /// would open `/dev/null` on a closed standard descriptor).
+    /// Runs with the other ELF constructors, before the process's start-up (the Rust
+    /// runtime's, or the binary's own in `crate::start`), which opens `/dev/null` on a
+    /// closed standard descriptor.
     extern "C" fn check_stdout() {
         // SAFETY: F_GETFD on any descriptor number only reads its flags, or fails.
         if unsafe { libc::fcntl(libc::STDOUT_FILENO, libc::F_GETFD) } == -1 {

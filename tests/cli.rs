@@ -336,6 +336,44 @@ fn an_unwritable_stdout_is_one_line_and_a_failure() {
     }
 }
 
+/// A closed stderr or stdin is not taken by a file tty3d opens: a warning written to a
+/// closed stderr went into the `--output` file, which then held the warning's bytes
+/// (written over by the frame, past its end NULs) before the frame (a start-up that
+/// left the standard descriptors as it found them).
+#[test]
+fn a_closed_stderr_or_stdin_is_not_a_file_opened_later() {
+    if !cfg!(target_os = "linux") {
+        return;
+    }
+    let model = temp_file(
+        "closed-stderr",
+        "lonely.obj",
+        "mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    let model = model.to_str().unwrap();
+    let expected = tty3d(&[model, "--frame", "--size", "20x6"]);
+    assert!(
+        stderr(&expected).contains("nothere.mtl"),
+        "{}",
+        stderr(&expected)
+    );
+    for closed in ["2>&-", "<&-", "<&- 2>&-"] {
+        let out = std::path::Path::new(model).with_extension("txt");
+        let o = Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "exec '{}' '{model}' --frame --size 20x6 --output '{}' {closed}",
+                env!("CARGO_BIN_EXE_tty3d"),
+                out.display()
+            ))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{closed}: {o:?}");
+        let written = std::fs::read(&out).unwrap();
+        assert!(written == expected.stdout, "{closed}: {written:?}");
+    }
+}
+
 /// A full stderr costs neither the frame nor the exit status. Regression: a warning
 /// written into `/dev/full` panicked (status 101) and the frame was lost.
 #[test]
