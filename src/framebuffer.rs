@@ -2,6 +2,7 @@
 
 use std::fmt;
 
+use crate::memory::resize_filled_in;
 use crate::shade::{linear_to_srgb, srgb_to_linear};
 
 /// An sRGB colour, 8 bits a channel.
@@ -134,11 +135,16 @@ impl Framebuffer {
     /// A cleared buffer of `width × height` pixels.
     pub fn new(width: u32, height: u32) -> Self {
         let n = width as usize * height as usize;
+        // Both buffers are written whole at once: their pages filled in by one call each
+        // rather than by a fault a page (a one-frame run's buffers are new).
+        let (mut colour, mut depth) = (Vec::new(), Vec::new());
+        resize_filled_in(&mut colour, n, NONE_KEY);
+        resize_filled_in(&mut depth, n, 0.0);
         Framebuffer {
             width,
             height,
-            colour: vec![NONE_KEY; n],
-            depth: vec![0.0; n],
+            colour,
+            depth,
         }
     }
 
