@@ -66,19 +66,29 @@ mod start {
     /// Set before `main` when descriptor 1 was not open.
     pub static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
-    /// Runs with the other ELF constructors, before the process's start-up (the Rust
-    /// runtime's, or the binary's own in `crate::start`), which opens `/dev/null` on a
-    /// closed standard descriptor.
-    extern "C" fn check_stdout() {
-        // SAFETY: F_GETFD on any descriptor number only reads its flags, or fails.
-        if unsafe { libc::fcntl(libc::STDOUT_FILENO, libc::F_GETFD) } == -1 {
-            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+    /// Runs with the other ELF constructors, before `main` and before anything opens a
+    /// file: notes whether stdout was closed, then gives each closed standard descriptor
+    /// `/dev/null`, so that no file opened later takes its number and its output (a
+    /// warning written into the `--output` file). The Rust runtime's start-up would do
+    /// the same; the binary's own start on glibc (`crate::start`) does not.
+    extern "C" fn check_standard_descriptors() {
+        for fd in [libc::STDIN_FILENO, libc::STDOUT_FILENO, libc::STDERR_FILENO] {
+            // SAFETY: F_GETFD on any descriptor number only reads its flags, or fails.
+            if unsafe { libc::fcntl(fd, libc::F_GETFD) } == -1 {
+                if fd == libc::STDOUT_FILENO {
+                    STDOUT_CLOSED.store(true, Ordering::Relaxed);
+                }
+                // The lowest free number is this one, as the ones before it are open. If
+                // the open fails, the descriptor stays closed, and writing to it fails.
+                // SAFETY: a NUL-terminated path and plain flags.
+                unsafe { libc::open(c"/dev/null".as_ptr(), libc::O_RDWR) };
+            }
         }
     }
 
     #[used]
     #[unsafe(link_section = ".init_array")]
-    static CHECK_STDOUT: extern "C" fn() = check_stdout;
+    static CHECK_STANDARD_DESCRIPTORS: extern "C" fn() = check_standard_descriptors;
 }
 
 /// Where a frame goes: standard output, or a file named by `--output` that was opened

@@ -4,28 +4,19 @@
 //! That start-up reads `/proc/self/maps` to find the main thread's stack, maps an
 //! alternate signal stack and installs handlers that report a stack overflow by name: 0.1
 //! ms of CPU and wall time, a tenth of a one-frame run of the cube, paid again by every
-//! preview a file manager or fzf starts. The binary needs only the rest of it, done here
-//! in a few system calls: the standard descriptors made valid and `SIGPIPE` ignored (so a
-//! closed pipe is an error from `write`, which `main` takes for a quiet success). The
-//! arguments are still read by the standard library (glibc hands them to its ELF
-//! constructor), and `main` flushes its standard output and turns a panic into exit
-//! status 101 as the runtime did. A stack overflow is now a plain `SIGSEGV`, past the
-//! kernel's guard gap, rather than a message first. On other systems, musl's among them
-//! (whose constructors get no arguments), the runtime starts the process as usual.
+//! preview a file manager or fzf starts. The binary needs only the rest of it: the
+//! standard descriptors made valid (by an ELF constructor in `output`, which runs on every
+//! Linux build) and `SIGPIPE` ignored, here (so a closed pipe is an error from `write`,
+//! which `main` takes for a quiet success). The arguments are still read by the standard
+//! library (glibc hands them to its ELF constructor), and `main` flushes its standard
+//! output and turns a panic into exit status 101 as the runtime did. A stack overflow is
+//! now a plain `SIGSEGV`, past the kernel's guard gap, rather than a message first. On
+//! other systems, musl's among them (whose constructors get no arguments), the runtime
+//! starts the process as usual.
 
-/// What the runtime's start-up did that the binary relies on.
+/// What the runtime's start-up did that the binary relies on and that no ELF constructor
+/// has done before `main` (the standard descriptors are made valid by one in `output`).
 pub fn begin() {
-    for fd in [libc::STDIN_FILENO, libc::STDOUT_FILENO, libc::STDERR_FILENO] {
-        // SAFETY: F_GETFD on any descriptor number only reads its flags, or fails.
-        if unsafe { libc::fcntl(fd, libc::F_GETFD) } == -1 {
-            // A closed standard descriptor gets /dev/null, as the runtime gives it, so that
-            // no file opened later takes its number and its output. (The lowest free
-            // number is this one, as the ones before it are open.) If that fails, it
-            // stays closed: writing to it fails, which is reported where it matters.
-            // SAFETY: a NUL-terminated path and plain flags.
-            unsafe { libc::open(c"/dev/null".as_ptr(), libc::O_RDWR) };
-        }
-    }
     // SAFETY: setting a signal's disposition to "ignore" runs no code of ours.
     unsafe { libc::signal(libc::SIGPIPE, libc::SIG_IGN) };
 }
