@@ -374,6 +374,24 @@ fn a_closed_stderr_or_stdin_is_not_a_file_opened_later() {
     }
 }
 
+/// On Linux with glibc the binary carries its own unwinder rather than asking the dynamic
+/// loader for `libgcc_s.so.1` at every start (the name would be in its table of the
+/// shared objects it needs), and it still runs.
+#[test]
+fn the_binary_does_not_load_libgcc_s_at_start() {
+    if !cfg!(all(target_os = "linux", target_env = "gnu")) {
+        return;
+    }
+    let binary = std::fs::read(env!("CARGO_BIN_EXE_tty3d")).unwrap();
+    let needle = b"libgcc_s.so";
+    assert!(!binary.windows(needle.len()).any(|w| w == needle));
+    assert!(
+        tty3d(&["cube", "--frame", "--size", "8x4"])
+            .status
+            .success()
+    );
+}
+
 /// A full stderr costs neither the frame nor the exit status. Regression: a warning
 /// written into `/dev/full` panicked (status 101) and the frame was lost.
 #[test]
