@@ -76,7 +76,7 @@ fn start(args: &[&str], rate: Option<f64>) -> Session {
             pixel_height: 0,
         })
         .expect("a pty");
-    let trace = std::env::temp_dir().join(format!(
+    let trace = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
         "tty3d-link-{}-{}.trace",
         std::process::id(),
         args.join("_").replace('/', "_")

@@ -28,7 +28,8 @@ fn big_sphere() -> Mesh {
 }
 
 fn write_files(mesh: &Mesh) -> (PathBuf, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("tty3d-bench-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("tty3d-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let obj = dir.join("sphere-1m.obj");
     let mut w = std::io::BufWriter::new(std::fs::File::create(&obj).unwrap());

@@ -91,7 +91,8 @@ fn duck_process(c: &mut Criterion) {
         return;
     };
     // The same mesh without its material library: the untextured reference.
-    let plain = std::env::temp_dir().join(format!("tty3d-bench-duck-{}.obj", std::process::id()));
+    let plain = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("tty3d-bench-duck-{}.obj", std::process::id()));
     let stripped: String = obj
         .lines()
         .filter(|l| !l.starts_with("mtllib") && !l.starts_with("usemtl"))

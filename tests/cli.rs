@@ -24,7 +24,7 @@ fn stderr(o: &Output) -> String {
 
 /// A file in a fresh temporary folder for this test.
 fn temp_file(test: &str, name: &str, contents: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tty3d-cli-{test}-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-cli-{test}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
     std::fs::write(&path, contents).unwrap();
@@ -453,7 +453,7 @@ fn endless_input_and_huge_frames_stay_within_a_memory_cap() {
         eprintln!("endless_input_and_huge_frames_stay_within_a_memory_cap: no /dev/zero, skipped");
         return;
     }
-    let dir = std::env::temp_dir().join(format!("tty3d-capped-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-capped-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let zero = dir.join("zero.obj");
     let _ = std::fs::remove_file(&zero);
@@ -704,7 +704,8 @@ fn lighting_flags() {
 #[test]
 fn one_frame_runs_no_other_program() {
     use std::os::unix::fs::PermissionsExt;
-    let marker = std::env::temp_dir().join(format!("tty3d-cli-tput-ran-{}", std::process::id()));
+    let marker =
+        crate::common::scratch().join(format!("tty3d-cli-tput-ran-{}", std::process::id()));
     let _ = std::fs::remove_file(&marker);
     let fake = temp_file(
         "tput",
@@ -809,7 +810,7 @@ fn up_turns_a_z_up_model_upright() {
 /// other, and --no-textures changes its picture.
 #[test]
 fn a_textured_model_takes_every_output_option() {
-    let dir = std::env::temp_dir().join(format!("tty3d-cli-tex-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-cli-tex-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // A 2x1 PNG, red and blue, written by hand: 8-bit RGB, stored deflate blocks.
     let png = crate::common::png_image(2, 1, &[255, 0, 0, 0, 0, 255]);
@@ -949,7 +950,7 @@ fn decode_png(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
 /// a block of image pixels shaped like it, the background transparent.
 #[test]
 fn output_png_is_the_frame_scaled_by_its_block() {
-    let dir = std::env::temp_dir().join(format!("tty3d-cli-png-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-cli-png-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("torus.png");
     let args = ["torus", "--size", "30x10", "--yaw", "20"];
@@ -1023,7 +1024,7 @@ fn an_unwritable_output_fails_before_rendering() {
         stderr(&o),
         "tty3d: error: cannot write /no/such/dir/f.png: No such file or directory (os error 2)\n"
     );
-    let dir = std::env::temp_dir().join(format!("tty3d-cli-out-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-cli-out-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("never.png");
     let o = tty3d(&["/no/such/model.obj", "--output", png.to_str().unwrap()]);
@@ -1037,7 +1038,7 @@ fn an_unwritable_output_fails_before_rendering() {
 /// real asciinema client where it is installed (`pip install asciinema`).
 #[test]
 fn a_recording_is_an_asciicast_that_ends_on_the_exact_frame() {
-    let dir = std::env::temp_dir().join(format!("tty3d-cli-cast-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-cli-cast-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cast = dir.join("spin.cast");
     let size = ["--size", "40x12"];
@@ -1252,7 +1253,7 @@ fn a_contact_sheet_tiles_models_and_names_them() {
 /// cells as the text, and only colours the text uses.
 #[test]
 fn output_html_is_the_frame_as_a_page() {
-    let dir = std::env::temp_dir().join(format!("tty3d-cli-html-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-cli-html-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let page = dir.join("torus.html");
     let args = ["torus", "--size", "40x12", "--color", "truecolor"];

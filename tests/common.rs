@@ -4,6 +4,12 @@ use std::path::PathBuf;
 
 use tty3d::{Camera, Framebuffer, Mesh, Mode, RenderOptions, Renderer};
 
+/// Where the tests write their files: a folder in the target directory that Cargo gives
+/// integration tests, so that a run leaves nothing in the system's temporary folder.
+pub fn scratch() -> PathBuf {
+    PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+}
+
 /// Renders `mesh` (fitted to the unit sphere) at `cols × rows` cells from (yaw, pitch),
 /// framed as the binary frames it by default.
 pub fn frame(mesh: &Mesh, cols: u32, rows: u32, yaw: f32, pitch: f32, mode: Mode) -> Framebuffer {

@@ -253,7 +253,7 @@ fn snapshots_in_each_mode() {
 /// material's highlight off.
 #[test]
 fn the_options_specular_wins_over_the_materials() {
-    let dir = std::env::temp_dir().join(format!("tty3d-ks-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-ks-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let sphere = tty3d::uv_sphere(24, 16);
     let mut obj = String::from("mtllib shiny.mtl\nusemtl shiny\n");

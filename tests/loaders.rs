@@ -9,7 +9,7 @@ use crate::common::frame;
 
 /// A file in this test's own temporary folder.
 fn file(test: &str, name: &str, bytes: &[u8]) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tty3d-load-{test}-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-load-{test}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
     std::fs::write(&path, bytes).unwrap();
@@ -509,7 +509,7 @@ fn odd_input_gets_a_message_that_says_what_is_wrong() {
         )]
     );
     // A folder.
-    let dir = std::env::temp_dir();
+    let dir = crate::common::scratch();
     assert_eq!(
         error(&dir),
         format!("{}: is a folder, not a model file", dir.display())

@@ -172,7 +172,7 @@ fn lf_previews_a_model_with_the_contrib_script() {
         eprintln!("skipped: lf is not installed (apt-get install lf)");
         return;
     };
-    let dir = std::env::temp_dir().join(format!("tty3d-lf-real-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-lf-real-{}", std::process::id()));
     let config = dir.join("config/lf");
     let models = dir.join("models");
     std::fs::create_dir_all(&config).unwrap();
@@ -229,7 +229,7 @@ fn the_lf_previewer_draws_models_and_passes_other_files_through() {
         bin_dir.display(),
         std::env::var("PATH").unwrap_or_default()
     );
-    let dir = std::env::temp_dir().join(format!("tty3d-lf-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-lf-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let model = dir.join("Tri.OBJ");
     std::fs::write(&model, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();

@@ -14,7 +14,7 @@ use crate::common::{maybe_png, png_image, shared_models};
 
 /// A file in this test's own temporary folder.
 fn file(test: &str, name: &str, bytes: &[u8]) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tty3d-tex-{test}-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-tex-{test}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
     std::fs::write(&path, bytes).unwrap();

@@ -641,7 +641,7 @@ fn a_slow_load_shows_progress_on_a_terminal() {
     // A sphere of about 1,100,000 triangles as OBJ text: slow enough to load in a test
     // build, with room to spare (600,000 took 0.87 s once the OBJ reader got faster, near
     // the 0.7 s this test needs to be a test).
-    let dir = std::env::temp_dir().join(format!("tty3d-progress-{}", std::process::id()));
+    let dir = crate::common::scratch().join(format!("tty3d-progress-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("big.obj");
     let mut text = String::new();
@@ -851,7 +851,7 @@ fn q_quits_while_answers_are_owed() {
 #[test]
 fn the_still_picture_after_turning_is_the_exact_frame() {
     let (cols, rows) = (160u16, 20u16);
-    let trace = std::env::temp_dir().join(format!("tty3d-still-{}.txt", std::process::id()));
+    let trace = crate::common::scratch().join(format!("tty3d-still-{}.txt", std::process::id()));
     let mut v = Viewer::spawn_with(
         &["torus", "--spin", "0", "--max-rate", "20000"],
         size(cols, rows),
@@ -952,7 +952,7 @@ fn max_rate_holds_the_bytes_a_second_to_the_cap() {
 /// `TTY3D_TRACE` notes every frame written, with its camera.
 #[test]
 fn the_trace_notes_each_frame_and_its_view() {
-    let path = std::env::temp_dir().join(format!("tty3d-trace-{}.txt", std::process::id()));
+    let path = crate::common::scratch().join(format!("tty3d-trace-{}.txt", std::process::id()));
     let p = path.to_str().unwrap();
     let mut v = Viewer::spawn_with(
         &["cube", "--spin", "0"],
