@@ -9,6 +9,10 @@ use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, criterion_group, criterion_main};
 use tty3d::{Camera, Framebuffer, Mesh, RenderOptions, Renderer, Threads};
 
+#[cfg(unix)]
+#[path = "shared/process.rs"]
+mod process;
+
 fn fitted(mut mesh: Mesh) -> Mesh {
     mesh.fit_to_unit_sphere();
     mesh
@@ -200,20 +204,6 @@ fn tty3d_command() -> std::process::Command {
     command
 }
 
-/// User + system time of the child processes waited for so far.
-#[cfg(unix)]
-fn children_cpu() -> Duration {
-    // SAFETY: `rusage` is plain integers, for which all zeros is a value, and getrusage
-    // only writes the one it is given.
-    let usage = unsafe {
-        let mut usage: libc::rusage = std::mem::zeroed();
-        libc::getrusage(libc::RUSAGE_CHILDREN, &mut usage);
-        usage
-    };
-    let time = |t: libc::timeval| Duration::new(t.tv_sec as u64, t.tv_usec as u32 * 1000);
-    time(usage.ru_utime) + time(usage.ru_stime)
-}
-
 /// One frame at 160x48 as a whole process, by the CPU time it takes (user + system, as
 /// the kernel counts it for the process from its exec to its exit), for the issue's
 /// one-frame targets: criterion's "time" here is CPU time a run. Started as Rust starts
@@ -236,7 +226,7 @@ fn one_frame_cpu(c: &mut Criterion) {
         }
         group.bench_function(name, |b| {
             b.iter_custom(|runs| {
-                let before = children_cpu();
+                let before = process::children_cpu();
                 for _ in 0..runs {
                     let status = tty3d_command()
                         .arg(&model)
@@ -246,7 +236,7 @@ fn one_frame_cpu(c: &mut Criterion) {
                         .expect("run tty3d");
                     assert!(status.success());
                 }
-                children_cpu() - before
+                process::children_cpu() - before
             })
         });
     }
