@@ -23,8 +23,8 @@ pub fn begin() {
 
 // The unwinder (for panics and backtraces) linked into the binary from gcc's static
 // archive, as `cc -static-libgcc` links it, rather than loaded at start from
-// `libgcc_s.so.1`: one shared object fewer to map and relocate, about 0.06 ms of every
-// run. Only the binary's: the library, its tests and the programs built on it link as the
+// `libgcc_s.so.1`: one shared object fewer to map and relocate, 0.06-0.17 ms of a run
+// of the cube's one frame. Only the binary's: the library, its tests and the programs built on it link as the
 // toolchain chooses. (A `crt-static` build links this archive already.)
 #[cfg(not(target_feature = "crt-static"))]
 #[link(name = "gcc_eh", kind = "static", modifiers = "-bundle")]
