@@ -9,7 +9,6 @@ use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, criterion_group, criterion_main};
 use tty3d::{Camera, Framebuffer, Mesh, RenderOptions, Renderer, Threads};
 
-#[cfg(unix)]
 #[path = "shared/process.rs"]
 mod process;
 
@@ -191,17 +190,12 @@ fn preview_process(c: &mut Criterion) {
     }
 }
 
-/// A command to run the binary as a user's shell would: this build's, or the one
-/// `TTY3D_BIN` names (an older build, to time both by the same launcher in one
-/// sitting). Without the `LD_LIBRARY_PATH` that `cargo bench` sets (four directories of
-/// the toolchain and `target/`, in each of which, and in their CPU-level subfolders, the
-/// dynamic loader would look for libc and libgcc_s first: 80 failed lookups, about 0.2
-/// ms of every run).
+/// A command to run the binary as a user's shell would ([`process::as_a_shell_runs`]):
+/// this build's, or the one `TTY3D_BIN` names (an older build, to time both by the same
+/// launcher in one sitting).
 fn tty3d_command() -> std::process::Command {
     let exe = std::env::var_os("TTY3D_BIN").unwrap_or_else(|| env!("CARGO_BIN_EXE_tty3d").into());
-    let mut command = std::process::Command::new(exe);
-    command.env_remove("LD_LIBRARY_PATH");
-    command
+    process::as_a_shell_runs(exe)
 }
 
 /// One frame at 160x48 as a whole process, by the CPU time it takes (user + system, as

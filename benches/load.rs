@@ -11,6 +11,9 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use tty3d::{Camera, Framebuffer, Mesh, RenderOptions, Renderer};
 
+#[path = "shared/process.rs"]
+mod process;
+
 /// 2 · 1000 · 500 = 1,000,000 triangles.
 fn big_sphere() -> Mesh {
     let quads = tty3d::uv_sphere(1000, 501);
@@ -58,13 +61,11 @@ fn write_files(mesh: &Mesh) -> (PathBuf, PathBuf) {
     (obj, stl)
 }
 
-/// `tty3d FILE --frame --size 200x60`, its frame thrown away; without the
-/// `LD_LIBRARY_PATH` that `cargo bench` sets, in whose directories the dynamic loader
-/// would look for libc first.
+/// `tty3d FILE --frame --size 200x60`, its frame thrown away, started as a user's shell
+/// would start it ([`process::as_a_shell_runs`]).
 fn one_frame_of(file: &Path) -> std::process::Command {
-    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_tty3d"));
+    let mut command = process::as_a_shell_runs(env!("CARGO_BIN_EXE_tty3d"));
     command
-        .env_remove("LD_LIBRARY_PATH")
         .arg(file)
         .args(["--frame", "--size", "200x60"])
         .stdout(std::process::Stdio::null());

@@ -14,10 +14,9 @@
 #![cfg_attr(not(unix), allow(unused))]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-#[cfg(unix)]
 #[path = "shared/process.rs"]
 mod process;
 
@@ -107,16 +106,14 @@ fn copies(builds: &[PathBuf]) -> Vec<PathBuf> {
 }
 
 /// One run of `build` drawing `model`'s frame into /dev/null: its CPU and wall time, in
-/// milliseconds. Without the `LD_LIBRARY_PATH` that `cargo bench` sets, which would have
-/// the dynamic loader look for libc in the toolchain's folders first.
+/// milliseconds, started as a user's shell would start it ([`process::as_a_shell_runs`]).
 #[cfg(unix)]
 fn run(build: &Path, model: &Path) -> (f64, f64) {
     let before = process::children_cpu();
     let start = Instant::now();
-    let status = Command::new(build)
+    let status = process::as_a_shell_runs(build)
         .arg(model)
         .args(["--frame", "--size", "160x48"])
-        .env_remove("LD_LIBRARY_PATH")
         .stdout(Stdio::null())
         .status()
         .expect("run tty3d");

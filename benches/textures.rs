@@ -14,6 +14,9 @@ use tty3d::{
     Textures,
 };
 
+#[path = "shared/process.rs"]
+mod process;
+
 /// A unit sphere of `slices` × `stacks` quads (2·slices·stacks triangles' worth), each
 /// vertex with longitude and latitude as its texture coordinates, wearing a 1024 × 512
 /// texture of coloured squares.
@@ -109,10 +112,7 @@ fn duck_process(c: &mut Criterion) {
     ] {
         group.bench_function(name, |b| {
             b.iter(|| {
-                // (Without the `LD_LIBRARY_PATH` that `cargo bench` sets, in whose
-                // directories the dynamic loader would look for libc first.)
-                let out = std::process::Command::new(exe)
-                    .env_remove("LD_LIBRARY_PATH")
+                let out = process::as_a_shell_runs(exe)
                     .arg(&path)
                     .args(["--frame", "--size", "160x48", "--color", "truecolor"])
                     .output()
