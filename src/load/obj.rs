@@ -105,7 +105,15 @@ pub(super) fn read_obj(
         let block = lines.buffered().map_err(|e| e.into_load_error(path))?;
         let (mut at, mut count) = (0, 0);
         let mut failed = Ok(());
-        while let Some((len, added)) = p.in_place(&block[at..]) {
+        loop {
+            let run = p.triangle_run(&block[at..]);
+            (at, count) = (at + run.bytes, count + run.lines);
+            if run.then_general {
+                break;
+            }
+            let Some((len, added)) = p.in_place(&block[at..]) else {
+                break;
+            };
             if added.is_err() {
                 failed = added;
                 break;
@@ -169,6 +177,10 @@ struct ObjParser<'a> {
     missing_library: bool,
     current_material: u32,
     face: Vec<u32>,
+    /// A plain face of more than three corners has been read: runs of triangles are no
+    /// longer looked for (see [`ObjParser::triangle_run`]), so that no such line is read
+    /// twice.
+    not_all_triangles: bool,
     face_normals: Vec<u32>,
     face_texcoords: Vec<u32>,
     /// `vn` lines read so far (the numbering of normal references, zero ones included).
@@ -245,6 +257,7 @@ impl<'a> ObjParser<'a> {
             missing_library: false,
             current_material: 0,
             face: Vec::new(),
+            not_all_triangles: false,
             face_normals: Vec::new(),
             face_texcoords: Vec::new(),
             normal_count: 0,
@@ -443,61 +456,73 @@ impl<'a> ObjParser<'a> {
     ) -> Option<(usize, Result<(), String>)> {
         self.face.clear();
         let vertices = self.mesh.positions().len() as u64;
-        // One pass over the bytes: a number grows by its digits and ends at whitespace.
-        let (mut n, mut digits) = (0u64, 0u32);
-        let mut end_number = |n: u64, digits: u32| -> Option<()> {
-            if digits > 0 {
-                if n == 0 || n > vertices {
-                    return None;
-                }
-                self.face.push((n - 1) as u32);
-            }
-            Some(())
-        };
-        let mut len = corners.len();
-        let mut k = 0;
-        while let Some(&b) = corners.get(k) {
-            if b.is_ascii_digit() {
-                // A number's start with eight bytes to read: its digits all at once, when
-                // they are fewer than eight (a byte at a time costs a mispredicted branch
-                // at each number's end).
-                if digits == 0
-                    && let Some(word) = corners[k..].first_chunk::<8>()
-                    && let Some((value, run)) = short_number(u64::from_le_bytes(*word))
-                {
-                    (n, digits) = (value, run);
-                    k += run as usize;
-                    continue;
-                }
-                if digits == 10 {
-                    return None; // a long number
-                }
-                (n, digits) = (n * 10 + (b - b'0') as u64, digits + 1);
-            } else if IN_PLACE && b == b'\n' {
-                len = k;
-                break;
-            } else if b.is_ascii_whitespace() {
-                end_number(n, digits)?;
-                (n, digits) = (0, 0);
-            } else {
-                return None; // `/`, `-`, `#`, `\`, a bad number
-            }
-            k += 1;
-        }
-        if IN_PLACE && len == corners.len() {
-            return None; // no LF: the line goes on past the block
-        }
-        end_number(n, digits)?;
+        let face = &mut self.face;
+        let len = plain_corners::<IN_PLACE>(corners, vertices, |v| face.push(v))?;
         if self.face.len() < 3 {
             return None;
         }
         let added = match *self.face {
             [a, b, c] => self.mesh.add_triangle([a, b, c], self.current_material),
-            _ => self
-                .mesh
-                .add_face_with_material(&self.face, self.current_material),
+            _ => {
+                self.not_all_triangles = true;
+                self.mesh
+                    .add_face_with_material(&self.face, self.current_material)
+            }
         };
         Some((len, added.map_err(|e| e.to_string())))
+    }
+
+    /// The plain triangles (faces of three plain vertex numbers, as
+    /// [`ObjParser::plain_face`] reads them) on the lines at the start of `block` (see
+    /// [`Lines::buffered`]), added at once by [`Mesh::add_triangles`], which checks and
+    /// records for all of them what [`Mesh::add_triangle`] does for each. It stops at
+    /// the first other line, and at the first face of more corners, after which it reads
+    /// none again.
+    fn triangle_run(&mut self, block: &[u8]) -> TriangleRun {
+        let none = TriangleRun {
+            bytes: 0,
+            lines: 0,
+            then_general: false,
+        };
+        if self.not_all_triangles || !matches!(block, [b'f', b' ' | b'\t', ..]) {
+            return none;
+        }
+        let vertices = self.mesh.positions().len() as u64;
+        let mut more_corners = false;
+        let run = self.mesh.add_triangles(self.current_material, |triangles| {
+            let mut run = none;
+            while let [b'f', b' ' | b'\t', corners @ ..] = &block[run.bytes..] {
+                let (mut abc, mut k) = ([0u32; 3], 0);
+                let corner = |v: u32| {
+                    if let Some(slot) = abc.get_mut(k) {
+                        *slot = v;
+                    }
+                    k += 1;
+                };
+                match plain_corners::<true>(corners, vertices, corner) {
+                    Some(len) if k == 3 => {
+                        if triangles.push(abc).is_err() {
+                            break; // (every corner is a vertex: not reached)
+                        }
+                        (run.bytes, run.lines) = (run.bytes + 2 + len + 1, run.lines + 1);
+                    }
+                    // More corners: `plain_face`'s, and no run is looked for again.
+                    Some(_) if k > 3 => {
+                        more_corners = true;
+                        break;
+                    }
+                    // Not plain, fewer corners, or no LF in the block: the general reader's.
+                    _ => {
+                        run.then_general = true;
+                        break;
+                    }
+                }
+            }
+            run
+        });
+        self.not_all_triangles |= more_corners;
+        // (The current material is always one of the mesh's.)
+        run.unwrap_or(none)
     }
 
     /// `l` with two or more vertices: a segment between each pair in turn.
@@ -825,6 +850,75 @@ impl<'a> Iterator for Tokens<'a> {
     }
 }
 
+/// What [`ObjParser::triangle_run`] read: `lines` plain triangles, in `bytes` bytes.
+#[derive(Clone, Copy)]
+struct TriangleRun {
+    bytes: usize,
+    lines: usize,
+    /// The line after them is a face that only the general reader reads (so that
+    /// [`ObjParser::in_place`] need not read it first, to the same end).
+    then_general: bool,
+}
+
+/// The plain vertex numbers of a face line's `corners` (1 to `vertices`, at most 10
+/// digits, between ASCII whitespace; see [`ObjParser::plain_face`]), each given to
+/// `corner` as a vertex index from 0, in one pass over the bytes: the length of the
+/// corners (before the LF, when `IN_PLACE`). `None` for any other line, perhaps after
+/// some corners were given.
+#[inline(always)]
+fn plain_corners<const IN_PLACE: bool>(
+    corners: &[u8],
+    vertices: u64,
+    mut corner: impl FnMut(u32),
+) -> Option<usize> {
+    // One pass over the bytes: a number grows by its digits and ends at whitespace.
+    let (mut n, mut digits) = (0u64, 0u32);
+    let mut end_number = |n: u64, digits: u32| -> Option<()> {
+        if digits > 0 {
+            if n == 0 || n > vertices {
+                return None;
+            }
+            corner((n - 1) as u32);
+        }
+        Some(())
+    };
+    let mut len = corners.len();
+    let mut k = 0;
+    while let Some(&b) = corners.get(k) {
+        if b.is_ascii_digit() {
+            // A number's start with eight bytes to read: its digits all at once, when
+            // they are fewer than eight (a byte at a time costs a mispredicted branch
+            // at each number's end).
+            if digits == 0
+                && let Some(word) = corners[k..].first_chunk::<8>()
+                && let Some((value, run)) = short_number(u64::from_le_bytes(*word))
+            {
+                (n, digits) = (value, run);
+                k += run as usize;
+                continue;
+            }
+            if digits == 10 {
+                return None; // a long number
+            }
+            (n, digits) = (n * 10 + (b - b'0') as u64, digits + 1);
+        } else if IN_PLACE && b == b'\n' {
+            len = k;
+            break;
+        } else if b.is_ascii_whitespace() {
+            end_number(n, digits)?;
+            (n, digits) = (0, 0);
+        } else {
+            return None; // `/`, `-`, `#`, `\`, a bad number
+        }
+        k += 1;
+    }
+    if IN_PLACE && len == corners.len() {
+        return None; // no LF: the line goes on past the block
+    }
+    end_number(n, digits)?;
+    Some(len)
+}
+
 /// The number written by the digits that start `word` (its eight bytes in memory order,
 /// the first the lowest), and how many digits they are; `None` unless they are 1 to 7.
 ///
@@ -1037,6 +1131,7 @@ mod tests {
                         "f 1 2 9", "f 1 2 3 \\", "f 1 2 3\\", "f 1 2 3#", "f -1 -2 -3",
                         "f 1 2 3 ", "f\t1\t2\t3", "f 01 2 0000000003", "f 1 2 12345678901",
                         "", "# comment", "vn 0 0 1", "bogus", "   ", "3", "f", "v",
+                        "f 1//1 2//1 3//1", "usemtl red", "usemtl blue",
                     ]),
                     proptest::sample::select(vec!["\n", "\r\n"]),
                 ),
@@ -1054,36 +1149,32 @@ mod tests {
                     text.extend_from_slice(end.as_bytes());
                 }
             }
-            let path = Path::new("t.obj");
-            let summary = |m: &Mesh| {
-                let xyz: Vec<[u32; 3]> =
-                    m.positions().iter().map(|p| p.to_array().map(f32::to_bits)).collect();
-                let faces: Vec<Vec<u32>> = (0..m.face_count()).map(|i| m.face(i).to_vec()).collect();
-                format!("{xyz:?} {faces:?} {:?} {:?}", m.vertex_colors(), m.normals())
-            };
-            let by_lines = {
-                let mut p = ObjParser::new(path);
-                let mut lines = Lines::new(&text[..]);
-                let mut read = Ok(());
-                while let Some((n, line)) = lines.next_line().unwrap() {
-                    if let Err(message) = p.statement(line, n) {
-                        read = Err(format!("line {n}: {message}"));
-                        break;
-                    }
-                }
-                read.map(|()| summary(&p.mesh))
-            };
-            for capacity in [capacity, 1 << 16] {
-                let reader = std::io::BufReader::with_capacity(capacity, &text[..]);
-                let in_place = match read_obj(reader, Some(text.len() as u64), path, &mut |_| {}) {
-                    Ok(loaded) => Ok(summary(&loaded.mesh)),
-                    Err(LoadError::Syntax { line, message, .. }) => Err(format!("line {line}: {message}")),
-                    // No faces: compared as the mesh read so far.
-                    Err(LoadError::Invalid { .. }) => by_lines.clone(),
-                    Err(e) => Err(e.to_string()),
-                };
-                proptest::prop_assert_eq!(&in_place, &by_lines, "{:?}", String::from_utf8_lossy(&text));
+            read_in_place_as_by_lines(&text, capacity)?;
+        }
+
+        /// The same for models of good lines alone, which are read to their end: so that
+        /// long runs of plain triangles, among vertices, faces of other forms and
+        /// materials, are compared face by face rather than up to an early error.
+        #[test]
+        fn good_lines_read_in_place_read_as_each_line_is_read(
+            lines in proptest::collection::vec(
+                proptest::sample::select(vec![
+                    "v 1 2 3", "v -0.5 2.25 1e3", "v\t0.127940 -0.037830 0", "v 1 2 3 # c",
+                    "v 1 2 3 ", "f 1 2 3", "f 3 2 1", "f 2 3 1", "f 3 2 1 4", "f 1 2 3#",
+                    "f -1 -2 -3", "f 1 2 3 ", "f\t1\t2\t3", "f 01 2 0000000003",
+                    "f 1 2 3\r", "f 1//1 2//1 3//1", "f 4 1 2 \\", "", "# comment",
+                    "usemtl red", "g part", "   ",
+                ]),
+                0..80,
+            ),
+            capacity in 4usize..64,
+        ) {
+            let mut text = b"#\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\n".to_vec();
+            for line in &lines {
+                text.extend_from_slice(line.as_bytes());
+                text.push(b'\n');
             }
+            read_in_place_as_by_lines(&text, capacity)?;
         }
 
         /// A number's digits read eight bytes at once are those read one at a time.
@@ -1116,6 +1207,83 @@ mod tests {
 
     /// The common lines are taken where they lie, LF and all; a line they cannot tell
     /// is whole (no LF, or continued) is left to the general reader.
+    /// Reads `text` as the loader does (with buffers of `capacity` bytes and of 64 KiB) and
+    /// line by line by [`ObjParser::statement`] alone, as the reader before the fast
+    /// paths did: the same positions, faces (corners, normals, materials), colours and
+    /// normals, or the same error on the same line.
+    fn read_in_place_as_by_lines(
+        text: &[u8],
+        capacity: usize,
+    ) -> Result<(), proptest::test_runner::TestCaseError> {
+        let path = Path::new("t.obj");
+        let summary = |m: &Mesh| {
+            let xyz: Vec<[u32; 3]> = m
+                .positions()
+                .iter()
+                .map(|p| p.to_array().map(f32::to_bits))
+                .collect();
+            let faces: Vec<_> = (0..m.face_count())
+                .map(|i| (m.face(i).to_vec(), m.face_normals(i), m.face_material(i)))
+                .collect();
+            format!(
+                "{xyz:?} {faces:?} {:?} {:?}",
+                m.vertex_colors(),
+                m.normals()
+            )
+        };
+        let by_lines = {
+            let mut p = ObjParser::new(path);
+            let mut lines = Lines::new(text);
+            let mut read = Ok(());
+            while let Some((n, line)) = lines.next_line().unwrap() {
+                if let Err(message) = p.statement(line, n) {
+                    read = Err(format!("line {n}: {message}"));
+                    break;
+                }
+            }
+            read.map(|()| summary(&p.mesh))
+        };
+        for capacity in [capacity, 1 << 16] {
+            let reader = std::io::BufReader::with_capacity(capacity, text);
+            let in_place = match read_obj(reader, Some(text.len() as u64), path, &mut |_| {}) {
+                Ok(loaded) => Ok(summary(&loaded.mesh)),
+                Err(LoadError::Syntax { line, message, .. }) => {
+                    Err(format!("line {line}: {message}"))
+                }
+                // No faces: compared as the mesh read so far.
+                Err(LoadError::Invalid { .. }) => by_lines.clone(),
+                Err(e) => Err(e.to_string()),
+            };
+            proptest::prop_assert_eq!(&in_place, &by_lines, "{:?}", String::from_utf8_lossy(text));
+        }
+        Ok(())
+    }
+
+    /// Plain triangles on the lines of a block are added as a run, each as written,
+    /// with the material of its place, until a face of another form; after a quad the
+    /// triangles are read line by line, the same.
+    #[test]
+    fn runs_of_plain_triangles_are_the_faces_as_written() {
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\nf 3 1 4\n\
+                    vn 0 0 1\nf 1//1 2//1 3//1\nf 4 3 2\nf 1 2 4 3\nf 2 3 4\nf 1 3 2";
+        let loaded = parse(text).unwrap();
+        let m = &loaded.mesh;
+        let faces: Vec<&[u32]> = (0..m.face_count()).map(|i| m.face(i)).collect();
+        let expected: [&[u32]; 7] = [
+            &[0, 1, 2],
+            &[1, 3, 2],
+            &[2, 0, 3],
+            &[0, 1, 2],
+            &[3, 2, 1],
+            &[0, 1, 3, 2],
+            &[1, 2, 3],
+        ];
+        assert_eq!(&faces[..7], &expected[..]);
+        assert_eq!(faces[7], &[0, 2, 1]);
+        assert_eq!(m.face_normals(3), Some(&[0, 0, 0][..]));
+        assert_eq!(m.face_normals(4), Some(&[NO_NORMAL; 3][..]));
+    }
+
     #[test]
     fn plain_lines_are_read_in_place_up_to_their_lf() {
         let mut p = ObjParser::new(Path::new("t.obj"));
