@@ -1205,8 +1205,6 @@ mod tests {
         }
     }
 
-    /// The common lines are taken where they lie, LF and all; a line they cannot tell
-    /// is whole (no LF, or continued) is left to the general reader.
     /// Reads `text` as the loader does (with buffers of `capacity` bytes and of 64 KiB) and
     /// line by line by [`ObjParser::statement`] alone, as the reader before the fast
     /// paths did: the same positions, faces (corners, normals, materials), colours and
@@ -1284,6 +1282,8 @@ mod tests {
         assert_eq!(m.face_normals(4), Some(&[NO_NORMAL; 3][..]));
     }
 
+    /// The common lines are taken where they lie, LF and all; a line they cannot tell
+    /// is whole (no LF, or continued) is left to the general reader.
     #[test]
     fn plain_lines_are_read_in_place_up_to_their_lf() {
         let mut p = ObjParser::new(Path::new("t.obj"));
