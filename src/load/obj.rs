@@ -106,6 +106,8 @@ pub(super) fn read_obj(
         let (mut at, mut count) = (0, 0);
         let mut failed = Ok(());
         loop {
+            let (bytes, lines) = p.vertex_run(&block[at..]);
+            (at, count) = (at + bytes, count + lines);
             let run = p.triangle_run(&block[at..]);
             (at, count) = (at + run.bytes, count + run.lines);
             if run.then_general {
@@ -181,6 +183,9 @@ struct ObjParser<'a> {
     /// longer looked for (see [`ObjParser::triangle_run`]), so that no such line is read
     /// twice.
     not_all_triangles: bool,
+    /// A plain vertex with more on its line has been read: runs of vertices are no
+    /// longer looked for (see [`ObjParser::vertex_run`]).
+    not_plain_vertices: bool,
     face_normals: Vec<u32>,
     face_texcoords: Vec<u32>,
     /// `vn` lines read so far (the numbering of normal references, zero ones included).
@@ -258,6 +263,7 @@ impl<'a> ObjParser<'a> {
             current_material: 0,
             face: Vec::new(),
             not_all_triangles: false,
+            not_plain_vertices: false,
             face_normals: Vec::new(),
             face_texcoords: Vec::new(),
             normal_count: 0,
@@ -523,6 +529,44 @@ impl<'a> ObjParser<'a> {
         self.not_all_triangles |= more_corners;
         // (The current material is always one of the mesh's.)
         run.unwrap_or(none)
+    }
+
+    /// The plain vertices (`v` and three coordinates, as [`plain_xyz`] reads them, and
+    /// nothing after them but blanks) on the lines at the start of `block`, added at once
+    /// by [`Mesh::add_vertices`]: their length in bytes and lines. It stops at the first
+    /// other line; after a vertex with more on its line (a weight, a colour, a comment:
+    /// [`ObjParser::in_place`]'s), it reads none again, so that no such line is read twice.
+    fn vertex_run(&mut self, block: &[u8]) -> (usize, usize) {
+        if self.not_plain_vertices || !matches!(block, [b'v', b' ' | b'\t', ..]) {
+            return (0, 0);
+        }
+        let mut more_on_line = false;
+        let run = self.mesh.add_vertices(|positions| {
+            let (mut bytes, mut lines) = (0, 0);
+            while let [b'v', b' ' | b'\t', coordinates @ ..] = &block[bytes..] {
+                let Some((xyz, rest)) = plain_xyz::<true>(coordinates) else {
+                    break; // not plain: the general reader's, with its error
+                };
+                let Some(lf) = rest.iter().position(|&b| b == b'\n') else {
+                    break; // cut off by the block's end
+                };
+                if !rest[..lf]
+                    .iter()
+                    .all(|&b| matches!(b, b' ' | b'\t' | b'\r'))
+                {
+                    more_on_line = true;
+                    break;
+                }
+                if positions.push(Vec3::from(xyz)).is_err() {
+                    break; // (every coordinate read is finite: not reached)
+                }
+                bytes = block.len() - rest.len() + lf + 1;
+                lines += 1;
+            }
+            (bytes, lines)
+        });
+        self.not_plain_vertices |= more_on_line;
+        run
     }
 
     /// `l` with two or more vertices: a segment between each pair in turn.
@@ -1163,7 +1207,8 @@ mod tests {
                     "v 1 2 3 ", "f 1 2 3", "f 3 2 1", "f 2 3 1", "f 3 2 1 4", "f 1 2 3#",
                     "f -1 -2 -3", "f 1 2 3 ", "f\t1\t2\t3", "f 01 2 0000000003",
                     "f 1 2 3\r", "f 1//1 2//1 3//1", "f 4 1 2 \\", "", "# comment",
-                    "usemtl red", "g part", "   ",
+                    "usemtl red", "g part", "   ", "v 1 2 3 0.5 0.25 1", "v 1 2 3 255 0 0",
+                    "v 1 2 3 1", "v 1 2 3\r", "v 0.5 0.5 0.5",
                 ]),
                 0..80,
             ),
@@ -1255,6 +1300,30 @@ mod tests {
             proptest::prop_assert_eq!(&in_place, &by_lines, "{:?}", String::from_utf8_lossy(text));
         }
         Ok(())
+    }
+
+    /// Plain vertices on the lines of a block are added as a run, each as written; a
+    /// coloured vertex among them gets its colour and the others the default, and
+    /// after it (more on its line) the vertices are read line by line, the same.
+    #[test]
+    fn runs_of_plain_vertices_are_the_vertices_as_written() {
+        let text = "v 0 0 0\nv 1 0 0\r\nv 0 1 0 \t\nv 1 1 0 1 0 0\nv 2 0 0\nv 0 2 0\n\
+                    f 1 2 3\nf 4 5 6";
+        let loaded = parse(text).unwrap();
+        let m = &loaded.mesh;
+        let expected = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [0.0, 2.0, 0.0],
+        ];
+        assert_eq!(m.positions(), expected.map(Vec3::from));
+        let red = Rgb::new(255, 0, 0);
+        let d = crate::mesh::DEFAULT_COLOR;
+        let colours = [d, d, d, red, d, d];
+        assert_eq!(m.vertex_colors(), colours);
     }
 
     /// Plain triangles on the lines of a block are added as a run, each as written,

@@ -245,6 +245,23 @@ impl Triangles<'_> {
     }
 }
 
+/// Where [`Mesh::add_vertices`]' caller puts its vertices.
+pub(crate) struct Positions<'a> {
+    positions: &'a mut Vec<Vec3>,
+}
+
+impl Positions<'_> {
+    /// Adds the vertex `p`, unless a coordinate is NaN or infinite.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, p: Vec3) -> Result<(), MeshError> {
+        if !p.is_finite() {
+            return Err(MeshError::NonFinite(p));
+        }
+        self.positions.push(p);
+        Ok(())
+    }
+}
+
 impl Default for Mesh {
     fn default() -> Self {
         Self::new()
@@ -608,6 +625,24 @@ impl Mesh {
         material: u32,
     ) -> Result<(), MeshError> {
         self.push_face(&vertices, material)
+    }
+
+    /// Adds the vertices that `fill` pushes to its [`Positions`]: what
+    /// [`Mesh::add_vertex`] keeps besides a vertex (the closed parts forgotten, a default
+    /// colour when vertices are coloured) is done once for them all. `fill`'s result is
+    /// given back.
+    pub(crate) fn add_vertices<T>(&mut self, fill: impl FnOnce(&mut Positions<'_>) -> T) -> T {
+        let before = self.positions.len();
+        let result = fill(&mut Positions {
+            positions: &mut self.positions,
+        });
+        if self.positions.len() > before {
+            self.forget_closed();
+            if !self.colours.is_empty() {
+                self.colours.resize(self.positions.len(), DEFAULT_COLOR);
+            }
+        }
+        result
     }
 
     /// Adds the triangles that `fill` pushes to its [`Triangles`], all of `material`: the
