@@ -994,7 +994,11 @@ fn short_number(word: u64) -> Option<(u64, u32)> {
 /// ([`Tokens`]' words end at whitespace or `#`). `None` for anything else, which the
 /// general reader then reads, with its error. `IN_PLACE`: `line` goes on past the line,
 /// whose LF no coordinate is looked for beyond.
-#[inline]
+///
+/// (Inlined into each caller: out of line, as the compiler left it once two called it,
+/// each coordinate's result came back through memory, and the bunny's load took 3.9
+/// rather than 3.6 ms.)
+#[inline(always)]
 fn plain_xyz<const IN_PLACE: bool>(line: &[u8]) -> Option<([f32; 3], &[u8])> {
     let mut rest = line;
     let mut xyz = [0.0f32; 3];
