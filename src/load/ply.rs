@@ -940,22 +940,26 @@ impl<R: BufRead> Body<R> {
         };
         let whole = (buf.len() / size).min(most.min(usize::MAX as u64) as usize);
         let big_endian = *big_endian;
-        let mut read = 0;
-        for record in buf[..whole * size].chunks_exact(size) {
-            let [x, y, z] = axes.map(|at| {
-                let mut b = [0u8; 4];
-                b.copy_from_slice(&record[at..at + 4]);
-                if big_endian {
-                    f32::from_be_bytes(b)
-                } else {
-                    f32::from_le_bytes(b)
+        // Added at once (see `Mesh::add_vertices`), not a call a vertex.
+        let read = mesh.add_vertices(|positions| {
+            let mut read = 0;
+            for record in buf[..whole * size].chunks_exact(size) {
+                let [x, y, z] = axes.map(|at| {
+                    let mut b = [0u8; 4];
+                    b.copy_from_slice(&record[at..at + 4]);
+                    if big_endian {
+                        f32::from_be_bytes(b)
+                    } else {
+                        f32::from_le_bytes(b)
+                    }
+                });
+                if positions.push(Vec3::new(x, y, z)).is_err() {
+                    break; // not finite: read as a record, with its error
                 }
-            });
-            if mesh.add_vertex(Vec3::new(x, y, z)).is_err() {
-                break;
+                read += 1;
             }
-            read += 1;
-        }
+            read
+        });
         reader.consume(read * size);
         *offset += (read * size) as u64;
         read as u64
