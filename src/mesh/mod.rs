@@ -331,14 +331,8 @@ impl Mesh {
     /// Adds a vertex and returns its index; refuses NaN and infinite coordinates.
     #[inline]
     pub fn add_vertex(&mut self, p: Vec3) -> Result<u32, MeshError> {
-        self.forget_closed();
-        if !p.is_finite() {
-            return Err(MeshError::NonFinite(p));
-        }
-        self.positions.push(p);
-        if !self.colours.is_empty() {
-            self.colours.push(DEFAULT_COLOR);
-        }
+        // (One vertex of `add_vertices`, which keeps what goes with it.)
+        self.add_vertices(|positions| positions.push(p))?;
         Ok((self.positions.len() - 1) as u32)
     }
 
