@@ -997,30 +997,37 @@ fn short_number(word: u64) -> Option<(u64, u32)> {
 ///
 /// (Inlined into each caller: out of line, as the compiler left it once two called it,
 /// each coordinate's result came back through memory, and the bunny's load took 3.9
-/// rather than 3.6 ms.)
+/// rather than 3.6 ms. The bytes are walked by one index, not by a slice cut at each
+/// step: from the cut slices the compiler kept several running pointers, in memory across
+/// the parser's calls, and each blank skipped added to each of them; the bunny's vertex
+/// lines alone took 2.19–2.21 rather than 2.06–2.07 ms.)
 #[inline(always)]
 fn plain_xyz<const IN_PLACE: bool>(line: &[u8]) -> Option<([f32; 3], &[u8])> {
-    let mut rest = line;
+    let mut at = 0;
     let mut xyz = [0.0f32; 3];
     for slot in &mut xyz {
-        let start = rest
-            .iter()
-            .position(|&b| !b.is_ascii_whitespace() || (IN_PLACE && b == b'\n'))?;
-        rest = &rest[start..];
-        if IN_PLACE && rest[0] == b'\n' {
-            return None; // a coordinate missing
+        while line
+            .get(at)
+            .is_some_and(|&b| b.is_ascii_whitespace() && !(IN_PLACE && b == b'\n'))
+        {
+            at += 1;
         }
-        let (v, len) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
-        if rest
-            .get(len)
+        match line.get(at) {
+            None => return None,
+            Some(b'\n') if IN_PLACE => return None, // a coordinate missing
+            Some(_) => {}
+        }
+        let (v, len) = fast_float2::parse_partial::<f64, _>(line.get(at..)?).ok()?;
+        at += len;
+        if line
+            .get(at)
             .is_some_and(|&b| !b.is_ascii_whitespace() && b != b'#')
         {
             return None;
         }
         *slot = super::to_f32(v).ok()?;
-        rest = &rest[len..];
     }
-    Some((xyz, rest))
+    Some((xyz, line.get(at..)?))
 }
 
 /// The three finite coordinates after `keyword`, or a message naming the one missing or bad.
@@ -1398,6 +1405,21 @@ mod tests {
         .mesh;
         assert_eq!(m.positions().len(), 3);
         assert_eq!(m.face(0), &[0, 1, 2]);
+    }
+
+    /// A vertex line short of a coordinate is an error on that line, whatever the next
+    /// line holds: the reader that parses vertices where they lie, in a run, must not
+    /// take the next line's number (a line of one number, itself an error) for the z.
+    #[test]
+    fn a_missing_coordinate_is_not_read_from_the_next_line() {
+        for next in ["3", "3\r", " 3", "3 "] {
+            let text = format!("v 0 0 0\nv 1 0 0\nv 1 2\n{next}\nv 0 1 0\nf 1 2 3\n");
+            assert_eq!(
+                error(&text),
+                "test.obj:3: expected 3 coordinates after `v`, the z coordinate is missing",
+                "{text:?}"
+            );
+        }
     }
 
     #[test]
