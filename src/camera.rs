@@ -589,10 +589,19 @@ fn slice_extremes<const R: bool, const U: bool>(
     slice: impl Fn(f64) -> usize,
     extremes: &mut [SliceExtremes],
 ) {
-    for &p in points {
-        let [r, u, back] = place(p);
-        if let Some(e) = extremes.get_mut(slice(back)) {
-            keep_extremes::<R, U>(e, [r, u], back);
+    // A run of points placed and sliced first, then their extremes kept: the placing and
+    // the division, with no branch, run several points at a time, and a mispredicted
+    // comparison below waits on no division.
+    let mut run = [(0usize, [0.0f64; 3]); 256];
+    for points in points.chunks(run.len()) {
+        for (q, &p) in run.iter_mut().zip(points) {
+            let placed = place(p);
+            *q = (slice(placed[2]), placed);
+        }
+        for &(s, [r, u, back]) in &run[..points.len()] {
+            if let Some(e) = extremes.get_mut(s) {
+                keep_extremes::<R, U>(e, [r, u], back);
+            }
         }
     }
 }
@@ -873,10 +882,11 @@ mod tests {
         }
 
         /// Each axis's own loop of the framing's second pass keeps what one loop for
-        /// both kept, comparing only the axes asked for: the first of equal points too.
+        /// both kept, comparing only the axes asked for: the first of equal points too,
+        /// across the runs of points it places before it compares (up to three of them).
         #[test]
         fn a_loop_per_axis_keeps_the_extremes_one_loop_kept(
-            points in sliced_points(60),
+            points in sliced_points(700),
             need in proptest::array::uniform2(proptest::bool::ANY),
         ) {
             let mut expected = vec![NO_EXTREMES; 8];
