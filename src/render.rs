@@ -244,6 +244,9 @@ pub struct Renderer {
     bounds: Vec<usize>,
     /// Whether a frame has been drawn: its buffers' pages have then been touched.
     warm: bool,
+    /// The box test as a test asks for it, whatever the mesh's faces a pixel.
+    #[cfg(test)]
+    box_test: Option<BoxTest>,
 }
 
 /// A vertex's [`Fixed`] point in 32 bits, as the renderer keeps it.
@@ -336,7 +339,27 @@ struct Pass<'a> {
     pixel_materials: bool,
     /// The image's size in pixels.
     size: (u32, u32),
+    /// How a mesh of triangles meets the box test.
+    box_test: BoxTest,
 }
+
+/// Where a mesh of triangles has its faces' box test (does the box of the corners hold a
+/// pixel centre?): in the face filler, or for runs of faces ahead of it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum BoxTest {
+    /// In [`Pass::fill_face`], face by face.
+    InFiller,
+    /// For a run of faces at once, with no branch, and only those that pass go on to
+    /// the filler: for a mesh of many faces a pixel, most of which fail it in an order
+    /// the branch predictor cannot follow (a scan's), and each missed guess would
+    /// discard the corners read ahead for the faces after it.
+    Ahead,
+}
+
+/// From this many faces a pixel, a mesh of triangles has its box test ahead of the
+/// filler ([`BoxTest::Ahead`]). Below, most faces pass it, and testing them twice costs
+/// more than it saves (the teapot at 160x48, 0.4 faces a pixel: 4% slower).
+const BOX_TEST_AHEAD_FACES_PER_PIXEL: u64 = 2;
 
 /// The [`Vertices::fixed`] point of a vertex that needs clipping. No simple vertex is
 /// there: the guard band keeps them at most 16,384 pixels (2²² fixed-point units) left
@@ -469,6 +492,7 @@ impl Renderer {
                     .iter()
                     .any(|m| m.unlit || (light.textures && m.texture.is_some())),
                 size: (fb.width(), fb.height()),
+                box_test: self.box_test_for(mesh, fb),
             };
             let (faces, segments) = (mesh.face_count(), mesh.segments().len());
             if threads <= 1 {
@@ -511,6 +535,21 @@ impl Renderer {
         self.warm = true;
         if let Some(bg) = options.background {
             fb.fill_background(bg);
+        }
+    }
+
+    /// Where `mesh`'s faces have their box test in a frame of `fb`'s size (see
+    /// [`BOX_TEST_AHEAD_FACES_PER_PIXEL`]).
+    fn box_test_for(&self, mesh: &Mesh, fb: &Framebuffer) -> BoxTest {
+        #[cfg(test)]
+        if let Some(asked) = self.box_test {
+            return asked;
+        }
+        let pixels = fb.width() as u64 * fb.height() as u64;
+        if mesh.face_count() as u64 >= BOX_TEST_AHEAD_FACES_PER_PIXEL * pixels {
+            BoxTest::Ahead
+        } else {
+            BoxTest::InFiller
         }
     }
 
@@ -820,9 +859,26 @@ impl Pass<'_> {
             // A mesh of triangles alone (most models) is drawn by a copy of the face
             // filler that knows every face has three corners.
             Mode::Solid => match mesh.triangles() {
-                Some(triangles) => {
+                Some(triangles) if self.box_test == BoxTest::InFiller => {
                     for (i, f) in faces.clone().zip(&triangles[faces]) {
                         self.fill_face(scratch, i, f, fb);
+                    }
+                }
+                Some(triangles) => {
+                    // The faces of a run that pass the box test (their places in the run,
+                    // each written and counted only if it passes), then those filled.
+                    let mut kept = [0u16; 256];
+                    let first = faces.start;
+                    for (r, run) in triangles[faces].chunks(kept.len()).enumerate() {
+                        let mut n = 0;
+                        for (k, f) in run.iter().enumerate() {
+                            kept[n] = k as u16;
+                            n += self.may_draw(f, fb) as usize;
+                        }
+                        for &k in &kept[..n] {
+                            let k = k as usize;
+                            self.fill_face(scratch, first + 256 * r + k, &run[k], fb);
+                        }
                     }
                 }
                 None => {
@@ -848,6 +904,21 @@ impl Pass<'_> {
         for &[a, b] in &mesh.segments()[segments] {
             self.segment(a, b, segment_colour, fb);
         }
+    }
+
+    /// Whether [`Pass::fill_face`] may draw the triangle `f`: not when all its corners
+    /// are simple and its box holds no pixel centre of the image (the face filler's own
+    /// first test, with no branch).
+    #[inline(always)]
+    fn may_draw(&self, f: &[u32; 3], fb: &Framebuffer) -> bool {
+        let fixed = &self.vertices.fixed;
+        let [a, b, c] = f.map(|v| fixed[v as usize]);
+        let simple = (a != NOT_SIMPLE) & (b != NOT_SIMPLE) & (c != NOT_SIMPLE);
+        let lo = [a[0].min(b[0]).min(c[0]), a[1].min(b[1]).min(c[1])];
+        let hi = [a[0].max(b[0]).max(c[0]), a[1].max(b[1]).max(c[1])];
+        let (lo, hi) = (unsnap(lo).first_centres(), unsnap(hi).first_centres());
+        let any = |lo: i32, hi: i32, to: u32| (lo as i64).max(0) < (hi as i64).min(to as i64);
+        !simple | (any(lo[0], hi[0], fb.width()) & any(lo[1], hi[1], fb.height()))
     }
 
     /// Copies face `f`'s camera-space vertices into `scratch.poly`.
@@ -1353,6 +1424,48 @@ mod tests {
                     "vertex {} at {:?}, pixel {:?}", i, p, proj.project(c)
                 );
             }
+        }
+    }
+
+    proptest::proptest! {
+        /// The box test ahead of the filler, for runs of faces, draws the frame the test
+        /// in the filler draws, byte for byte: triangle soups in any order, some faces
+        /// through the eye or far outside the image (clipped, which the test ahead must
+        /// pass on), by one thread or several, across runs of faces.
+        #[test]
+        fn the_box_test_ahead_draws_the_frame_of_the_test_in_the_filler(
+            corners in proptest::collection::vec(
+                (-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0, -2i32..2),
+                3..1_500,
+            ),
+            (width, height) in (1u32..40, 1u32..30),
+            (yaw, pitch, distance) in (-180.0f32..180.0, -89.0f32..89.0, 0.3f32..4.0),
+            threads in 1u32..4,
+        ) {
+            let mut mesh = Mesh::new();
+            for &(x, y, z, e) in &corners {
+                // Scaled by powers of ten: most faces small, some far larger than the view.
+                mesh.add_vertex(Vec3::new(x, y, z) * 10f32.powi(e) * 0.1).unwrap();
+            }
+            // A colour of its own for every face, so that a face drawn under another's
+            // number shows.
+            for k in 0..corners.len() / 3 {
+                let colour = Rgb::new((k * 37 % 256) as u8, (k * 91 % 256) as u8, (k / 256) as u8);
+                let material = mesh.add_material(crate::Material::new("face", colour));
+                let k = 3 * k as u32;
+                mesh.add_face_with_material(&[k, k + 1, k + 2], material).unwrap();
+            }
+            let camera = Camera { yaw, pitch, distance, ..Camera::default() };
+            let options = RenderOptions::default()
+                .with_threads(Threads::new(threads).unwrap())
+                .with_culling(Culling::Off);
+            let frame = |box_test| {
+                let mut renderer = Renderer { box_test: Some(box_test), ..Renderer::new() };
+                let mut fb = Framebuffer::new(width, height);
+                renderer.render(&mesh, &camera, &options, &mut fb);
+                crate::encode::to_ansi(&fb)
+            };
+            proptest::prop_assert_eq!(frame(BoxTest::Ahead), frame(BoxTest::InFiller));
         }
     }
 
