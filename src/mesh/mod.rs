@@ -129,6 +129,14 @@ pub struct Mesh {
     /// or [`Mesh::NO_NORMAL`] for none.
     texcoord_indices: Vec<u32>,
     segments: Vec<[u32; 2]>,
+    /// Whether a face or segment uses each vertex, marked as they are added while every
+    /// face comes in runs of triangles (see [`Mesh::add_triangles`]), so that fitting a
+    /// loaded scan needs no pass over every corner: the first `positions.len()` are the
+    /// vertices' (those past its length, added since a face was, are used by none), and
+    /// any past those are room. Empty, and not kept, once a face comes another way.
+    used: Vec<bool>,
+    /// Whether `used` is kept.
+    used_kept: bool,
     materials: Vec<Material>,
     /// Its closed parts, found when first asked for; forgotten when faces or positions change.
     closed: std::sync::OnceLock<ClosedParts>,
@@ -224,6 +232,9 @@ pub(crate) const NO_NORMAL: u32 = u32::MAX;
 /// Where [`Mesh::add_triangles`]' caller puts its triangles.
 pub(crate) struct Triangles<'a> {
     indices: &'a mut Vec<u32>,
+    /// The mesh's marks of used vertices, one for each of its vertices while they are
+    /// kept, else none.
+    used: &'a mut [bool],
     /// The mesh's vertices: every corner must be one of them.
     count: usize,
 }
@@ -241,6 +252,11 @@ impl Triangles<'_> {
             });
         }
         self.indices.extend([a, b, c]);
+        for v in [a, b, c] {
+            if let Some(used) = self.used.get_mut(v as usize) {
+                *used = true;
+            }
+        }
         Ok(())
     }
 }
@@ -286,6 +302,8 @@ impl Mesh {
             texcoords: Vec::new(),
             texcoord_indices: Vec::new(),
             segments: Vec::new(),
+            used: Vec::new(),
+            used_kept: true,
             materials: vec![Material::new("default", DEFAULT_COLOR)],
             closed: std::sync::OnceLock::new(),
         }
@@ -587,6 +605,8 @@ impl Mesh {
         self.texcoords.shrink_to_fit();
         self.texcoord_indices.shrink_to_fit();
         self.segments.shrink_to_fit();
+        self.used.truncate(self.positions.len());
+        self.used.shrink_to_fit();
     }
 
     /// Adds a material and returns its index, for [`Mesh::add_face_with_material`].
@@ -652,8 +672,10 @@ impl Mesh {
             return Err(MeshError::MaterialOutOfRange(material));
         }
         let (faces, corners) = (self.face_count(), self.indices.len());
+        self.used_marks();
         let result = fill(&mut Triangles {
             indices: &mut self.indices,
+            used: &mut self.used[..],
             count: self.positions.len(),
         });
         let added = self.indices.len() - corners;
@@ -690,6 +712,12 @@ impl Mesh {
         }
         self.check_indices(vertices)?;
         self.forget_closed();
+        // The marks of used vertices are not kept for faces one by one: for a loader's
+        // loop over faces (the STL welder's) the stores cost more than the pass that
+        // finds them when asked (the 1,000,000-triangle STL's load 43 -> 54-64 ms).
+        if self.used_kept {
+            (self.used, self.used_kept) = (Vec::new(), false);
+        }
         if vertices.len() != 3 && self.face_starts.is_empty() {
             // The first face that is not a triangle: from now on every start is kept, the
             // triangles' before it too.
@@ -735,7 +763,25 @@ impl Mesh {
     pub fn add_segment(&mut self, a: u32, b: u32) -> Result<(), MeshError> {
         self.check_indices(&[a, b])?;
         self.segments.push([a, b]);
+        let used = self.used_marks();
+        if !used.is_empty() {
+            (used[a as usize], used[b as usize]) = (true, true);
+        }
         Ok(())
+    }
+
+    /// The marks of used vertices while they are kept, at least one for every vertex
+    /// (those added since the last face or segment, and the room past them, marked
+    /// unused); else none.
+    #[inline]
+    fn used_marks(&mut self) -> &mut [bool] {
+        if self.used_kept && self.used.len() < self.positions.len() {
+            // As far as the positions have room: a loader that adds vertices and faces
+            // in turn (the STL welder, a face or two each vertex) then grows the marks
+            // as seldom as the positions, not at every face.
+            self.used.resize(self.positions.capacity(), false);
+        }
+        &mut self.used
     }
 
     fn check_indices(&self, vertices: &[u32]) -> Result<(), MeshError> {
@@ -822,9 +868,20 @@ impl Mesh {
     }
 
     /// Which vertices faces or segments use: `None` when all are (the common case),
-    /// found in one pass over the indices.
+    /// from the marks kept as they were added, or else found in one pass over the
+    /// indices.
     fn used(&self) -> Option<Vec<bool>> {
-        let mut used = vec![false; self.positions.len()];
+        let n = self.positions.len();
+        if self.used_kept {
+            let marks = &self.used[..self.used.len().min(n)];
+            let count = marks.iter().filter(|&&u| u).count();
+            return (count < n).then(|| {
+                let mut used = marks.to_vec();
+                used.resize(n, false);
+                used
+            });
+        }
+        let mut used = vec![false; n];
         // Stores only (a count kept alongside would read each mark back first).
         for &i in &self.indices {
             used[i as usize] = true;
@@ -833,7 +890,7 @@ impl Mesh {
             used[i as usize] = true;
         }
         let count = used.iter().filter(|&&u| u).count();
-        (count < self.positions.len()).then_some(used)
+        (count < n).then_some(used)
     }
 
     /// The vertices that faces or segments use (`used`, from [`Mesh::used`]), each once,
@@ -1199,7 +1256,68 @@ mod tests {
         assert!(m.add_texcoord(Vec2::NAN).is_err());
     }
 
+    /// One step of building a mesh, for the test of the used marks.
+    #[derive(Clone, Debug)]
+    enum Step {
+        Vertices(usize),
+        Face(Vec<usize>),
+        Triangles(Vec<[usize; 3]>),
+        Segment(usize, usize),
+    }
+
+    fn steps() -> impl proptest::strategy::Strategy<Value = Vec<Step>> {
+        use proptest::prelude::*;
+        let step = prop_oneof![
+            (1usize..6).prop_map(Step::Vertices),
+            proptest::collection::vec(0usize..1000, 3..6).prop_map(Step::Face),
+            proptest::collection::vec(proptest::array::uniform3(0usize..1000), 0..5)
+                .prop_map(Step::Triangles),
+            (0usize..1000, 0usize..1000).prop_map(|(a, b)| Step::Segment(a, b)),
+        ];
+        proptest::collection::vec(step, 0..40)
+    }
+
     proptest::proptest! {
+        /// The marks of used vertices kept as faces and segments are added are what a
+        /// pass over every corner and segment end finds: however the mesh is built
+        /// (faces one at a time, runs of triangles, segments, vertices added between
+        /// and after them), and in a clone.
+        #[test]
+        fn the_used_marks_kept_are_those_of_a_pass_over_the_corners(steps in steps()) {
+            let mut mesh = Mesh::new();
+            for step in steps {
+                let n = mesh.positions().len();
+                let at = |v: usize| (v % n.max(1)) as u32;
+                match step {
+                    Step::Vertices(k) => {
+                        for i in 0..k {
+                            mesh.add_vertex(Vec3::new(i as f32, n as f32, 0.0)).unwrap();
+                        }
+                    }
+                    Step::Face(f) if n > 0 => {
+                        mesh.add_face(&f.iter().map(|&v| at(v)).collect::<Vec<_>>()).unwrap();
+                    }
+                    Step::Triangles(ts) if n > 0 => {
+                        mesh.add_triangles(0, |t| {
+                            for f in &ts {
+                                t.push(f.map(at)).unwrap();
+                            }
+                        })
+                        .unwrap();
+                    }
+                    Step::Segment(a, b) if n > 0 => mesh.add_segment(at(a), at(b)).unwrap(),
+                    _ => {}
+                }
+            }
+            let mut expected = vec![false; mesh.positions().len()];
+            for &v in mesh.faces().flatten().chain(mesh.segments().iter().flatten()) {
+                expected[v as usize] = true;
+            }
+            let expected = expected.iter().any(|&u| !u).then_some(expected);
+            proptest::prop_assert_eq!(&mesh.used(), &expected);
+            proptest::prop_assert_eq!(&mesh.clone().used(), &expected);
+        }
+
         /// Fitting by four sets of extremes at a time moves every vertex to the bits that
         /// one pass in order over the used vertices gives: with unused vertices, zeros of
         /// both signs, axes flat at zero, and a single point.
