@@ -917,8 +917,7 @@ impl Pass<'_> {
         let lo = [a[0].min(b[0]).min(c[0]), a[1].min(b[1]).min(c[1])];
         let hi = [a[0].max(b[0]).max(c[0]), a[1].max(b[1]).max(c[1])];
         let (lo, hi) = (unsnap(lo).first_centres(), unsnap(hi).first_centres());
-        let any = |lo: i32, hi: i32, to: u32| (lo as i64).max(0) < (hi as i64).min(to as i64);
-        !simple | (any(lo[0], hi[0], fb.width()) & any(lo[1], hi[1], fb.height()))
+        !simple | PolygonFiller::may_cover_centres(lo, hi, fb.width(), 0..fb.height())
     }
 
     /// Copies face `f`'s camera-space vertices into `scratch.poly`.

@@ -240,7 +240,9 @@ impl PolygonFiller {
         let any = |lo: i32, hi: i32, from: u32, to: u32| {
             (lo as i64).max(from as i64) < (hi as i64).min(to as i64)
         };
-        any(lo[0], hi[0], 0, width) && any(lo[1], hi[1], rows.start, rows.end)
+        // (Both tested, with no branch between them: the renderer's box test ahead of the
+        // filler runs over many faces in a row.)
+        any(lo[0], hi[0], 0, width) & any(lo[1], hi[1], rows.start, rows.end)
     }
 
     /// Whether the polygon's bounding box holds a pixel centre of the rows `rows` of an
