@@ -133,10 +133,8 @@ pub struct Mesh {
     /// face comes in runs of triangles (see [`Mesh::add_triangles`]), so that fitting a
     /// loaded scan needs no pass over every corner: the first `positions.len()` are the
     /// vertices' (those past its length, added since a face was, are used by none), and
-    /// any past those are room. Empty, and not kept, once a face comes another way.
-    used: Vec<bool>,
-    /// Whether `used` is kept.
-    used_kept: bool,
+    /// any past those are room. `None`, not kept, once a face comes another way.
+    used: Option<Vec<bool>>,
     materials: Vec<Material>,
     /// Its closed parts, found when first asked for; forgotten when faces or positions change.
     closed: std::sync::OnceLock<ClosedParts>,
@@ -302,8 +300,7 @@ impl Mesh {
             texcoords: Vec::new(),
             texcoord_indices: Vec::new(),
             segments: Vec::new(),
-            used: Vec::new(),
-            used_kept: true,
+            used: Some(Vec::new()),
             materials: vec![Material::new("default", DEFAULT_COLOR)],
             closed: std::sync::OnceLock::new(),
         }
@@ -605,8 +602,10 @@ impl Mesh {
         self.texcoords.shrink_to_fit();
         self.texcoord_indices.shrink_to_fit();
         self.segments.shrink_to_fit();
-        self.used.truncate(self.positions.len());
-        self.used.shrink_to_fit();
+        if let Some(used) = &mut self.used {
+            used.truncate(self.positions.len());
+            used.shrink_to_fit();
+        }
     }
 
     /// Adds a material and returns its index, for [`Mesh::add_face_with_material`].
@@ -675,7 +674,7 @@ impl Mesh {
         self.used_marks();
         let result = fill(&mut Triangles {
             indices: &mut self.indices,
-            used: &mut self.used[..],
+            used: self.used.as_deref_mut().unwrap_or_default(),
             count: self.positions.len(),
         });
         let added = self.indices.len() - corners;
@@ -715,9 +714,7 @@ impl Mesh {
         // The marks of used vertices are not kept for faces one by one: for a loader's
         // loop over faces (the STL welder's) the stores cost more than the pass that
         // finds them when asked (the 1,000,000-triangle STL's load 43 -> 54-64 ms).
-        if self.used_kept {
-            (self.used, self.used_kept) = (Vec::new(), false);
-        }
+        self.used = None;
         if vertices.len() != 3 && self.face_starts.is_empty() {
             // The first face that is not a triangle: from now on every start is kept, the
             // triangles' before it too.
@@ -775,13 +772,16 @@ impl Mesh {
     /// unused); else none.
     #[inline]
     fn used_marks(&mut self) -> &mut [bool] {
-        if self.used_kept && self.used.len() < self.positions.len() {
+        let Some(used) = &mut self.used else {
+            return &mut [];
+        };
+        if used.len() < self.positions.len() {
             // As far as the positions have room: a loader that adds vertices and faces
             // in turn (the STL welder, a face or two each vertex) then grows the marks
             // as seldom as the positions, not at every face.
-            self.used.resize(self.positions.capacity(), false);
+            used.resize(self.positions.capacity(), false);
         }
-        &mut self.used
+        used
     }
 
     fn check_indices(&self, vertices: &[u32]) -> Result<(), MeshError> {
@@ -872,8 +872,8 @@ impl Mesh {
     /// indices.
     fn used(&self) -> Option<Vec<bool>> {
         let n = self.positions.len();
-        if self.used_kept {
-            let marks = &self.used[..self.used.len().min(n)];
+        if let Some(kept) = &self.used {
+            let marks = &kept[..kept.len().min(n)];
             let count = marks.iter().filter(|&&u| u).count();
             return (count < n).then(|| {
                 let mut used = marks.to_vec();
