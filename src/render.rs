@@ -867,9 +867,10 @@ impl Pass<'_> {
                 Some(triangles) => {
                     // The faces of a run that pass the box test (their places in the run,
                     // each written and counted only if it passes), then those filled.
-                    let mut kept = [0u16; 256];
+                    const RUN: usize = 256;
+                    let mut kept = [0u16; RUN];
                     let first = faces.start;
-                    for (r, run) in triangles[faces].chunks(kept.len()).enumerate() {
+                    for (r, run) in triangles[faces].chunks(RUN).enumerate() {
                         let mut n = 0;
                         for (k, f) in run.iter().enumerate() {
                             kept[n] = k as u16;
@@ -877,7 +878,7 @@ impl Pass<'_> {
                         }
                         for &k in &kept[..n] {
                             let k = k as usize;
-                            self.fill_face(scratch, first + 256 * r + k, &run[k], fb);
+                            self.fill_face(scratch, first + RUN * r + k, &run[k], fb);
                         }
                     }
                 }

@@ -671,7 +671,7 @@ impl Mesh {
             return Err(MeshError::MaterialOutOfRange(material));
         }
         let (faces, corners) = (self.face_count(), self.indices.len());
-        self.used_marks();
+        self.grow_used_marks();
         let result = fill(&mut Triangles {
             indices: &mut self.indices,
             used: self.used.as_deref_mut().unwrap_or_default(),
@@ -760,28 +760,26 @@ impl Mesh {
     pub fn add_segment(&mut self, a: u32, b: u32) -> Result<(), MeshError> {
         self.check_indices(&[a, b])?;
         self.segments.push([a, b]);
-        let used = self.used_marks();
-        if !used.is_empty() {
+        self.grow_used_marks();
+        if let Some(used) = &mut self.used {
             (used[a as usize], used[b as usize]) = (true, true);
         }
         Ok(())
     }
 
-    /// The marks of used vertices while they are kept, at least one for every vertex
-    /// (those added since the last face or segment, and the room past them, marked
-    /// unused); else none.
+    /// Grows the kept marks of used vertices, if they are kept, to at least one for
+    /// every vertex (those added since the last face or segment, and the room past
+    /// them, marked unused).
     #[inline]
-    fn used_marks(&mut self) -> &mut [bool] {
-        let Some(used) = &mut self.used else {
-            return &mut [];
-        };
-        if used.len() < self.positions.len() {
-            // As far as the positions have room: a loader that adds vertices and faces
-            // in turn (the STL welder, a face or two each vertex) then grows the marks
-            // as seldom as the positions, not at every face.
+    fn grow_used_marks(&mut self) {
+        if let Some(used) = &mut self.used
+            && used.len() < self.positions.len()
+        {
+            // As far as the positions have room: a loader that adds vertices and
+            // triangles in turn then grows the marks as seldom as the positions, not at
+            // every run.
             used.resize(self.positions.capacity(), false);
         }
-        used
     }
 
     fn check_indices(&self, vertices: &[u32]) -> Result<(), MeshError> {
