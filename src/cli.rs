@@ -4,6 +4,8 @@ use std::fmt;
 use std::str::FromStr;
 
 use clap::{Parser, ValueEnum};
+
+pub mod quick;
 use tty3d::{
     Antialias, Camera, ColorDepth, GlyphSet, Light, Lighting, Mesh, Mode, PixelAspect,
     RenderOptions, Rgb, Shading, Textures, UpAxis,

@@ -41,12 +41,39 @@ fn main() -> std::process::ExitCode {
 
 /// The whole run, to its exit status: 0, 1 for an error, 2 for a usage error.
 fn tty3d_main() -> u8 {
-    let args = match Args::try_parse() {
-        Ok(args) => args,
+    // The usual command lines without building clap's parser (a sixth of a one-frame
+    // run of the cube); anything else, help and errors among it, by clap.
+    let args = match cli::quick::parse(std::env::args_os().skip(1)) {
+        Some(args) => args,
+        None => match parse_by_clap() {
+            Ok(args) => args,
+            Err(code) => return code,
+        },
+    };
+    match run(&args) {
+        Ok(()) => 0,
+        Err(e) if is_broken_pipe(&e) => 0,
+        Err(e) => {
+            output::diagnostic(format_args!("tty3d: error: {e:#}\n"));
+            // A command line that asks for too much is a usage error, as a malformed one is.
+            if e.downcast_ref::<cli::TooLarge>().is_some() {
+                2
+            } else {
+                1
+            }
+        }
+    }
+}
+
+/// The arguments as clap parses them, or the exit status once it has printed help, the
+/// version or a usage error.
+fn parse_by_clap() -> Result<Args, u8> {
+    match Args::try_parse() {
+        Ok(args) => Ok(args),
         Err(e) if !e.use_stderr() => {
             // --help and --version: print them as clap does, and succeed.
             let _ = e.print();
-            return 0;
+            Err(0)
         }
         Err(e) => {
             // One line, like every other error: clap's first line without its "error: ".
@@ -65,20 +92,7 @@ fn tty3d_main() -> u8 {
                 format!("{first} {}", more.join(", "))
             };
             output::diagnostic(format_args!("tty3d: error: {message} (see tty3d --help)\n"));
-            return 2;
-        }
-    };
-    match run(&args) {
-        Ok(()) => 0,
-        Err(e) if is_broken_pipe(&e) => 0,
-        Err(e) => {
-            output::diagnostic(format_args!("tty3d: error: {e:#}\n"));
-            // A command line that asks for too much is a usage error, as a malformed one is.
-            if e.downcast_ref::<cli::TooLarge>().is_some() {
-                2
-            } else {
-                1
-            }
+            Err(2)
         }
     }
 }
