@@ -2,15 +2,15 @@
 //!
 //! Building clap's parser for tty3d's arguments (each [`Args`] field an `Arg` with its
 //! help, its default parsed again, every argument matched by id) costs a one-frame run
-//! 0.16 ms of CPU: a sixth of the cube's whole process, paid by every preview a file
-//! manager or fzf starts. [`parse`] reads the forms people and scripts write (a model,
+//! 0.12–0.16 ms of CPU: a sixth of the cube's whole process, paid by every preview a
+//! file manager or fzf starts. [`parse`] reads the forms people and scripts write (a model,
 //! long options with their values after a space or `=`, `-o FILE`) with the same value
 //! parsers clap is given, and gives up on anything else: `--help`, `--version`, an error
 //! of any kind, `--`, short options but `-o`, an option given twice, and the few options
 //! that other options require or exclude ([`LEFT_TO_CLAP`]). clap then parses the whole
 //! command line, so it stays the one definition of the arguments, their help, their
 //! errors, the completions and the manual page; the tests hold this reader to clap's
-//! result on every command line it accepts.
+//! result on every command line it accepts (see the tests below).
 
 use std::ffi::OsString;
 use std::path::PathBuf;
@@ -24,7 +24,7 @@ use tty3d::{Camera, Light};
 
 /// The long options [`parse`] leaves to clap: help and version, and those tied to others
 /// by `requires`, `conflicts_with` or `exclusive`.
-pub const LEFT_TO_CLAP: &[&str] = &[
+const LEFT_TO_CLAP: &[&str] = &[
     "help",
     "version",
     "record",
