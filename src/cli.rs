@@ -4,12 +4,12 @@ use std::fmt;
 use std::str::FromStr;
 
 use clap::{Parser, ValueEnum};
-
-pub mod quick;
 use tty3d::{
     Antialias, Camera, ColorDepth, GlyphSet, Light, Lighting, Mesh, Mode, PixelAspect,
     RenderOptions, Rgb, Shading, Textures, UpAxis,
 };
+
+pub mod quick;
 
 /// A character cell's height over its width when neither `--cell-aspect` nor the
 /// terminal says otherwise: the common 1:2 font.

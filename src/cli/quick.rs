@@ -17,9 +17,7 @@ use std::path::PathBuf;
 
 use clap::ValueEnum;
 
-use super::{
-    Args, ColorArg, DEFAULT_CREASE, DEFAULT_SPIN, GlyphArg, ModeArg, QualityArg, ShadingArg, UpArg,
-};
+use super::{Args, ColorArg, DEFAULT_CREASE, DEFAULT_SPIN, GlyphArg, ModeArg, QualityArg, UpArg};
 use tty3d::{Camera, Light};
 
 /// The long options [`parse`] leaves to clap: help and version, and those tied to others
@@ -112,9 +110,11 @@ fn flag<'a>(args: &'a mut Args, name: &str) -> Option<&'a mut bool> {
 /// an option left to clap or a value it would refuse.
 fn set(args: &mut Args, name: &str, value: OsString) -> Option<()> {
     if name == "output" {
-        // clap's path parser refuses an empty path.
-        args.output = Some(PathBuf::from(value)).filter(|p| !p.as_os_str().is_empty());
-        return args.output.as_ref().map(|_| ());
+        if value.is_empty() {
+            return None; // clap's path parser refuses an empty path
+        }
+        args.output = Some(PathBuf::from(value));
+        return Some(());
     }
     let v = value.to_str()?;
     match name {
@@ -184,7 +184,7 @@ fn defaults() -> Args {
         glyphs: GlyphArg::Half,
         dither: false,
         cell_aspect: None,
-        shading: None::<ShadingArg>,
+        shading: None,
         crease: DEFAULT_CREASE,
         light: Light::Headlight,
         specular: None,
