@@ -6,6 +6,8 @@
 #![cfg_attr(all(target_os = "linux", target_env = "gnu", not(test)), no_main)]
 
 mod cli;
+#[cfg(target_os = "linux")]
+mod huge;
 mod output;
 mod record;
 mod sheet;
@@ -20,6 +22,12 @@ use clap::Parser;
 
 use cli::Args;
 use tty3d::Camera;
+
+/// Large blocks on transparent huge pages (see `huge`): a one-frame run of a scan
+/// otherwise spends a tenth to a fifth of its time in page faults.
+#[cfg(target_os = "linux")]
+#[global_allocator]
+static ALLOCATOR: huge::HugePages = huge::HugePages;
 
 /// The process's start (see `start`): what the runtime's start-up did that the binary
 /// needs, then [`tty3d_main`], whose panic ends the process with status 101 after the

@@ -1,0 +1,336 @@
+//! The binary's allocator: large blocks on transparent huge pages, the rest from the
+//! system's allocator.
+//!
+//! A one-frame run of a scan fills a few megabytes once (its positions, its faces, the
+//! renderer's per-vertex buffers), and each 4 KiB page first written is a page fault: on
+//! the VMs measured about 2.4 µs each, 550 of them for stanford-bunny and 1,660 for igea,
+//! a tenth to a fifth of the run. A block of [`LARGE`] bytes or more is mapped here on
+//! its own, in whole huge pages at a huge page's boundary, and marked `MADV_HUGEPAGE`:
+//! where the system's transparent huge pages are on (`always` or `madvise` in
+//! `/sys/kernel/mm/transparent_hugepage/enabled`, most distributions' default), each
+//! 2 MiB of it then comes in one fault. Where they are off, or none is free, it comes
+//! in base pages as a large `malloc`'s does, and only the pages written are used.
+//!
+//! The price is memory: a block is held in whole huge pages, so one of 300 KiB takes
+//! 2 MiB once written (stanford-bunny's one frame: 22 MB resident rather than 7).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::ptr;
+
+/// Blocks of at least this many bytes are mapped here. Below it a huge page does not
+/// pay: zeroing 2 MiB costs about what faulting in 100 to 150 KiB does, and the least
+/// of a one-frame run of stanford-bunny was 7.76 ms from 128 KiB, 7.56 from 256 KiB and
+/// 8.01 from 1 MiB (8.48 without huge pages; igea.ply 10.83, 10.30, 10.38 and 12.86).
+const LARGE: usize = 256 << 10;
+
+/// The size of a transparent huge page on x86-64, and on aarch64 with 4 KiB pages. (With
+/// other base pages the blocks are still aligned to it and whole, but get none.)
+const HUGE: usize = 2 << 20;
+
+/// Large blocks on transparent huge pages; see the module.
+pub struct HugePages;
+
+/// Whether a block of `layout` is one of the large ones mapped here.
+fn is_large(layout: Layout) -> bool {
+    layout.size() >= LARGE && layout.align() <= HUGE
+}
+
+/// A large block's mapped length: whole huge pages, as a huge page is only used where
+/// the mapping holds all of it. (No overflow: a layout's size is at most `isize::MAX`.)
+fn mapped_len(size: usize) -> usize {
+    size.next_multiple_of(HUGE)
+}
+
+/// Maps `len` bytes (a multiple of [`HUGE`]) from a boundary of [`HUGE`], marked for
+/// huge pages; null when the system has no room.
+///
+/// # Safety
+/// None beyond the call's: it only makes a new mapping.
+unsafe fn map(len: usize) -> *mut u8 {
+    // Room for the boundary: one huge page more, whose ends are given back.
+    let Some(reserve) = len.checked_add(HUGE) else {
+        return ptr::null_mut();
+    };
+    // SAFETY: a new anonymous private mapping; no existing memory is touched.
+    let base = unsafe {
+        libc::mmap(
+            ptr::null_mut(),
+            reserve,
+            libc::PROT_READ | libc::PROT_WRITE,
+            libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
+            -1,
+            0,
+        )
+    };
+    if base == libc::MAP_FAILED {
+        return ptr::null_mut();
+    }
+    let base = base as usize;
+    let start = base.next_multiple_of(HUGE);
+    let (end, reserve_end) = (start + len, base + reserve);
+    // SAFETY: the parts before `start` and from `end` are the new mapping's own, and
+    // page-aligned (mmap's address is, and `start` and `len` are multiples of HUGE).
+    unsafe {
+        if start > base {
+            libc::munmap(base as *mut libc::c_void, start - base);
+        }
+        if reserve_end > end {
+            libc::munmap(end as *mut libc::c_void, reserve_end - end);
+        }
+        // Advice: where it is refused (no transparent huge pages), base pages.
+        libc::madvise(start as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
+    }
+    start as *mut u8
+}
+
+// SAFETY: a large block is a mapping of its own, at least its size long, aligned to a
+// huge page (at least the alignment it is asked for, which `is_large` holds to that),
+// and unmapped when freed; it is never handed out twice. The others are the system
+// allocator's, each freed by it with the layout it was made with (a block moves between
+// the two only in `realloc`, by a copy).
+unsafe impl GlobalAlloc for HugePages {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if is_large(layout) {
+            // SAFETY: see `map`.
+            unsafe { map(mapped_len(layout.size())) }
+        } else {
+            // SAFETY: the caller's layout, passed on.
+            unsafe { System.alloc(layout) }
+        }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        if is_large(layout) {
+            // A new anonymous mapping reads as zeros: nothing to clear.
+            // SAFETY: see `map`.
+            unsafe { map(mapped_len(layout.size())) }
+        } else {
+            // SAFETY: the caller's layout, passed on.
+            unsafe { System.alloc_zeroed(layout) }
+        }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        if is_large(layout) {
+            // SAFETY: `ptr` is a mapping made by `map` for this size.
+            unsafe { libc::munmap(ptr as *mut libc::c_void, mapped_len(layout.size())) };
+        } else {
+            // SAFETY: a block of the system allocator's, with its layout.
+            unsafe { System.dealloc(ptr, layout) }
+        }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: the caller's new size (at most isize::MAX once rounded up to the
+        // alignment, as `realloc` requires) with the block's own alignment.
+        let new = unsafe { Layout::from_size_align_unchecked(new_size, layout.align()) };
+        match (is_large(layout), is_large(new)) {
+            // SAFETY: a block of the system allocator's, with its layout.
+            (false, false) => unsafe { System.realloc(ptr, layout, new_size) },
+            (true, true) if mapped_len(new_size) <= mapped_len(layout.size()) => {
+                // It fits where it is; the huge pages it no longer needs are given back.
+                let (old_len, new_len) = (mapped_len(layout.size()), mapped_len(new_size));
+                if new_len < old_len {
+                    // SAFETY: the block's own mapping from a huge page boundary on.
+                    unsafe {
+                        libc::munmap(ptr.add(new_len) as *mut libc::c_void, old_len - new_len)
+                    };
+                }
+                ptr
+            }
+            _ => {
+                // Elsewhere: a new block, the bytes both hold copied, the old one freed.
+                // SAFETY: `new` is a valid layout of non-zero size (the old one's size
+                // or more, or a large one's); the two blocks are distinct.
+                unsafe {
+                    let to = self.alloc(new);
+                    if !to.is_null() {
+                        ptr::copy_nonoverlapping(ptr, to, layout.size().min(new_size));
+                        self.dealloc(ptr, layout);
+                    }
+                    to
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A block's bytes, and whether it is marked for huge pages: the `VmFlags` line of
+    /// the mapping that holds `ptr` in `/proc/self/smaps` has `hg`.
+    fn marked_for_huge_pages(ptr: *const u8) -> bool {
+        let smaps = std::fs::read_to_string("/proc/self/smaps").expect("/proc/self/smaps");
+        let at = ptr as usize;
+        let mut inside = false;
+        for line in smaps.lines() {
+            let range = line
+                .split_whitespace()
+                .next()
+                .and_then(|r| r.split_once('-'));
+            if let Some((from, to)) = range
+                && let (Ok(from), Ok(to)) = (
+                    usize::from_str_radix(from, 16),
+                    usize::from_str_radix(to, 16),
+                )
+            {
+                inside = (from..to).contains(&at);
+            } else if inside && let Some(flags) = line.strip_prefix("VmFlags:") {
+                return flags.split_whitespace().any(|f| f == "hg");
+            }
+        }
+        false
+    }
+
+    /// The bytes of a block of `len` that the tests write and read: its first and last
+    /// pages, and every 509th between (a whole block in a debug build is slow).
+    fn probes(len: usize) -> impl Iterator<Item = usize> {
+        let head = len.min(4096);
+        let tail = len.saturating_sub(4096).max(head);
+        (0..head)
+            .chain((head.next_multiple_of(509)..tail).step_by(509))
+            .chain(tail..len)
+    }
+
+    /// Writes `seed`'s pattern into the probed bytes of the `len` at `ptr`.
+    fn fill(ptr: *mut u8, len: usize, seed: u8) {
+        for k in probes(len) {
+            // SAFETY: the caller's block holds `len` bytes.
+            unsafe { *ptr.add(k) = seed.wrapping_add((k % 251) as u8) };
+        }
+    }
+
+    /// Whether the bytes of the first `kept` at `ptr` that [`fill`] wrote for a block of
+    /// `len` hold `seed`'s pattern.
+    fn holds(ptr: *const u8, len: usize, kept: usize, seed: u8) -> bool {
+        // SAFETY: the caller's block holds `kept` bytes.
+        probes(len)
+            .take_while(|&k| k < kept)
+            .all(|k| unsafe { *ptr.add(k) } == seed.wrapping_add((k % 251) as u8))
+    }
+
+    #[test]
+    fn a_large_block_starts_on_a_huge_page_marked_for_huge_pages() {
+        for size in [LARGE, HUGE - 1, HUGE, 5 * HUGE + 12_345] {
+            let layout = Layout::from_size_align(size, 8).unwrap();
+            // SAFETY: a layout of non-zero size; the block is freed with it.
+            unsafe {
+                let p = HugePages.alloc(layout);
+                assert!(!p.is_null());
+                assert_eq!(p as usize % HUGE, 0, "{size} bytes");
+                assert!(marked_for_huge_pages(p), "{size} bytes");
+                fill(p, size, 3);
+                assert!(holds(p, size, size, 3));
+                HugePages.dealloc(p, layout);
+            }
+        }
+    }
+
+    #[test]
+    fn a_small_block_is_the_system_allocators() {
+        let layout = Layout::from_size_align(LARGE - 1, 8).unwrap();
+        // SAFETY: as above.
+        unsafe {
+            let p = HugePages.alloc(layout);
+            assert!(!p.is_null());
+            assert!(!marked_for_huge_pages(p));
+            HugePages.dealloc(p, layout);
+        }
+    }
+
+    #[test]
+    fn a_block_aligned_past_a_huge_page_is_the_system_allocators() {
+        let layout = Layout::from_size_align(4 * HUGE, 2 * HUGE).unwrap();
+        // SAFETY: as above.
+        unsafe {
+            let p = HugePages.alloc(layout);
+            assert!(!p.is_null());
+            assert_eq!(p as usize % (2 * HUGE), 0);
+            assert!(!marked_for_huge_pages(p));
+            HugePages.dealloc(p, layout);
+        }
+    }
+
+    #[test]
+    fn a_large_zeroed_block_reads_as_zeros() {
+        let layout = Layout::from_size_align(3 * HUGE + 7, 16).unwrap();
+        // SAFETY: as above.
+        unsafe {
+            let p = HugePages.alloc_zeroed(layout);
+            assert!(!p.is_null());
+            assert!(probes(layout.size()).all(|k| *p.add(k) == 0));
+            HugePages.dealloc(p, layout);
+        }
+    }
+
+    /// Vectors that grow past the threshold and back, as a loader's do, through the
+    /// global allocator (this one, in the binary's tests too).
+    #[test]
+    fn vectors_keep_their_elements_across_the_threshold() {
+        let mut v: Vec<u32> = Vec::new();
+        for k in 0..(3 * HUGE / 4) as u32 {
+            v.push(k);
+        }
+        v.truncate(1000);
+        v.shrink_to_fit();
+        assert!(v.iter().copied().eq(0..1000));
+        let zeros = vec![0u64; HUGE];
+        assert!(zeros.iter().all(|&z| z == 0));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Any block, grown or shrunk to any size on either side of the threshold and of
+        /// huge page boundaries, keeps the bytes both sizes hold, stays aligned, and is
+        /// freed by the layout it ends with.
+        #[test]
+        fn realloc_keeps_the_bytes_both_sizes_hold(
+            first in size(),
+            next in prop::collection::vec(size(), 1..5),
+            align in prop::sample::select(vec![1usize, 8, 64, 4096]),
+            seed in any::<u8>(),
+        ) {
+            // SAFETY: every layout has a non-zero size; each pointer is the block's
+            // latest, with the layout of its latest size.
+            unsafe {
+                let mut layout = Layout::from_size_align(first, align).unwrap();
+                let mut p = HugePages.alloc(layout);
+                prop_assert!(!p.is_null());
+                let mut seed = seed;
+                fill(p, first, seed);
+                for &size in &next {
+                    let q = HugePages.realloc(p, layout, size);
+                    prop_assert!(!q.is_null());
+                    prop_assert_eq!(q as usize % align, 0);
+                    let kept = layout.size().min(size);
+                    prop_assert!(
+                        holds(q, layout.size(), kept, seed),
+                        "{} -> {} bytes",
+                        layout.size(),
+                        size
+                    );
+                    seed = seed.wrapping_add(1);
+                    fill(q, size, seed);
+                    layout = Layout::from_size_align(size, align).unwrap();
+                    p = q;
+                }
+                HugePages.dealloc(p, layout);
+            }
+        }
+    }
+
+    /// Sizes about the threshold and the huge page's boundaries.
+    fn size() -> impl Strategy<Value = usize> {
+        prop_oneof![
+            1usize..4096,
+            (LARGE - 64)..(LARGE + 64),
+            (HUGE - 4096)..(HUGE + 4096),
+            (2 * HUGE - 64)..(2 * HUGE + 64),
+            LARGE..(3 * HUGE),
+        ]
+    }
+}
