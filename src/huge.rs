@@ -11,11 +11,17 @@
 //! 2 MiB of it then comes in one fault. Where they are off, or none is free, it comes
 //! in base pages as a large `malloc`'s does, and only the pages written are used.
 //!
+//! The last large block freed is kept for the next one, as a recording makes and frees
+//! a frame's text every frame: without it each would be a new mapping, faulted in and
+//! zeroed again (the system allocator, for its part, serves such blocks from memory it
+//! has used once one is freed).
+//!
 //! The price is memory: a block is held in whole huge pages, so one of 300 KiB takes
 //! 2 MiB once written (stanford-bunny's one frame: 22 MB resident rather than 7).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::ptr;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Blocks of at least this many bytes are mapped here. Below it a huge page does not
 /// pay: zeroing 2 MiB costs about what faulting in 100 to 150 KiB does, and the least
@@ -28,7 +34,85 @@ const LARGE: usize = 256 << 10;
 const HUGE: usize = 2 << 20;
 
 /// Large blocks on transparent huge pages; see the module.
-pub struct HugePages;
+pub struct HugePages {
+    /// The last large block freed, kept for the next one asked for (a recording makes and
+    /// frees a frame's text each frame): its address, a huge page's boundary, plus its
+    /// length in huge pages in the low bits; 0 for none.
+    spare: AtomicUsize,
+}
+
+impl HugePages {
+    /// The allocator, with no spare block.
+    pub const fn new() -> HugePages {
+        HugePages {
+            spare: AtomicUsize::new(0),
+        }
+    }
+
+    /// Frees the large block `ptr` of `len` mapped bytes: kept as the spare, and the
+    /// spare it replaces unmapped.
+    ///
+    /// # Safety
+    /// `ptr` is a block of `len` bytes made by [`map`], not used after this.
+    unsafe fn free(&self, ptr: *mut u8, len: usize) {
+        let pages = len / HUGE;
+        let old = if pages < HUGE {
+            self.spare.swap(ptr as usize | pages, Ordering::AcqRel)
+        } else {
+            ptr as usize | pages // (4 TiB or more: not kept)
+        };
+        // SAFETY: the old spare was a block of its own, and now no one's.
+        unsafe { unmap_packed(old) };
+    }
+
+    /// A block of `len` mapped bytes (a multiple of [`HUGE`]): the spare, its tail given
+    /// back, when it is at least as long; else a new mapping. Null when there is no room.
+    ///
+    /// # Safety
+    /// None beyond the call's.
+    unsafe fn take(&self, len: usize) -> *mut u8 {
+        let spare = self.spare.swap(0, Ordering::AcqRel);
+        let (ptr, spare_len) = unpack(spare);
+        if spare != 0 && spare_len >= len {
+            if spare_len > len {
+                // SAFETY: the spare's own tail, from a huge page boundary.
+                unsafe { libc::munmap(ptr.add(len) as *mut libc::c_void, spare_len - len) };
+            }
+            return ptr;
+        }
+        // SAFETY: the spare, too short, was no one's; see `map`.
+        unsafe {
+            unmap_packed(spare);
+            map(len)
+        }
+    }
+}
+
+impl Default for HugePages {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// A packed spare's address and mapped length.
+fn unpack(packed: usize) -> (*mut u8, usize) {
+    (
+        (packed & !(HUGE - 1)) as *mut u8,
+        (packed & (HUGE - 1)) * HUGE,
+    )
+}
+
+/// Unmaps the packed block `packed` (nothing for 0).
+///
+/// # Safety
+/// The block is mapped and no one's.
+unsafe fn unmap_packed(packed: usize) {
+    if packed != 0 {
+        let (ptr, len) = unpack(packed);
+        // SAFETY: the caller's.
+        unsafe { libc::munmap(ptr as *mut libc::c_void, len) };
+    }
+}
 
 /// Whether a block of `layout` is one of the large ones mapped here.
 fn is_large(layout: Layout) -> bool {
@@ -84,15 +168,16 @@ unsafe fn map(len: usize) -> *mut u8 {
 }
 
 // SAFETY: a large block is a mapping of its own, at least its size long, aligned to a
-// huge page (at least the alignment it is asked for, which `is_large` holds to that),
-// and unmapped when freed; it is never handed out twice. The others are the system
+// huge page (at least the alignment it is asked for, which `is_large` holds to that);
+// once freed it is the spare or unmapped, and the spare is taken by one caller alone
+// (an atomic swap). A zeroed block is always a new mapping. The others are the system
 // allocator's, each freed by it with the layout it was made with (a block moves between
 // the two only in `realloc`, by a copy).
 unsafe impl GlobalAlloc for HugePages {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if is_large(layout) {
-            // SAFETY: see `map`.
-            unsafe { map(mapped_len(layout.size())) }
+            // SAFETY: see `take`.
+            unsafe { self.take(mapped_len(layout.size())) }
         } else {
             // SAFETY: the caller's layout, passed on.
             unsafe { System.alloc(layout) }
@@ -112,8 +197,8 @@ unsafe impl GlobalAlloc for HugePages {
 
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         if is_large(layout) {
-            // SAFETY: `ptr` is a mapping made by `map` for this size.
-            unsafe { libc::munmap(ptr as *mut libc::c_void, mapped_len(layout.size())) };
+            // SAFETY: `ptr` is a block made by `map` for this size, freed by the caller.
+            unsafe { self.free(ptr, mapped_len(layout.size())) };
         } else {
             // SAFETY: a block of the system allocator's, with its layout.
             unsafe { System.dealloc(ptr, layout) }
@@ -216,53 +301,57 @@ mod tests {
     fn a_large_block_starts_on_a_huge_page_marked_for_huge_pages() {
         for size in [LARGE, HUGE - 1, HUGE, 5 * HUGE + 12_345] {
             let layout = Layout::from_size_align(size, 8).unwrap();
+            let a = HugePages::new();
             // SAFETY: a layout of non-zero size; the block is freed with it.
             unsafe {
-                let p = HugePages.alloc(layout);
+                let p = a.alloc(layout);
                 assert!(!p.is_null());
                 assert_eq!(p as usize % HUGE, 0, "{size} bytes");
                 assert!(marked_for_huge_pages(p), "{size} bytes");
                 fill(p, size, 3);
                 assert!(holds(p, size, size, 3));
-                HugePages.dealloc(p, layout);
+                a.dealloc(p, layout);
             }
         }
     }
 
     #[test]
     fn a_small_block_is_the_system_allocators() {
+        let a = HugePages::new();
         let layout = Layout::from_size_align(LARGE - 1, 8).unwrap();
         // SAFETY: as above.
         unsafe {
-            let p = HugePages.alloc(layout);
+            let p = a.alloc(layout);
             assert!(!p.is_null());
             assert!(!marked_for_huge_pages(p));
-            HugePages.dealloc(p, layout);
+            a.dealloc(p, layout);
         }
     }
 
     #[test]
     fn a_block_aligned_past_a_huge_page_is_the_system_allocators() {
+        let a = HugePages::new();
         let layout = Layout::from_size_align(4 * HUGE, 2 * HUGE).unwrap();
         // SAFETY: as above.
         unsafe {
-            let p = HugePages.alloc(layout);
+            let p = a.alloc(layout);
             assert!(!p.is_null());
             assert_eq!(p as usize % (2 * HUGE), 0);
             assert!(!marked_for_huge_pages(p));
-            HugePages.dealloc(p, layout);
+            a.dealloc(p, layout);
         }
     }
 
     #[test]
     fn a_large_zeroed_block_reads_as_zeros() {
+        let a = HugePages::new();
         let layout = Layout::from_size_align(3 * HUGE + 7, 16).unwrap();
         // SAFETY: as above.
         unsafe {
-            let p = HugePages.alloc_zeroed(layout);
+            let p = a.alloc_zeroed(layout);
             assert!(!p.is_null());
             assert!(probes(layout.size()).all(|k| *p.add(k) == 0));
-            HugePages.dealloc(p, layout);
+            a.dealloc(p, layout);
         }
     }
 
@@ -281,6 +370,56 @@ mod tests {
         assert!(zeros.iter().all(|&z| z == 0));
     }
 
+    /// Whether no page of `len` bytes from `ptr` is mapped.
+    fn unmapped(ptr: *mut u8, len: usize) -> bool {
+        // SAFETY: msync only reports on the range; ENOMEM is its word for unmapped.
+        let r = unsafe { libc::msync(ptr as *mut libc::c_void, len, libc::MS_ASYNC) };
+        r == -1 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ENOMEM)
+    }
+
+    #[test]
+    fn a_freed_block_is_the_next_one_and_its_tail_given_back() {
+        let a = HugePages::new();
+        let big = Layout::from_size_align(2 * HUGE + 1, 8).unwrap();
+        let small = Layout::from_size_align(LARGE, 8).unwrap();
+        // SAFETY: layouts of non-zero size; each block freed with its own.
+        unsafe {
+            let p = a.alloc(big);
+            fill(p, big.size(), 5);
+            a.dealloc(p, big);
+            assert!(!unmapped(p, 3 * HUGE), "kept as the spare");
+            let q = a.alloc(small);
+            assert_eq!(q, p, "the spare");
+            assert!(unmapped(p.add(HUGE), 2 * HUGE), "its tail given back");
+            // A zeroed block is never the spare, whose bytes are the last owner's.
+            a.dealloc(q, small);
+            let z = a.alloc_zeroed(small);
+            assert!(probes(small.size()).all(|k| *z.add(k) == 0));
+            a.dealloc(z, small);
+            // One longer than the spare is a new one, and the spare is given back.
+            let r = a.alloc(big);
+            assert!(!r.is_null());
+            fill(r, big.size(), 6);
+            assert!(holds(r, big.size(), big.size(), 6));
+            a.dealloc(r, big);
+        }
+    }
+
+    #[test]
+    fn the_spare_is_one_block_and_the_one_it_replaces_is_given_back() {
+        let a = HugePages::new();
+        let layout = Layout::from_size_align(HUGE, 8).unwrap();
+        // SAFETY: as above.
+        unsafe {
+            let (p, q) = (a.alloc(layout), a.alloc(layout));
+            a.dealloc(p, layout);
+            a.dealloc(q, layout);
+            assert!(unmapped(p, HUGE), "replaced by the second");
+            assert_eq!(a.alloc(layout), q);
+            a.dealloc(q, layout);
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
 
@@ -294,16 +433,17 @@ mod tests {
             align in prop::sample::select(vec![1usize, 8, 64, 4096]),
             seed in any::<u8>(),
         ) {
+            let a = HugePages::new();
             // SAFETY: every layout has a non-zero size; each pointer is the block's
             // latest, with the layout of its latest size.
             unsafe {
                 let mut layout = Layout::from_size_align(first, align).unwrap();
-                let mut p = HugePages.alloc(layout);
+                let mut p = a.alloc(layout);
                 prop_assert!(!p.is_null());
                 let mut seed = seed;
                 fill(p, first, seed);
                 for &size in &next {
-                    let q = HugePages.realloc(p, layout, size);
+                    let q = a.realloc(p, layout, size);
                     prop_assert!(!q.is_null());
                     prop_assert_eq!(q as usize % align, 0);
                     let kept = layout.size().min(size);
@@ -318,7 +458,7 @@ mod tests {
                     layout = Layout::from_size_align(size, align).unwrap();
                     p = q;
                 }
-                HugePages.dealloc(p, layout);
+                a.dealloc(p, layout);
             }
         }
     }

@@ -27,7 +27,7 @@ use tty3d::Camera;
 /// otherwise spends a tenth to a fifth of its time in page faults.
 #[cfg(target_os = "linux")]
 #[global_allocator]
-static ALLOCATOR: huge::HugePages = huge::HugePages;
+static ALLOCATOR: huge::HugePages = huge::HugePages::new();
 
 /// The process's start (see `start`): what the runtime's start-up did that the binary
 /// needs, then [`tty3d_main`], whose panic ends the process with status 101 after the
