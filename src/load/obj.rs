@@ -468,7 +468,12 @@ impl<'a> ObjParser<'a> {
             return None;
         }
         let added = match *self.face {
-            [a, b, c] => self.mesh.add_triangle([a, b, c], self.current_material),
+            // As a run of one, which keeps the mesh's marks of used vertices (a triangle
+            // added alone drops them): the line a block ends in comes here.
+            [a, b, c] => self
+                .mesh
+                .add_triangles(self.current_material, |t| t.push([a, b, c]))
+                .and_then(|pushed| pushed),
             _ => {
                 self.not_all_triangles = true;
                 self.mesh
@@ -1311,6 +1316,43 @@ mod tests {
             proptest::prop_assert_eq!(&in_place, &by_lines, "{:?}", String::from_utf8_lossy(text));
         }
         Ok(())
+    }
+
+    /// A face on the line a reader's block ends in is read by itself, and it used to be
+    /// added as a lone triangle, which drops the mesh's marks of used vertices: every
+    /// model bigger than a block (stanford-bunny) then had them found again by a pass
+    /// over its 208,000 corners when fitted. Read through a small buffer, so that many
+    /// faces are cut by a block's end, the marks are kept, and are the corners' own.
+    #[test]
+    fn marks_of_used_vertices_are_kept_across_faces_cut_by_a_block_end() {
+        let mut text = String::new();
+        for k in 0..200 {
+            text += &format!("v {k} {} 0.125\n", k % 7);
+        }
+        for k in 1..190 {
+            text += &format!("f {k} {} {}\n", k + 1, k + 9);
+        }
+        for capacity in [64, 100, 257, 4096] {
+            let reader = std::io::BufReader::with_capacity(capacity, text.as_bytes());
+            let loaded = read_obj(
+                reader,
+                Some(text.len() as u64),
+                Path::new("t.obj"),
+                &mut |_| {},
+            )
+            .unwrap();
+            let m = &loaded.mesh;
+            assert_eq!(m.face_count(), 189);
+            assert!(m.keeps_used_marks(), "a buffer of {capacity} bytes");
+            // Vertices 191 to 200 are used by no face: the fit leaves them out.
+            let mut fitted = m.clone();
+            fitted.fit_to_unit_sphere();
+            let mut by_pass = m.clone();
+            by_pass.add_face(&[0, 1, 2]).unwrap(); // drops the marks: found by the pass
+            assert!(!by_pass.keeps_used_marks());
+            by_pass.fit_to_unit_sphere();
+            assert_eq!(by_pass.positions(), fitted.positions());
+        }
     }
 
     /// Plain vertices on the lines of a block are added as a run, each as written; a

@@ -954,6 +954,12 @@ impl Mesh {
         self.closed.get_or_init(|| ClosedParts::of(self))
     }
 
+    /// Whether it keeps marks of its used vertices as faces are added (see `used`).
+    #[cfg(test)]
+    pub(crate) fn keeps_used_marks(&self) -> bool {
+        self.used.is_some()
+    }
+
     /// Whether its closed parts have been found (and are kept).
     #[cfg(test)]
     pub(crate) fn closed_parts_found(&self) -> bool {
