@@ -54,6 +54,7 @@ impl HugePages {
     ///
     /// # Safety
     /// `ptr` is a block of `len` bytes made by [`map`], not used after this.
+    #[inline(never)]
     unsafe fn free(&self, ptr: *mut u8, len: usize) {
         let pages = len / HUGE;
         let old = if pages < HUGE {
@@ -70,6 +71,7 @@ impl HugePages {
     ///
     /// # Safety
     /// None beyond the call's.
+    #[inline(never)]
     unsafe fn take(&self, len: usize) -> *mut u8 {
         let spare = self.spare.swap(0, Ordering::AcqRel);
         let (ptr, spare_len) = unpack(spare);
@@ -130,6 +132,7 @@ fn mapped_len(size: usize) -> usize {
 ///
 /// # Safety
 /// None beyond the call's: it only makes a new mapping.
+#[inline(never)]
 unsafe fn map(len: usize) -> *mut u8 {
     // Room for the boundary: one huge page more, whose ends are given back.
     let Some(reserve) = len.checked_add(HUGE) else {
@@ -174,6 +177,7 @@ unsafe fn map(len: usize) -> *mut u8 {
 // allocator's, each freed by it with the layout it was made with (a block moves between
 // the two only in `realloc`, by a copy).
 unsafe impl GlobalAlloc for HugePages {
+    #[inline(never)]
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if is_large(layout) {
             // SAFETY: see `take`.
@@ -184,6 +188,7 @@ unsafe impl GlobalAlloc for HugePages {
         }
     }
 
+    #[inline(never)]
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
         if is_large(layout) {
             // A new anonymous mapping reads as zeros: nothing to clear.
@@ -195,6 +200,7 @@ unsafe impl GlobalAlloc for HugePages {
         }
     }
 
+    #[inline(never)]
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         if is_large(layout) {
             // SAFETY: `ptr` is a block made by `map` for this size, freed by the caller.
@@ -205,7 +211,27 @@ unsafe impl GlobalAlloc for HugePages {
         }
     }
 
+    #[inline(never)]
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if layout.size().max(new_size) < LARGE {
+            // SAFETY: a block of the system allocator's, with its layout.
+            unsafe { System.realloc(ptr, layout, new_size) }
+        } else {
+            // SAFETY: the caller's block, layout and new size.
+            unsafe { self.realloc_large(ptr, layout, new_size) }
+        }
+    }
+}
+
+impl HugePages {
+    /// [`GlobalAlloc::realloc`] where either size is large. (Out of line, as are the other
+    /// large paths, so that the small ones inlined at every allocation stay small: inlined
+    /// whole, the allocator made the binary's code 285 KB larger.)
+    ///
+    /// # Safety
+    /// As for [`GlobalAlloc::realloc`].
+    #[inline(never)]
+    unsafe fn realloc_large(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         // SAFETY: the caller's new size (at most isize::MAX once rounded up to the
         // alignment, as `realloc` requires) with the block's own alignment.
         let new = unsafe { Layout::from_size_align_unchecked(new_size, layout.align()) };
