@@ -325,6 +325,8 @@ mod tests {
 
     #[test]
     fn a_large_block_starts_on_a_huge_page_marked_for_huge_pages() {
+        // A kernel built without transparent huge pages refuses the advice.
+        let thp = std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled").exists();
         for size in [LARGE, HUGE - 1, HUGE, 5 * HUGE + 12_345] {
             let layout = Layout::from_size_align(size, 8).unwrap();
             let a = HugePages::new();
@@ -333,7 +335,11 @@ mod tests {
                 let p = a.alloc(layout);
                 assert!(!p.is_null());
                 assert_eq!(p as usize % HUGE, 0, "{size} bytes");
-                assert!(marked_for_huge_pages(p), "{size} bytes");
+                if thp {
+                    assert!(marked_for_huge_pages(p), "{size} bytes");
+                } else {
+                    eprintln!("not asked: this kernel has no transparent huge pages");
+                }
                 fill(p, size, 3);
                 assert!(holds(p, size, size, 3));
                 a.dealloc(p, layout);
