@@ -57,11 +57,13 @@ impl HugePages {
     #[inline(never)]
     unsafe fn free(&self, ptr: *mut u8, len: usize) {
         let pages = len / HUGE;
-        let old = if pages < HUGE {
-            self.spare.swap(ptr as usize | pages, Ordering::AcqRel)
-        } else {
-            ptr as usize | pages // (4 TiB or more: not kept)
-        };
+        if pages >= HUGE {
+            // 4 TiB or more: its length does not fit beside its address, so not kept.
+            // SAFETY: the caller's block, no one's now.
+            unsafe { libc::munmap(ptr as *mut libc::c_void, len) };
+            return;
+        }
+        let old = self.spare.swap(ptr as usize | pages, Ordering::AcqRel);
         // SAFETY: the old spare was a block of its own, and now no one's.
         unsafe { unmap_packed(old) };
     }
@@ -271,8 +273,8 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// A block's bytes, and whether it is marked for huge pages: the `VmFlags` line of
-    /// the mapping that holds `ptr` in `/proc/self/smaps` has `hg`.
+    /// Whether the mapping that holds `ptr` is marked for huge pages: its `VmFlags` line
+    /// in `/proc/self/smaps` has `hg`.
     fn marked_for_huge_pages(ptr: *const u8) -> bool {
         let smaps = std::fs::read_to_string("/proc/self/smaps").expect("/proc/self/smaps");
         let at = ptr as usize;

@@ -1344,7 +1344,8 @@ mod tests {
             let m = &loaded.mesh;
             assert_eq!(m.face_count(), 189);
             assert!(m.keeps_used_marks(), "a buffer of {capacity} bytes");
-            // Vertices 191 to 200 are used by no face: the fit leaves them out.
+            // Vertices 199 and 200, the farthest along x, are used by no face: the fit
+            // leaves them out.
             let mut fitted = m.clone();
             fitted.fit_to_unit_sphere();
             let mut by_pass = m.clone();
