@@ -454,6 +454,35 @@ mod tests {
         }
     }
 
+    /// Threads that make, write and free large blocks at once, through one allocator:
+    /// the spare is taken by one of them alone, so no block is handed out twice and each
+    /// keeps its own bytes.
+    #[test]
+    fn threads_sharing_the_spare_keep_their_own_bytes() {
+        let a = HugePages::new();
+        std::thread::scope(|scope| {
+            for t in 0..4u8 {
+                let a = &a;
+                scope.spawn(move || {
+                    for k in 0..100usize {
+                        let size = LARGE + (k % 3) * HUGE + t as usize * 4096;
+                        let layout = Layout::from_size_align(size, 8).unwrap();
+                        let seed = t.wrapping_mul(64).wrapping_add(k as u8);
+                        // SAFETY: a layout of non-zero size; the block freed with it.
+                        unsafe {
+                            let p = a.alloc(layout);
+                            assert!(!p.is_null());
+                            fill(p, size, seed);
+                            std::thread::yield_now();
+                            assert!(holds(p, size, size, seed), "thread {t}, block {k}");
+                            a.dealloc(p, layout);
+                        }
+                    }
+                });
+            }
+        });
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
 
