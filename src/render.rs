@@ -16,7 +16,9 @@ use crate::framebuffer::{Framebuffer, Rgb};
 use crate::memory::resize_filled_in;
 use crate::mesh::Mesh;
 use crate::pool::Pool;
-use crate::raster::{DepthPlane, Fixed, PolygonFiller, covers_centre, line_pixels};
+use crate::raster::{
+    DepthPlane, Fixed, PolygonFiller, SMALL_TRIANGLE, fill_small_triangle, line_pixels,
+};
 use crate::shade::{
     FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, UvPlane, face_colour,
     flat_color, needs_pixels, newell_normal,
@@ -965,9 +967,10 @@ impl Pass<'_> {
             }
             _ => f.iter().for_each(|&v| corner(v)),
         }
-        // The pixel centre of a triangle whose box holds that one alone (most faces of a
-        // scan that pass the box test).
-        let mut one_centre = None;
+        // The box of pixel centres, cut to the image, of a triangle small enough for
+        // the filler's centre-by-centre test (most faces of a detailed model that pass
+        // the box test): its corners are then taken straight from the vertices.
+        let mut small = None;
         if all_simple {
             // First pixel centres grow with the point (a ceiling), so the least and the
             // greatest corner give the least and the greatest corner's centres.
@@ -975,16 +978,17 @@ impl Pass<'_> {
             if !PolygonFiller::may_cover_centres(lo, hi, fb.width(), 0..fb.height()) {
                 return; // between pixel centres or off the image
             }
-            // The box's centres within the image, as the filler takes them.
-            let (x0, y0) = ((lo[0] as i64).max(0), (lo[1] as i64).max(0));
-            let x1 = (hi[0] as i64).min(fb.width() as i64);
-            let y1 = (hi[1] as i64).min(fb.height() as i64);
-            if f.len() == 3 && x1 - x0 == 1 && y1 - y0 == 1 {
-                one_centre = Some((x0, y0));
+            let fits = |k: usize| hi[k] - lo[k] <= SMALL_TRIANGLE as i32;
+            if f.len() == 3 && fits(0) && fits(1) {
+                // Within the image, as the filler takes them.
+                let (x0, y0) = (lo[0].max(0), lo[1].max(0));
+                let x1 = (hi[0] as i64).min(fb.width() as i64) as i32;
+                let y1 = (hi[1] as i64).min(fb.height() as i64) as i32;
+                small = Some(((x0, x1), (y0, y1)));
             }
             // The common case: shared vertices snap to the same fixed point in every face.
-            // (Not needed by a one-centre face unless culling looks at it.)
-            if one_centre.is_none() || !vertices.facing.is_empty() {
+            // (Not needed by a small face unless culling looks at it.)
+            if small.is_none() || !vertices.facing.is_empty() {
                 s.poly_fixed.extend(f.iter().map(|&v| fixed_point(v)));
             }
             // (Culling::Off leaves `facing` empty, and the closed parts are never asked for.)
@@ -1004,17 +1008,15 @@ impl Pass<'_> {
         // Coverage first: most faces of a detailed model cover no pixel centre at terminal
         // resolution, and those need no shading at all.
         s.spans.clear();
-        match (one_centre, f) {
-            // The filler's one span or none, from that centre alone. (The corners are
-            // read from the vertices again rather than from `poly_fixed`: its 8-byte
-            // stores, read back as 16-byte words for the call, stall.)
-            (Some((x, y)), &[a, b, c]) => {
-                if covers_centre([fixed_point(a), fixed_point(b), fixed_point(c)], x, y) {
-                    s.spans.push((y as u32, x as u32, x as u32 + 1));
-                }
+        let spans = &mut s.spans;
+        match (small, f) {
+            // (The corners are read from the vertices again rather than from
+            // `poly_fixed`: its 8-byte stores, read back as 16-byte words, stall.)
+            (Some((cols, rows)), &[a, b, c]) => {
+                let corners = [a, b, c].map(|v| vertices.fixed[v as usize]);
+                fill_small_triangle(corners, cols, rows, |y, x0, x1| spans.push((y, x0, x1)));
             }
             _ => {
-                let spans = &mut s.spans;
                 s.filler
                     .fill(&s.poly_fixed, fb.width(), 0..fb.height(), |y, x0, x1| {
                         spans.push((y, x0, x1))

@@ -272,31 +272,23 @@ impl PolygonFiller {
 /// The most columns and rows of pixel centres a triangle's bounding box may span to be
 /// filled by testing each centre ([`small_triangle`]) rather than by stepping its edges:
 /// the faces of a detailed model at terminal resolution cover a few pixels, or none.
-const SMALL_TRIANGLE: i64 = 4;
+pub(crate) const SMALL_TRIANGLE: i64 = 4;
 
 /// [`PolygonFiller::fill`] of a triangle whose box of pixel centres `cols × rows` (within
 /// the image) spans at most [`SMALL_TRIANGLE`] of each: every centre of the box's rows,
 /// four columns of each, is tested without a branch or a division, and the spans are
 /// read from the bits.
-///
-/// An edge (oriented down) crosses row j when its centre is in [top.y, bottom.y), and the
-/// filler's crossing pixel is i = ⌈N/D⌉ (see [`Edge`]); for a centre c of column i_c,
-/// i_c ≥ ⌈N/D⌉ ⟺ i_c·D ≥ N ⟺ E(c) = (cx − top.x)·dy − (cy − top.y)·dx ≥ 0, the edge
-/// function. The filler covers i_c when it lies in [i₁, i₂) of the sorted crossings:
-/// when an odd number of the row's edges have E ≥ 0 (the even–odd rule, ties included).
-/// A triangle's covered centres on a row are one run, so the spans are the filler's.
 fn small_triangle(
     poly: [Fixed; 3],
     cols: (i64, i64),
     rows: (i64, i64),
-    mut span: impl FnMut(u32, u32, u32),
+    span: impl FnMut(u32, u32, u32),
 ) {
     let (cx0, cy0) = (cols.0 * SUBPIXEL + HALF, rows.0 * SUBPIXEL + HALF);
     let height = (rows.1 - rows.0) as usize;
     // The corners relative to the block's first centre. A triangle wholly near its block
     // (not one cut to the block by the image's sides) is tested in 32 bits: within 2¹²
-    // units of that centre, every edge function below stays under 2²⁷. The rows an edge
-    // crosses are found by comparing with each row's centre, with no division.
+    // units of that centre, every edge function below stays under 2²⁷.
     let rel = poly.map(|p| (p.x - cx0, p.y - cy0));
     const NEAR: u64 = 1 << 12;
     let near = rel
@@ -307,8 +299,41 @@ fn small_triangle(
     } else {
         inside_bits(rel, height)
     };
+    spans_of_bits(&inside, cols, rows, span);
+}
+
+/// [`PolygonFiller::fill`] of a triangle of corners `corners` (in [`Fixed`] units, in 32
+/// bits) whose box of pixel centres spans at most [`SMALL_TRIANGLE`] columns and rows
+/// before it is cut to the image, and `cols × rows` once cut (not empty): the renderer's
+/// way to the spans of most faces of a detailed model, with nothing found twice.
+#[inline(always)]
+pub(crate) fn fill_small_triangle(
+    corners: [[i32; 2]; 3],
+    cols: (i32, i32),
+    rows: (i32, i32),
+    span: impl FnMut(u32, u32, u32),
+) {
+    // The corners lie within SMALL_TRIANGLE + 1 pixels of every centre of the box, so
+    // relative to its first centre they are under 2¹¹ units: the 32 bits of
+    // [`small_triangle`]'s near triangles.
+    let (cx0, cy0) = (cols.0 * SUBPIXEL as i32, rows.0 * SUBPIXEL as i32);
+    let (cx0, cy0) = (cx0 + HALF as i32, cy0 + HALF as i32);
+    let rel = corners.map(|[x, y]| (x - cx0, y - cy0));
+    let inside = inside_bits(rel, (rows.1 - rows.0) as usize);
+    let wide = |(a, b): (i32, i32)| (a as i64, b as i64);
+    spans_of_bits(&inside, wide(cols), wide(rows), span);
+}
+
+/// The spans of the bits from [`inside_bits`] for the box of centres `cols × rows`.
+#[inline(always)]
+fn spans_of_bits(
+    inside: &[u8; SMALL_TRIANGLE as usize],
+    cols: (i64, i64),
+    rows: (i64, i64),
+    mut span: impl FnMut(u32, u32, u32),
+) {
     let in_box = (1u8 << (cols.1 - cols.0)) - 1;
-    for (r, &bits) in inside.iter().enumerate().take(height) {
+    for (r, &bits) in inside.iter().enumerate().take((rows.1 - rows.0) as usize) {
         let mut bits = bits & in_box;
         while bits != 0 {
             let start = bits.trailing_zeros();
@@ -324,6 +349,16 @@ fn small_triangle(
 /// rows below the block's first one is inside the triangle `rel` (corners relative to
 /// that centre, in integers of type `T` wide enough for its edge functions), for the
 /// first `height` rows of [`SMALL_TRIANGLE`] columns.
+///
+/// The filler covers a centre between a row's two crossings, the left one in and the
+/// right one out, and counts an edge for the rows whose centres are in [top.y, bottom.y)
+/// (see [`Edge`]). For a triangle that is the top-left rule of edge functions: wound so
+/// that E(c) = (c.x − p.x)·dy − (c.y − p.y)·dx is positive inside for each edge p → q
+/// (d = q − p), a centre is in when every E is positive, or zero on a left edge (going
+/// down, dy > 0) or a top one (going left, dy = 0 and dx < 0). Those take E ≥ 0 and the
+/// others E − 1 ≥ 0, so a centre is in when no sum is negative. A triangle of no area
+/// covers nothing: its edges' functions are one line's, and one of them is not a
+/// top-left edge.
 #[inline(always)]
 fn inside_bits<T>(rel: [(T, T); 3], height: usize) -> [u8; SMALL_TRIANGLE as usize]
 where
@@ -334,59 +369,31 @@ where
         + std::ops::Sub<Output = T>
         + std::ops::Mul<Output = T>,
 {
-    let zero = T::from(0);
+    let (zero, one) = (T::from(0), T::from(1));
     let s = T::from(SUBPIXEL as i16);
-    let mut inside = [0u8; SMALL_TRIANGLE as usize];
-    let mut prev = rel[2];
-    for cur in rel {
-        // Oriented down: the top end (the lesser y) first.
-        let (top, bottom) = if prev.1 < cur.1 {
-            (prev, cur)
-        } else {
-            (cur, prev)
-        };
-        prev = cur;
-        let (dx, dy) = (bottom.0 - top.0, bottom.1 - top.1);
-        // E at the block's first centre (the origin); it grows by S·dy a column and
-        // falls by S·dx a row. A horizontal edge crosses no row.
-        let e0 = top.1 * dx - top.0 * dy;
+    let [a, b, c] = rel;
+    // E of the edge a → b at c: wound the other way when it is negative.
+    let turn = (c.0 - a.0) * (b.1 - a.1) - (c.1 - a.1) * (b.0 - a.0);
+    let (b, c) = if turn < zero { (c, b) } else { (b, c) };
+    let mut inside = [u8::MAX; SMALL_TRIANGLE as usize];
+    for (p, q) in [(a, b), (b, c), (c, a)] {
+        let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+        let top_left = (dy > zero) | ((dy == zero) & (dx < zero));
+        // E at the block's first centre (the origin), less one off the top-left edges;
+        // it grows by S·dy a column and falls by S·dx a row.
+        let e0 = p.1 * dx - p.0 * dy - if top_left { zero } else { one };
         let (col_step, row_step) = (s * dy, s * dx);
-        let (mut cy, mut e) = (zero, e0);
+        let mut e = e0;
         for bits in inside.iter_mut().take(height) {
-            // The edge crosses this row when its centre is in [top.y, bottom.y).
-            let crosses = (top.1 <= cy && cy < bottom.1) as u8;
             let mut row = 0u8;
             let mut ec = e;
             for c in 0..SMALL_TRIANGLE {
                 row |= ((ec >= zero) as u8) << c;
                 ec = ec + col_step;
             }
-            *bits ^= row & crosses.wrapping_neg();
-            cy = cy + s;
+            *bits &= row;
             e = e - row_step;
         }
-    }
-    inside
-}
-
-/// Whether the triangle `poly` covers the centre of pixel (x, y): [`small_triangle`]'s
-/// test for a box of one centre, which most faces of a scan that pass the box test have
-/// (the renderer asks it directly, for [`PolygonFiller::fill`]'s one span or none). An
-/// edge (oriented down) crosses the centre's row when top.y ≤ cy < bottom.y (the row is
-/// in [first, end)), and the centre is inside when an odd number of the edges that cross
-/// it have E(c) ≥ 0. Out of line: inlined into the face loop, it made the loop's code
-/// for large faces slower (the cube at 200x60, 6-8%).
-#[inline(never)]
-pub(crate) fn covers_centre(poly: [Fixed; 3], x: i64, y: i64) -> bool {
-    let (cx, cy) = (x * SUBPIXEL + HALF, y * SUBPIXEL + HALF);
-    let mut inside = false;
-    let mut prev = poly[2];
-    for cur in poly {
-        let (top, bottom) = downward(prev, cur);
-        prev = cur;
-        let crosses = top.y <= cy && cy < bottom.y;
-        let e = (cx - top.x) * (bottom.y - top.y) - (cy - top.y) * (bottom.x - top.x);
-        inside ^= crosses & (e >= 0);
     }
     inside
 }
@@ -497,24 +504,24 @@ mod tests {
         }
     }
 
-    /// The centre of the box of `t`'s pixel centres within `width` × `rows`, when it holds
-    /// one alone (where the renderer asks [`covers_centre`] rather than the filler).
-    fn one_centre(t: [Fixed; 3], width: u32, rows: (u32, u32)) -> Option<(i64, i64)> {
-        let c = t.map(Fixed::first_centres);
-        let lo = |k: usize| c.iter().map(|c| c[k] as i64).min().unwrap_or(0);
-        let hi = |k: usize| c.iter().map(|c| c[k] as i64).max().unwrap_or(0);
-        let (x0, x1) = (lo(0).max(0), hi(0).min(width as i64));
-        let (y0, y1) = (lo(1).max(rows.0 as i64), hi(1).min(rows.1 as i64));
-        (x1 - x0 == 1 && y1 - y0 == 1).then_some((x0, y0))
-    }
-
-    /// Whether [`covers_centre`] agrees with the edge stepper's `spans` about the one
-    /// centre of `t`'s box, when it has one.
+    /// Whether [`fill_small_triangle`] gives the edge stepper's `spans` for the triangle
+    /// `t` in an image `width` wide, rows `rows`, when the renderer would ask it: the box
+    /// of `t`'s pixel centres spans at most [`SMALL_TRIANGLE`] of each before it is cut to
+    /// the image, and holds a centre after.
     fn agrees(t: [Fixed; 3], width: u32, rows: (u32, u32), spans: &[(u32, u32, u32)]) -> bool {
-        one_centre(t, width, rows).is_none_or(|(x, y)| {
-            let span = [(y as u32, x as u32, x as u32 + 1)];
-            covers_centre(t, x, y) == (spans == span) && (spans.is_empty() || spans == span)
-        })
+        let c = t.map(Fixed::first_centres);
+        let lo = |k: usize| c.iter().map(|c| c[k]).min().unwrap_or(0);
+        let hi = |k: usize| c.iter().map(|c| c[k]).max().unwrap_or(0);
+        let fits = |k: usize| (hi(k) - lo(k)) as i64 <= SMALL_TRIANGLE;
+        let (x0, x1) = (lo(0).max(0), hi(0).min(width as i32));
+        let (y0, y1) = (lo(1).max(rows.0 as i32), hi(1).min(rows.1 as i32));
+        if !(fits(0) && fits(1)) || x0 >= x1 || y0 >= y1 {
+            return true;
+        }
+        let corners = t.map(|p| [p.x as i32, p.y as i32]);
+        let mut small = Vec::new();
+        fill_small_triangle(corners, (x0, x1), (y0, y1), |y, a, b| small.push((y, a, b)));
+        small == spans
     }
 
     #[test]
@@ -686,8 +693,8 @@ mod tests {
             );
         }
 
-        /// Small triangles, filled centre by centre (or, in a box of one centre, tested at
-        /// it alone), get the spans of the edge stepper: slivers, zero-area and
+        /// Small triangles, filled centre by centre (by the filler, and by the renderer's
+        /// own way in when it would take it), get the spans of the edge stepper: slivers, zero-area and
         /// axis-aligned ones, corners on pixel centres and edges, boxes cut by the image's
         /// sides and by row ranges.
         #[test]
