@@ -945,7 +945,7 @@ impl Pass<'_> {
     /// the filler, then colour span by span from the flat or the lit [`SpanShader`].
     #[inline(always)]
     fn fill_face(&self, s: &mut Scratch, i: usize, f: &[u32], fb: &mut Framebuffer) {
-        let (mesh, vertices, proj, light) = (self.mesh, self.vertices, self.proj, self.light);
+        let (mesh, vertices, light) = (self.mesh, self.vertices, self.light);
         s.poly_fixed.clear();
         // A simple vertex's fixed point (see `Vertices::fixed`).
         let fixed_point = |v: u32| unsnap(vertices.fixed[v as usize]);
@@ -1026,27 +1026,59 @@ impl Pass<'_> {
         if s.spans.is_empty() {
             return;
         }
+        let flat =
+            light.classic && !(self.pixel_materials && needs_pixels(mesh, i, light.textures));
+        // A flat triangle wholly in front (most faces): its corners from the vertices
+        // straight into the sums, with no copy of them kept.
+        if let (true, true, &[a, b, c]) = (flat, all_simple, f) {
+            // (Not by `map`, which the compiler made a call that stores the corners and
+            // reads them back in other widths: store-forwarding stalls.)
+            let poly = [
+                self.camera_point(a),
+                self.camera_point(b),
+                self.camera_point(c),
+            ];
+            if let Some((_, colour, plane)) = self.face_plane(i, &poly, &poly) {
+                shade_spans(&s.spans, &plane, &FlatShader(colour), fb);
+            }
+            return;
+        }
         if all_simple {
             self.gather(s, f); // only now: most faces stop at the coverage
         }
-        let normal = newell_normal(&s.poly);
-        if normal == Vec3::ZERO || !normal.is_finite() {
-            return; // zero area in camera space
-        }
-        let colour = flat_color(mesh.face_color(i), normal);
-        let centroid = s.poly.iter().copied().sum::<Vec3>() / s.poly.len() as f32;
-        // The face's depth range, from its nearest and farthest vertex as drawn.
         let drawn = if all_simple { &s.poly } else { &s.clipped };
+        let Some((normal, colour, plane)) = self.face_plane(i, &s.poly, drawn) else {
+            return;
+        };
+        if flat {
+            return shade_spans(&s.spans, &plane, &FlatShader(colour), fb);
+        }
+        self.shade_lit(s, i, normal, &plane, all_simple, fb);
+    }
+
+    /// Face `i`'s normal, flat colour and depth plane, from its corners `poly` in camera
+    /// space (`drawn`: as drawn, after clipping); `None` when it has no area there.
+    #[inline(always)]
+    fn face_plane(
+        &self,
+        i: usize,
+        poly: &[Vec3],
+        drawn: &[Vec3],
+    ) -> Option<(Vec3, Rgb, DepthPlane)> {
+        let normal = newell_normal(poly);
+        if normal == Vec3::ZERO || !normal.is_finite() {
+            return None; // zero area in camera space
+        }
+        let colour = flat_color(self.mesh.face_color(i), normal);
+        let centroid = poly.iter().copied().sum::<Vec3>() / poly.len() as f32;
+        // The face's depth range, from its nearest and farthest vertex as drawn.
         let (near_z, far_z) = drawn
             .iter()
             .fold((f32::NEG_INFINITY, f32::INFINITY), |(hi, lo), p| {
                 (hi.max(p.z), lo.min(p.z))
             });
-        let plane = DepthPlane::new(normal, centroid, proj, (1.0 / -far_z, 1.0 / -near_z));
-        if light.classic && !(self.pixel_materials && needs_pixels(mesh, i, light.textures)) {
-            return shade_spans(&s.spans, &plane, &FlatShader(colour), fb);
-        }
-        self.shade_lit(s, i, normal, &plane, all_simple, fb);
+        let plane = DepthPlane::new(normal, centroid, self.proj, (1.0 / -far_z, 1.0 / -near_z));
+        Some((normal, colour, plane))
     }
 
     /// The fixed-point polygon (into `s.poly_fixed`) of face `f`, some of whose vertices

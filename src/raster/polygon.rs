@@ -319,7 +319,7 @@ pub(crate) fn fill_small_triangle(
     let (cx0, cy0) = (cols.0 * SUBPIXEL as i32, rows.0 * SUBPIXEL as i32);
     let (cx0, cy0) = (cx0 + HALF as i32, cy0 + HALF as i32);
     let rel = corners.map(|[x, y]| (x - cx0, y - cy0));
-    let inside = inside_bits(rel, (rows.1 - rows.0) as usize);
+    let inside = near_inside_bits(rel);
     let wide = |(a, b): (i32, i32)| (a as i64, b as i64);
     spans_of_bits(&inside, wide(cols), wide(rows), span);
 }
@@ -343,6 +343,52 @@ fn spans_of_bits(
             bits &= !((((1u16 << len) - 1) as u8) << start);
         }
     }
+}
+
+/// [`inside_bits`] of a triangle near its block (corners under 2¹¹ units from its first
+/// centre), for all [`SMALL_TRIANGLE`] rows: four columns at once, in SSE2's lanes.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn near_inside_bits(rel: [(i32, i32); 3]) -> [u8; SMALL_TRIANGLE as usize] {
+    // SAFETY: SSE2 is part of x86_64, so every processor that runs this code has it.
+    unsafe { near_inside_bits_sse2(rel) }
+}
+
+/// [`inside_bits`] of a triangle near its block, for all [`SMALL_TRIANGLE`] rows.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn near_inside_bits(rel: [(i32, i32); 3]) -> [u8; SMALL_TRIANGLE as usize] {
+    inside_bits(rel, SMALL_TRIANGLE as usize)
+}
+
+/// [`near_inside_bits`] by SSE2: lane c of a row holds E at column c, each edge's lanes
+/// step down the rows by one subtraction, and a centre is in where no edge's E is
+/// negative: where the sign bit of the three lanes or-ed is clear.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+fn near_inside_bits_sse2(rel: [(i32, i32); 3]) -> [u8; SMALL_TRIANGLE as usize] {
+    use std::arch::x86_64::{
+        __m128i, _mm_castsi128_ps, _mm_movemask_ps, _mm_or_si128, _mm_set1_epi32, _mm_setr_epi32,
+        _mm_setzero_si128, _mm_sub_epi32,
+    };
+    let s = SUBPIXEL as i32;
+    let [a, b, c] = rel;
+    let turn = (c.0 - a.0) * (b.1 - a.1) - (c.1 - a.1) * (b.0 - a.0);
+    let (b, c) = if turn < 0 { (c, b) } else { (b, c) };
+    let mut rows = [_mm_setzero_si128(); SMALL_TRIANGLE as usize];
+    for (p, q) in [(a, b), (b, c), (c, a)] {
+        let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+        let top_left = (dy > 0) | ((dy == 0) & (dx < 0));
+        let e0 = p.1 * dx - p.0 * dy - !top_left as i32;
+        let col = s * dy;
+        let mut e: __m128i = _mm_setr_epi32(e0, e0 + col, e0 + 2 * col, e0 + 3 * col);
+        let row_step = _mm_set1_epi32(s * dx);
+        for row in &mut rows {
+            *row = _mm_or_si128(*row, e);
+            e = _mm_sub_epi32(e, row_step);
+        }
+    }
+    rows.map(|row| !_mm_movemask_ps(_mm_castsi128_ps(row)) as u8 & 0xf)
 }
 
 /// For [`small_triangle`]: bit c of row r is whether the centre c columns right of and r
@@ -727,6 +773,20 @@ mod tests {
             let t = [poly[0], poly[1], poly[2]];
             prop_assert!(agrees(t, 20, (rows.start, rows.end), &stepped));
             prop_assert_eq!(fast, stepped);
+        }
+
+        /// The lanes of a triangle near its block give the bits of the test written for
+        /// any integer, on every row of the block.
+        #[test]
+        fn a_near_triangle_gets_the_same_bits_by_lanes(
+            corners in prop::collection::vec((-2047i32..2048, -2047i32..2048), 3),
+            snap in 0usize..3,
+        ) {
+            let grid = [1, HALF as i32, SUBPIXEL as i32][snap];
+            let rel: Vec<(i32, i32)> =
+                corners.iter().map(|&(x, y)| (x / grid * grid, y / grid * grid)).collect();
+            let rel = [rel[0], rel[1], rel[2]];
+            prop_assert_eq!(near_inside_bits(rel), inside_bits(rel, SMALL_TRIANGLE as usize));
         }
 
         /// A triangle reaching far past an image of 3 × 3 pixels is filled by testing
