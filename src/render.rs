@@ -16,9 +16,7 @@ use crate::framebuffer::{Framebuffer, Rgb};
 use crate::memory::resize_filled_in;
 use crate::mesh::Mesh;
 use crate::pool::Pool;
-use crate::raster::{
-    DepthPlane, Fixed, PolygonFiller, SMALL_TRIANGLE, fill_small_triangle, line_pixels,
-};
+use crate::raster::{DepthPlane, Fixed, PolygonFiller, SMALL_TRIANGLE, SmallCover, line_pixels};
 use crate::shade::{
     FaceShading, FlatShader, LightSetup, Lighting, LitShader, SpanShader, UvPlane, face_colour,
     flat_color, needs_pixels, newell_normal,
@@ -249,6 +247,9 @@ pub struct Renderer {
     /// The box test as a test asks for it, whatever the mesh's faces a pixel.
     #[cfg(test)]
     box_test: Option<BoxTest>,
+    /// Whether a test asks for every face to go the general way ([`Pass::fill_face`]).
+    #[cfg(test)]
+    general_faces: bool,
 }
 
 /// A vertex's [`Fixed`] point in 32 bits, as the renderer keeps it.
@@ -343,6 +344,9 @@ struct Pass<'a> {
     size: (u32, u32),
     /// How a mesh of triangles meets the box test.
     box_test: BoxTest,
+    /// Whether this frame culls nothing and draws every face flat, so that a triangle may
+    /// take [`Pass::fill_flat_triangle`].
+    lean: bool,
 }
 
 /// Where a mesh of triangles has its faces' box test (does the box of the corners hold a
@@ -495,7 +499,12 @@ impl Renderer {
                     .any(|m| m.unlit || (light.textures && m.texture.is_some())),
                 size: (fb.width(), fb.height()),
                 box_test: self.box_test_for(mesh, fb),
+                lean: false,
             };
+            let lean = pass.vertices.facing.is_empty() && light.classic && !pass.pixel_materials;
+            #[cfg(test)]
+            let lean = lean && !self.general_faces;
+            let pass = Pass { lean, ..pass };
             let (faces, segments) = (mesh.face_count(), mesh.segments().len());
             if threads <= 1 {
                 pass.draw(&mut self.scratch[0], fb, 0..faces, 0..segments);
@@ -862,8 +871,14 @@ impl Pass<'_> {
             // filler that knows every face has three corners.
             Mode::Solid => match mesh.triangles() {
                 Some(triangles) if self.box_test == BoxTest::InFiller => {
-                    for (i, f) in faces.clone().zip(&triangles[faces]) {
-                        self.fill_face(scratch, i, f, fb);
+                    if self.lean {
+                        for (i, f) in faces.clone().zip(&triangles[faces]) {
+                            self.fill_flat_triangle(scratch, i, f, fb);
+                        }
+                    } else {
+                        for (i, f) in faces.clone().zip(&triangles[faces]) {
+                            self.fill_face(scratch, i, f, fb);
+                        }
                     }
                 }
                 Some(triangles) => {
@@ -978,13 +993,8 @@ impl Pass<'_> {
             if !PolygonFiller::may_cover_centres(lo, hi, fb.width(), 0..fb.height()) {
                 return; // between pixel centres or off the image
             }
-            let fits = |k: usize| hi[k] - lo[k] <= SMALL_TRIANGLE as i32;
-            if f.len() == 3 && fits(0) && fits(1) {
-                // Within the image, as the filler takes them.
-                let (x0, y0) = (lo[0].max(0), lo[1].max(0));
-                let x1 = (hi[0] as i64).min(fb.width() as i64) as i32;
-                let y1 = (hi[1] as i64).min(fb.height() as i64) as i32;
-                small = Some(((x0, x1), (y0, y1)));
+            if f.len() == 3 {
+                small = small_box(lo, hi, fb);
             }
             // The common case: shared vertices snap to the same fixed point in every face.
             // (Not needed by a small face unless culling looks at it.)
@@ -1014,7 +1024,7 @@ impl Pass<'_> {
             // `poly_fixed`: its 8-byte stores, read back as 16-byte words, stall.)
             (Some((cols, rows)), &[a, b, c]) => {
                 let corners = [a, b, c].map(|v| vertices.fixed[v as usize]);
-                fill_small_triangle(corners, cols, rows, |y, x0, x1| spans.push((y, x0, x1)));
+                SmallCover::of(corners, cols, rows).spans(|y, x0, x1| spans.push((y, x0, x1)));
             }
             _ => {
                 s.filler
@@ -1054,6 +1064,53 @@ impl Pass<'_> {
             return shade_spans(&s.spans, &plane, &FlatShader(colour), fb);
         }
         self.shade_lit(s, i, normal, &plane, all_simple, fb);
+    }
+
+    /// [`Pass::fill_face`] of triangle `i` (its vertices `f`) where nothing is culled and
+    /// every face is drawn flat (see `Pass::lean`): the same pixels, with fewer steps
+    /// for a small triangle wholly in front, and the others handed on.
+    #[inline(always)]
+    fn fill_flat_triangle(&self, s: &mut Scratch, i: usize, f: &[u32; 3], fb: &mut Framebuffer) {
+        let fixed = &self.vertices.fixed;
+        let [a, b, c] = *f;
+        let corners = [fixed[a as usize], fixed[b as usize], fixed[c as usize]];
+        if corners.contains(&NOT_SIMPLE) {
+            return self.fill_face_apart(s, i, f, fb);
+        }
+        let [pa, pb, pc] = corners;
+        let lo = [0, 1].map(|k| pa[k].min(pb[k]).min(pc[k]));
+        let hi = [0, 1].map(|k| pa[k].max(pb[k]).max(pc[k]));
+        let (lo, hi) = (unsnap(lo).first_centres(), unsnap(hi).first_centres());
+        if !PolygonFiller::may_cover_centres(lo, hi, fb.width(), 0..fb.height()) {
+            return; // between pixel centres or off the image
+        }
+        let Some((cols, rows)) = small_box(lo, hi, fb) else {
+            return self.fill_face_apart(s, i, f, fb);
+        };
+        let cover = SmallCover::of(corners, cols, rows);
+        if cover.is_empty() {
+            return;
+        }
+        let poly = [
+            self.camera_point(a),
+            self.camera_point(b),
+            self.camera_point(c),
+        ];
+        if let Some((_, colour, plane)) = self.face_plane(i, &poly, &poly) {
+            let shader = FlatShader(colour);
+            cover.spans(|y, x0, x1| {
+                let (inv, step) = plane.span(x0, x1, y);
+                shader.shade_span(fb, y, x0, x1, inv, step);
+            });
+        }
+    }
+
+    /// [`Pass::fill_face`] out of line, for the faces [`Pass::fill_flat_triangle`] hands
+    /// on: inlined there too, it made the other face loops slower (the sphere of 100,000
+    /// triangles at 200x60, 4%).
+    #[inline(never)]
+    fn fill_face_apart(&self, s: &mut Scratch, i: usize, f: &[u32], fb: &mut Framebuffer) {
+        self.fill_face(s, i, f, fb);
     }
 
     /// Face `i`'s normal, flat colour and depth plane, from its corners `poly` in camera
@@ -1237,6 +1294,19 @@ impl Placement {
     pub(crate) fn normal(&self, n: Vec3) -> Vec3 {
         self.normals.map_or(n, |m| m * n)
     }
+}
+
+/// The box of pixel centres of a triangle whose corners' first centres are `lo` and
+/// `hi` (see [`Fixed::first_centres`]), cut to `fb`, when before it is cut it spans at
+/// most [`SMALL_TRIANGLE`] of each (a face for [`SmallCover`]); `None` when it is larger.
+#[inline(always)]
+fn small_box(lo: [i32; 2], hi: [i32; 2], fb: &Framebuffer) -> Option<((i32, i32), (i32, i32))> {
+    let fits = |k: usize| hi[k] - lo[k] <= SMALL_TRIANGLE as i32;
+    // Within the image, as the filler takes them.
+    let (x0, y0) = (lo[0].max(0), lo[1].max(0));
+    let x1 = (hi[0] as i64).min(fb.width() as i64) as i32;
+    let y1 = (hi[1] as i64).min(fb.height() as i64) as i32;
+    (fits(0) && fits(1)).then_some(((x0, x1), (y0, y1)))
 }
 
 /// Whether a face of a closed part wound outward (`facing` = 1) or inward (−1) is turned
@@ -1500,6 +1570,44 @@ mod tests {
                 crate::encode::to_ansi(&fb)
             };
             proptest::prop_assert_eq!(frame(BoxTest::Ahead), frame(BoxTest::InFiller));
+        }
+
+        /// Flat triangles where nothing is culled, small ones wholly in front drawn the
+        /// lean way, give the frame of every face drawn the general way: faces of every
+        /// size, some through the eye or far past the view, overlapping, by 1 to 3 threads.
+        #[test]
+        fn flat_triangles_drawn_lean_are_the_frame_drawn_the_general_way(
+            corners in proptest::collection::vec(
+                (-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0, -3i32..2),
+                3..1_500,
+            ),
+            (width, height) in (1u32..60, 1u32..40),
+            (yaw, pitch, distance) in (-180.0f32..180.0, -89.0f32..89.0, 0.3f32..4.0),
+            threads in 1u32..4,
+        ) {
+            let mut mesh = Mesh::new();
+            for &(x, y, z, e) in &corners {
+                mesh.add_vertex(Vec3::new(x, y, z) * 10f32.powi(e) * 0.3).unwrap();
+            }
+            for k in 0..corners.len() / 3 {
+                let colour = Rgb::new((k * 37 % 256) as u8, (k * 91 % 256) as u8, (k / 256) as u8);
+                let material = mesh.add_material(crate::Material::new("face", colour));
+                let k = 3 * k as u32;
+                mesh.add_face_with_material(&[k, k + 1, k + 2], material).unwrap();
+            }
+            let camera = Camera { yaw, pitch, distance, ..Camera::default() };
+            let options = RenderOptions::default().with_threads(Threads::new(threads).unwrap());
+            let frame = |general_faces| {
+                let mut renderer = Renderer {
+                    box_test: Some(BoxTest::InFiller),
+                    general_faces,
+                    ..Renderer::new()
+                };
+                let mut fb = Framebuffer::new(width, height);
+                renderer.render(&mesh, &camera, &options, &mut fb);
+                crate::encode::to_ansi(&fb)
+            };
+            proptest::prop_assert_eq!(frame(false), frame(true));
         }
     }
 

@@ -11,4 +11,4 @@ mod polygon;
 pub(crate) use depth::DepthPlane;
 
 pub(crate) use line::line_pixels;
-pub(crate) use polygon::{Fixed, PolygonFiller, SMALL_TRIANGLE, fill_small_triangle};
+pub(crate) use polygon::{Fixed, PolygonFiller, SMALL_TRIANGLE, SmallCover};

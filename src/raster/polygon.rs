@@ -299,57 +299,85 @@ fn small_triangle(
     } else {
         inside_bits(rel, height)
     };
-    spans_of_bits(&inside, cols, rows, span);
+    SmallCover::of_bits(u32::from_le_bytes(inside), cols, rows).spans(span);
 }
 
-/// [`PolygonFiller::fill`] of a triangle of corners `corners` (in [`Fixed`] units, in 32
-/// bits) whose box of pixel centres spans at most [`SMALL_TRIANGLE`] columns and rows
-/// before it is cut to the image, and `cols × rows` once cut (not empty): the renderer's
-/// way to the spans of most faces of a detailed model, with nothing found twice.
-#[inline(always)]
-pub(crate) fn fill_small_triangle(
-    corners: [[i32; 2]; 3],
-    cols: (i32, i32),
-    rows: (i32, i32),
-    span: impl FnMut(u32, u32, u32),
-) {
-    // The corners lie within SMALL_TRIANGLE + 1 pixels of every centre of the box, so
-    // relative to its first centre they are under 2¹¹ units: the 32 bits of
-    // [`small_triangle`]'s near triangles.
-    let (cx0, cy0) = (cols.0 * SUBPIXEL as i32, rows.0 * SUBPIXEL as i32);
-    let (cx0, cy0) = (cx0 + HALF as i32, cy0 + HALF as i32);
-    let rel = corners.map(|[x, y]| (x - cx0, y - cy0));
-    let inside = near_inside_bits(rel);
-    let wide = |(a, b): (i32, i32)| (a as i64, b as i64);
-    spans_of_bits(&inside, wide(cols), wide(rows), span);
+/// The pixel centres a small triangle covers, a row of bits for each row of its box:
+/// [`PolygonFiller::fill`]'s spans, found but not yet read.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SmallCover {
+    /// Byte r holds row r of the box (little-endian), bit c its column c; zero past the
+    /// box's rows and columns.
+    bits: u32,
+    /// The box's first column and row.
+    x0: u32,
+    y0: u32,
+    /// The box's rows.
+    height: usize,
 }
 
-/// The spans of the bits from [`inside_bits`] for the box of centres `cols × rows`.
-#[inline(always)]
-fn spans_of_bits(
-    inside: &[u8; SMALL_TRIANGLE as usize],
-    cols: (i64, i64),
-    rows: (i64, i64),
-    mut span: impl FnMut(u32, u32, u32),
-) {
-    let in_box = (1u8 << (cols.1 - cols.0)) - 1;
-    for (r, &bits) in inside.iter().enumerate().take((rows.1 - rows.0) as usize) {
-        let mut bits = bits & in_box;
-        while bits != 0 {
-            let start = bits.trailing_zeros();
-            let len = (bits >> start).trailing_ones();
-            let x0 = (cols.0 + start as i64) as u32;
-            span((rows.0 + r as i64) as u32, x0, x0 + len);
-            bits &= !((((1u16 << len) - 1) as u8) << start);
+impl SmallCover {
+    /// The centres a triangle of corners `corners` (in [`Fixed`] units, in 32 bits)
+    /// covers, when its box of pixel centres spans at most [`SMALL_TRIANGLE`] columns and
+    /// rows before it is cut to the image, and `cols × rows` once cut (not empty): the
+    /// renderer's way to the spans of most faces of a detailed model, with nothing found
+    /// twice.
+    #[inline(always)]
+    pub(crate) fn of(corners: [[i32; 2]; 3], cols: (i32, i32), rows: (i32, i32)) -> SmallCover {
+        // The corners lie within SMALL_TRIANGLE + 1 pixels of every centre of the box, so
+        // relative to its first centre they are under 2¹¹ units: the 32 bits of
+        // [`small_triangle`]'s near triangles.
+        let (cx0, cy0) = (cols.0 * SUBPIXEL as i32, rows.0 * SUBPIXEL as i32);
+        let (cx0, cy0) = (cx0 + HALF as i32, cy0 + HALF as i32);
+        let rel = corners.map(|[x, y]| (x - cx0, y - cy0));
+        let wide = |(a, b): (i32, i32)| (a as i64, b as i64);
+        SmallCover::of_bits(near_inside_bits(rel), wide(cols), wide(rows))
+    }
+
+    /// The bits from [`inside_bits`] (as one little-endian word) for the box of centres
+    /// `cols × rows`, cut to it.
+    #[inline(always)]
+    fn of_bits(inside: u32, cols: (i64, i64), rows: (i64, i64)) -> Self {
+        let in_box = ((1u32 << (cols.1 - cols.0)) - 1) * 0x0101_0101;
+        // 1 to 4 rows: the bytes of the rows below the box cleared.
+        let in_rows = u32::MAX >> (8 * (SMALL_TRIANGLE - (rows.1 - rows.0)));
+        SmallCover {
+            bits: inside & in_box & in_rows,
+            x0: cols.0 as u32,
+            y0: rows.0 as u32,
+            height: (rows.1 - rows.0) as usize,
+        }
+    }
+
+    /// Whether no centre is covered.
+    #[inline(always)]
+    pub(crate) fn is_empty(&self) -> bool {
+        self.bits == 0
+    }
+
+    /// Calls `span(y, x0, x1)` for each run of covered centres, rows in increasing order.
+    #[inline(always)]
+    pub(crate) fn spans(&self, mut span: impl FnMut(u32, u32, u32)) {
+        let rows = self.bits.to_le_bytes().into_iter().take(self.height);
+        for (r, bits) in rows.enumerate() {
+            let mut bits = bits;
+            while bits != 0 {
+                let start = bits.trailing_zeros();
+                let len = (bits >> start).trailing_ones();
+                let x0 = self.x0 + start;
+                span(self.y0 + r as u32, x0, x0 + len);
+                bits &= !((((1u16 << len) - 1) as u8) << start);
+            }
         }
     }
 }
 
 /// [`inside_bits`] of a triangle near its block (corners under 2¹¹ units from its first
-/// centre), for all [`SMALL_TRIANGLE`] rows: four columns at once, in SSE2's lanes.
+/// centre), for all [`SMALL_TRIANGLE`] rows, as one little-endian word: four columns at
+/// once, in SSE2's lanes.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn near_inside_bits(rel: [(i32, i32); 3]) -> [u8; SMALL_TRIANGLE as usize] {
+fn near_inside_bits(rel: [(i32, i32); 3]) -> u32 {
     // SAFETY: SSE2 is part of x86_64, so every processor that runs this code has it.
     unsafe { near_inside_bits_sse2(rel) }
 }
@@ -357,8 +385,8 @@ fn near_inside_bits(rel: [(i32, i32); 3]) -> [u8; SMALL_TRIANGLE as usize] {
 /// [`inside_bits`] of a triangle near its block, for all [`SMALL_TRIANGLE`] rows.
 #[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
-fn near_inside_bits(rel: [(i32, i32); 3]) -> [u8; SMALL_TRIANGLE as usize] {
-    inside_bits(rel, SMALL_TRIANGLE as usize)
+fn near_inside_bits(rel: [(i32, i32); 3]) -> u32 {
+    u32::from_le_bytes(inside_bits(rel, SMALL_TRIANGLE as usize))
 }
 
 /// [`near_inside_bits`] by SSE2: lane c of a row holds E at column c, each edge's lanes
@@ -366,7 +394,7 @@ fn near_inside_bits(rel: [(i32, i32); 3]) -> [u8; SMALL_TRIANGLE as usize] {
 /// negative: where the sign bit of the three lanes or-ed is clear.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "sse2")]
-fn near_inside_bits_sse2(rel: [(i32, i32); 3]) -> [u8; SMALL_TRIANGLE as usize] {
+fn near_inside_bits_sse2(rel: [(i32, i32); 3]) -> u32 {
     use std::arch::x86_64::{
         __m128i, _mm_castsi128_ps, _mm_movemask_ps, _mm_or_si128, _mm_set1_epi32, _mm_setr_epi32,
         _mm_setzero_si128, _mm_sub_epi32,
@@ -388,7 +416,9 @@ fn near_inside_bits_sse2(rel: [(i32, i32); 3]) -> [u8; SMALL_TRIANGLE as usize] 
             e = _mm_sub_epi32(e, row_step);
         }
     }
-    rows.map(|row| !_mm_movemask_ps(_mm_castsi128_ps(row)) as u8 & 0xf)
+    // (Put together in a register: four byte stores read back as one word would stall.)
+    let row = |r: usize| (!_mm_movemask_ps(_mm_castsi128_ps(rows[r])) as u32 & 0xf) << (8 * r);
+    row(0) | row(1) | row(2) | row(3)
 }
 
 /// For [`small_triangle`]: bit c of row r is whether the centre c columns right of and r
@@ -550,7 +580,7 @@ mod tests {
         }
     }
 
-    /// Whether [`fill_small_triangle`] gives the edge stepper's `spans` for the triangle
+    /// Whether [`SmallCover::of`] gives the edge stepper's `spans` for the triangle
     /// `t` in an image `width` wide, rows `rows`, when the renderer would ask it: the box
     /// of `t`'s pixel centres spans at most [`SMALL_TRIANGLE`] of each before it is cut to
     /// the image, and holds a centre after.
@@ -566,7 +596,7 @@ mod tests {
         }
         let corners = t.map(|p| [p.x as i32, p.y as i32]);
         let mut small = Vec::new();
-        fill_small_triangle(corners, (x0, x1), (y0, y1), |y, a, b| small.push((y, a, b)));
+        SmallCover::of(corners, (x0, x1), (y0, y1)).spans(|y, a, b| small.push((y, a, b)));
         small == spans
     }
 
@@ -786,7 +816,8 @@ mod tests {
             let rel: Vec<(i32, i32)> =
                 corners.iter().map(|&(x, y)| (x / grid * grid, y / grid * grid)).collect();
             let rel = [rel[0], rel[1], rel[2]];
-            prop_assert_eq!(near_inside_bits(rel), inside_bits(rel, SMALL_TRIANGLE as usize));
+            let bits = inside_bits(rel, SMALL_TRIANGLE as usize);
+            prop_assert_eq!(near_inside_bits(rel), u32::from_le_bytes(bits));
         }
 
         /// A triangle reaching far past an image of 3 × 3 pixels is filled by testing
