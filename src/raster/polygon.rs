@@ -396,20 +396,27 @@ fn near_inside_bits(rel: [(i32, i32); 3]) -> u32 {
 #[target_feature(enable = "sse2")]
 fn near_inside_bits_sse2(rel: [(i32, i32); 3]) -> u32 {
     use std::arch::x86_64::{
-        __m128i, _mm_castsi128_ps, _mm_movemask_ps, _mm_or_si128, _mm_set1_epi32, _mm_setr_epi32,
-        _mm_setzero_si128, _mm_sub_epi32,
+        __m128i, _mm_add_epi32, _mm_castsi128_ps, _mm_madd_epi16, _mm_movemask_ps, _mm_or_si128,
+        _mm_set1_epi32, _mm_setr_epi32, _mm_setzero_si128, _mm_sub_epi32,
     };
     let s = SUBPIXEL as i32;
     let [a, b, c] = rel;
     let turn = (c.0 - a.0) * (b.1 - a.1) - (c.1 - a.1) * (b.0 - a.0);
     let (b, c) = if turn < 0 { (c, b) } else { (b, c) };
+    // Column c's offset, S·c, as the low half (an i16) of each lane, for multiplying by
+    // an i16 in the same place: the steps S·c·dy with no 32-bit multiply, which SSE2 has
+    // not.
+    let columns = _mm_setr_epi32(0, s, 2 * s, 3 * s);
     let mut rows = [_mm_setzero_si128(); SMALL_TRIANGLE as usize];
     for (p, q) in [(a, b), (b, c), (c, a)] {
+        // |corner| < 2¹¹, so |d| < 2¹² fits an i16.
         let (dx, dy) = (q.0 - p.0, q.1 - p.1);
-        let top_left = (dy > 0) | ((dy == 0) & (dx < 0));
-        let e0 = p.1 * dx - p.0 * dy - !top_left as i32;
-        let col = s * dy;
-        let mut e: __m128i = _mm_setr_epi32(e0, e0 + col, e0 + 2 * col, e0 + 3 * col);
+        // A top-left edge has dy > 0, or dy = 0 and dx < 0: exactly where this key is
+        // positive (|dx| < 2¹³), so its sign less one takes one off the others' E.
+        let key = dy * (1 << 13) - dx;
+        let e0 = p.1 * dx - p.0 * dy + ((key - 1) >> 31);
+        let dy16 = _mm_set1_epi32(dy as u16 as i32);
+        let mut e: __m128i = _mm_add_epi32(_mm_set1_epi32(e0), _mm_madd_epi16(dy16, columns));
         let row_step = _mm_set1_epi32(s * dx);
         for row in &mut rows {
             *row = _mm_or_si128(*row, e);
