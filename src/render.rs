@@ -347,6 +347,8 @@ struct Pass<'a> {
     /// Whether this frame culls nothing and draws every face flat, so that a triangle may
     /// take [`Pass::fill_flat_triangle`].
     lean: bool,
+    /// The colour of every face of the mesh, when it is one (see [`Mesh::one_face_color`]).
+    one_colour: Option<Rgb>,
 }
 
 /// Where a mesh of triangles has its faces' box test (does the box of the corners hold a
@@ -500,6 +502,7 @@ impl Renderer {
                 size: (fb.width(), fb.height()),
                 box_test: self.box_test_for(mesh, fb),
                 lean: false,
+                one_colour: mesh.one_face_color(),
             };
             let lean = pass.vertices.facing.is_empty() && light.classic && !pass.pixel_materials;
             #[cfg(test)]
@@ -1126,7 +1129,8 @@ impl Pass<'_> {
         if normal == Vec3::ZERO || !normal.is_finite() {
             return None; // zero area in camera space
         }
-        let colour = flat_color(self.mesh.face_color(i), normal);
+        let base = self.one_colour.unwrap_or_else(|| self.mesh.face_color(i));
+        let colour = flat_color(base, normal);
         let centroid = poly.iter().copied().sum::<Vec3>() / poly.len() as f32;
         // The face's depth range, from its nearest and farthest vertex as drawn.
         let (near_z, far_z) = drawn

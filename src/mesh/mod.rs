@@ -561,6 +561,19 @@ impl Mesh {
         Rgb::new(avg(sum[0]), avg(sum[1]), avg(sum[2]))
     }
 
+    /// The colour every face is drawn in ([`Mesh::face_color`]), when it is one: no vertex
+    /// colours and one material for all. (A renderer asks once a frame, not once a face.)
+    pub(crate) fn one_face_color(&self) -> Option<Rgb> {
+        if !self.colours.is_empty() {
+            return None;
+        }
+        match self.material_runs[..] {
+            [] => Some(self.materials[0].diffuse),
+            [(0, m)] => Some(self.materials[m as usize].diffuse),
+            _ => None,
+        }
+    }
+
     /// Makes room for `vertices` more vertices, so that a loader that knows its size
     /// grows the buffer once (as [`Vec::reserve`]: asked again and again, it still grows
     /// geometrically).
@@ -970,6 +983,44 @@ impl Mesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn one_face_colour_is_every_faces_colour_or_none() {
+        let red = Material::new("red", Rgb::new(200, 0, 0));
+        let blue = Material::new("blue", Rgb::new(0, 0, 200));
+        let mut mesh = Mesh::new();
+        for k in 0..6 {
+            mesh.add_vertex(Vec3::new(k as f32, (k % 2) as f32, 0.0))
+                .unwrap();
+        }
+        let every = |mesh: &Mesh| {
+            let first = mesh.face_color(0);
+            (0..mesh.face_count())
+                .all(|i| mesh.face_color(i) == first)
+                .then_some(first)
+        };
+        // Default material only; then one of its own for all; then two.
+        mesh.add_face(&[0, 1, 2]).unwrap();
+        assert_eq!(mesh.one_face_color(), every(&mesh));
+        let (r, b) = (mesh.add_material(red), mesh.add_material(blue));
+        let mut own = Mesh::new();
+        for k in 0..6 {
+            own.add_vertex(Vec3::new(k as f32, (k % 2) as f32, 0.0))
+                .unwrap();
+        }
+        let r2 = own.add_material(Material::new("red", Rgb::new(200, 0, 0)));
+        own.add_face_with_material(&[0, 1, 2], r2).unwrap();
+        own.add_face_with_material(&[3, 4, 5], r2).unwrap();
+        assert_eq!(own.one_face_color(), Some(Rgb::new(200, 0, 0)));
+        assert_eq!(own.one_face_color(), every(&own));
+        mesh.add_face_with_material(&[3, 4, 5], r).unwrap();
+        mesh.add_face_with_material(&[1, 2, 3], b).unwrap();
+        assert_eq!(mesh.one_face_color(), None);
+        // Vertex colours: the faces' own averages.
+        own.set_vertex_color(0, Rgb::new(0, 255, 0)).unwrap();
+        assert_eq!(own.one_face_color(), None);
+        assert_ne!(own.face_color(0), own.face_color(1));
+    }
 
     fn square() -> Mesh {
         let mut m = Mesh::new();
