@@ -472,6 +472,41 @@ impl View {
         Vec3::new(d.dot(self.right), d.dot(self.up), d.dot(self.back))
     }
 
+    /// [`View::to_camera`] of four points at once, lane by lane: the same operations in
+    /// the same order on each, so the same bits, laid out so that the compiler does the
+    /// four together.
+    #[inline]
+    pub(crate) fn four_to_camera(&self, p: [Vec3; 4]) -> [Vec3; 4] {
+        let (e, r, u, b) = (self.eye, self.right, self.up, self.back);
+        let d = |v: [f32; 4], e: f64| {
+            [
+                (v[0] as f64 - e) as f32,
+                (v[1] as f64 - e) as f32,
+                (v[2] as f64 - e) as f32,
+                (v[3] as f64 - e) as f32,
+            ]
+        };
+        let x = d([p[0].x, p[1].x, p[2].x, p[3].x], e.x);
+        let y = d([p[0].y, p[1].y, p[2].y, p[3].y], e.y);
+        let z = d([p[0].z, p[1].z, p[2].z, p[3].z], e.z);
+        // d·a as `Vec3::dot` sums it: (x·ax + y·ay) + z·az.
+        let dot = |a: Vec3| {
+            [
+                x[0] * a.x + y[0] * a.y + z[0] * a.z,
+                x[1] * a.x + y[1] * a.y + z[1] * a.z,
+                x[2] * a.x + y[2] * a.y + z[2] * a.z,
+                x[3] * a.x + y[3] * a.y + z[3] * a.z,
+            ]
+        };
+        let (cx, cy, cz) = (dot(r), dot(u), dot(b));
+        [
+            Vec3::new(cx[0], cy[0], cz[0]),
+            Vec3::new(cx[1], cy[1], cz[1]),
+            Vec3::new(cx[2], cy[2], cz[2]),
+            Vec3::new(cx[3], cy[3], cz[3]),
+        ]
+    }
+
     /// The eye position in world space.
     pub fn eye(&self) -> Vec3 {
         self.eye.as_vec3()

@@ -640,7 +640,14 @@ impl Vertices {
                     Some(kept) => kept,
                     None => &mut run[..positions.len()],
                 };
-                for (c, &p) in camera.iter_mut().zip(positions) {
+                // Four at a time, then the rest one by one.
+                let mut fours = camera.chunks_exact_mut(4).zip(positions.chunks_exact(4));
+                for (c, p) in &mut fours {
+                    let p = [p[0], p[1], p[2], p[3]].map(|p| placed.point(p));
+                    c.copy_from_slice(&view.four_to_camera(p));
+                }
+                let done = positions.len() / 4 * 4;
+                for (c, &p) in camera[done..].iter_mut().zip(&positions[done..]) {
                     *c = view.to_camera(placed.point(p));
                 }
                 // Projected either way, and kept only when in front of the near plane: one
