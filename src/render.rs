@@ -904,8 +904,12 @@ impl Pass<'_> {
                             n += self.may_draw(f, fb) as usize;
                         }
                         for &k in &kept[..n] {
-                            let k = k as usize;
-                            self.fill_face(scratch, first + RUN * r + k, &run[k], fb);
+                            let (k, i) = (k as usize, first + RUN * r + k as usize);
+                            if self.lean {
+                                self.fill_flat_triangle(scratch, i, &run[k], fb);
+                            } else {
+                                self.fill_face(scratch, i, &run[k], fb);
+                            }
                         }
                     }
                 }
@@ -1585,7 +1589,8 @@ mod tests {
 
         /// Flat triangles where nothing is culled, small ones wholly in front drawn the
         /// lean way, give the frame of every face drawn the general way: faces of every
-        /// size, some through the eye or far past the view, overlapping, by 1 to 3 threads.
+        /// size, some through the eye or far past the view, overlapping, by 1 to 3 threads,
+        /// with the box test in the filler or ahead of it.
         #[test]
         fn flat_triangles_drawn_lean_are_the_frame_drawn_the_general_way(
             corners in proptest::collection::vec(
@@ -1595,6 +1600,7 @@ mod tests {
             (width, height) in (1u32..60, 1u32..40),
             (yaw, pitch, distance) in (-180.0f32..180.0, -89.0f32..89.0, 0.3f32..4.0),
             threads in 1u32..4,
+            ahead in proptest::bool::ANY,
         ) {
             let mut mesh = Mesh::new();
             for &(x, y, z, e) in &corners {
@@ -1609,8 +1615,9 @@ mod tests {
             let camera = Camera { yaw, pitch, distance, ..Camera::default() };
             let options = RenderOptions::default().with_threads(Threads::new(threads).unwrap());
             let frame = |general_faces| {
+                let box_test = if ahead { BoxTest::Ahead } else { BoxTest::InFiller };
                 let mut renderer = Renderer {
-                    box_test: Some(BoxTest::InFiller),
+                    box_test: Some(box_test),
                     general_faces,
                     ..Renderer::new()
                 };
