@@ -487,6 +487,13 @@ impl Renderer {
                 self.vertices
                     .prepare_culling(mesh, &placed, culling, threads, scratch, pool);
             }
+            let pixel_materials = mesh
+                .materials()
+                .iter()
+                .any(|m| m.unlit || (light.textures && m.texture.is_some()));
+            let lean = self.vertices.facing.is_empty() && light.classic && !pixel_materials;
+            #[cfg(test)]
+            let lean = lean && !self.general_faces;
             let pass = Pass {
                 mesh,
                 placed: &placed,
@@ -495,19 +502,12 @@ impl Renderer {
                 light: &light,
                 vertices: &self.vertices,
                 mode: options.mode,
-                pixel_materials: mesh
-                    .materials()
-                    .iter()
-                    .any(|m| m.unlit || (light.textures && m.texture.is_some())),
+                pixel_materials,
                 size: (fb.width(), fb.height()),
                 box_test: self.box_test_for(mesh, fb),
-                lean: false,
+                lean,
                 one_colour: mesh.one_face_color(),
             };
-            let lean = pass.vertices.facing.is_empty() && light.classic && !pass.pixel_materials;
-            #[cfg(test)]
-            let lean = lean && !self.general_faces;
-            let pass = Pass { lean, ..pass };
             let (faces, segments) = (mesh.face_count(), mesh.segments().len());
             if threads <= 1 {
                 pass.draw(&mut self.scratch[0], fb, 0..faces, 0..segments);
@@ -1546,6 +1546,25 @@ mod tests {
         }
     }
 
+    /// A triangle soup of `corners` (x, y, z and a power of ten each, times `scale`: most
+    /// faces small, some far larger than the view), every face in a colour of its own so
+    /// that a face drawn under another's number shows.
+    fn soup(corners: &[(f32, f32, f32, i32)], scale: f32) -> Mesh {
+        let mut mesh = Mesh::new();
+        for &(x, y, z, e) in corners {
+            mesh.add_vertex(Vec3::new(x, y, z) * 10f32.powi(e) * scale)
+                .unwrap();
+        }
+        for k in 0..corners.len() / 3 {
+            let colour = Rgb::new((k * 37 % 256) as u8, (k * 91 % 256) as u8, (k / 256) as u8);
+            let material = mesh.add_material(crate::Material::new("face", colour));
+            let k = 3 * k as u32;
+            mesh.add_face_with_material(&[k, k + 1, k + 2], material)
+                .unwrap();
+        }
+        mesh
+    }
+
     proptest::proptest! {
         /// The box test ahead of the filler, for runs of faces, draws the frame the test
         /// in the filler draws, byte for byte: triangle soups in any order, some faces
@@ -1561,19 +1580,7 @@ mod tests {
             (yaw, pitch, distance) in (-180.0f32..180.0, -89.0f32..89.0, 0.3f32..4.0),
             threads in 1u32..4,
         ) {
-            let mut mesh = Mesh::new();
-            for &(x, y, z, e) in &corners {
-                // Scaled by powers of ten: most faces small, some far larger than the view.
-                mesh.add_vertex(Vec3::new(x, y, z) * 10f32.powi(e) * 0.1).unwrap();
-            }
-            // A colour of its own for every face, so that a face drawn under another's
-            // number shows.
-            for k in 0..corners.len() / 3 {
-                let colour = Rgb::new((k * 37 % 256) as u8, (k * 91 % 256) as u8, (k / 256) as u8);
-                let material = mesh.add_material(crate::Material::new("face", colour));
-                let k = 3 * k as u32;
-                mesh.add_face_with_material(&[k, k + 1, k + 2], material).unwrap();
-            }
+            let mesh = soup(&corners, 0.1);
             let camera = Camera { yaw, pitch, distance, ..Camera::default() };
             let options = RenderOptions::default()
                 .with_threads(Threads::new(threads).unwrap())
@@ -1602,16 +1609,7 @@ mod tests {
             threads in 1u32..4,
             ahead in proptest::bool::ANY,
         ) {
-            let mut mesh = Mesh::new();
-            for &(x, y, z, e) in &corners {
-                mesh.add_vertex(Vec3::new(x, y, z) * 10f32.powi(e) * 0.3).unwrap();
-            }
-            for k in 0..corners.len() / 3 {
-                let colour = Rgb::new((k * 37 % 256) as u8, (k * 91 % 256) as u8, (k / 256) as u8);
-                let material = mesh.add_material(crate::Material::new("face", colour));
-                let k = 3 * k as u32;
-                mesh.add_face_with_material(&[k, k + 1, k + 2], material).unwrap();
-            }
+            let mesh = soup(&corners, 0.3);
             let camera = Camera { yaw, pitch, distance, ..Camera::default() };
             let options = RenderOptions::default().with_threads(Threads::new(threads).unwrap());
             let frame = |general_faces| {
