@@ -27,6 +27,7 @@ pub(crate) struct DepthPlane {
 impl DepthPlane {
     /// The plane through `centroid` with normal `n` (camera space), for `proj`'s pixels,
     /// its 1/s kept within `min..max`.
+    #[inline(always)]
     pub(crate) fn new(n: Vec3, centroid: Vec3, proj: &Projection, (min, max): (f32, f32)) -> Self {
         let d = n.dot(centroid);
         // A plane through the eye is seen edge-on: use the centroid's depth throughout.
