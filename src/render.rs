@@ -1594,6 +1594,47 @@ mod tests {
             proptest::prop_assert_eq!(frame(BoxTest::Ahead), frame(BoxTest::InFiller));
         }
 
+        /// A frame drawn by a renderer and into a buffer that drew another frame before (the
+        /// viewer's and a recording's way: its kept camera space, culling and buffers) is
+        /// the frame a new renderer draws into a new buffer: scenes of any size, from any
+        /// camera, by 1 to 3 threads, with and without anti-aliasing and a background.
+        #[test]
+        fn a_frame_over_another_is_the_frame_in_a_new_buffer(
+            first in proptest::collection::vec(
+                (-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0, -2i32..2),
+                3..300,
+            ),
+            second in proptest::collection::vec(
+                (-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0, -2i32..2),
+                0..300,
+            ),
+            (width, height) in (1u32..50, 1u32..40),
+            cameras in proptest::collection::vec(
+                (-180.0f32..180.0, -89.0f32..89.0, 0.3f32..4.0),
+                2,
+            ),
+            threads in 1u32..4,
+            aa in 1u32..3,
+            background in proptest::bool::ANY,
+        ) {
+            let camera = |k: usize| {
+                let (yaw, pitch, distance) = cameras[k];
+                Camera { yaw, pitch, distance, ..Camera::default() }
+            };
+            let options = RenderOptions::default()
+                .with_threads(Threads::new(threads).unwrap())
+                .with_antialias(Antialias::new(aa).unwrap())
+                .with_background(background.then_some(Rgb::new(10, 20, 30)));
+            let (first, second) = (soup(&first, 0.3), soup(&second, 0.3));
+            let mut renderer = Renderer::new();
+            let mut fb = Framebuffer::new(width, height);
+            renderer.render(&first, &camera(0), &options, &mut fb);
+            renderer.render(&second, &camera(1), &options, &mut fb);
+            let mut fresh = Framebuffer::new(width, height);
+            Renderer::new().render(&second, &camera(1), &options, &mut fresh);
+            proptest::prop_assert_eq!(fb, fresh);
+        }
+
         /// Flat triangles where nothing is culled, small ones wholly in front drawn the
         /// lean way, give the frame of every face drawn the general way: faces of every
         /// size, some through the eye or far past the view, overlapping, by 1 to 3 threads,
