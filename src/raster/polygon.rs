@@ -312,7 +312,8 @@ pub(crate) struct SmallCover {
     /// The box's first column and row.
     x0: u32,
     y0: u32,
-    /// The box's rows.
+    /// The box's rows. (`bits` is zero past them, which `is_empty` needs; `spans` also
+    /// stops at them, which kept the teapot's frame 4% faster than reading all four.)
     height: usize,
 }
 
@@ -777,9 +778,9 @@ mod tests {
         }
 
         /// Small triangles, filled centre by centre (by the filler, and by the renderer's
-        /// own way in when it would take it), get the spans of the edge stepper: slivers, zero-area and
-        /// axis-aligned ones, corners on pixel centres and edges, boxes cut by the image's
-        /// sides and by row ranges.
+        /// own way in when it would take it), get the spans of the edge stepper: slivers,
+        /// zero-area and axis-aligned ones, corners on pixel centres and edges, boxes cut by
+        /// the image's sides and by row ranges.
         #[test]
         fn small_triangles_get_the_spans_of_the_edge_stepper(
             origin in (-4i64..24, -4i64..24),
